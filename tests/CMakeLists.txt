@@ -1,0 +1,54 @@
+# Unit and integration tests, registered with ctest. Labels:
+#   concurrency  tests of thread-safe code; .ci/run runs them again under ThreadSanitizer
+#   memory       tests of parsing/bounds code; .ci/run runs them again under AddressSanitizer
+include(GoogleTest)
+
+function(cellframe_test name)
+  cmake_parse_arguments(T "" "LABELS" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main cellframe_warnings)
+  target_compile_definitions(${name} PRIVATE CELLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+cellframe_test(common_test
+  SOURCES common/check_test.cpp common/error_test.cpp common/trace_test.cpp
+  DEPS cellframe::common nlohmann_json::nlohmann_json
+  LABELS "common;concurrency")
+
+cellframe_test(cmdbuf_table_test
+  SOURCES cmdbuf/table_test.cpp cmdbuf/bits_test.cpp
+  DEPS cellframe::cmdbuf
+  LABELS "cmdbuf")
+
+cellframe_test(cmdbuf_codec_test
+  SOURCES cmdbuf/writer_test.cpp cmdbuf/decoder_test.cpp cmdbuf/disasm_test.cpp
+  DEPS cellframe::cmdbuf
+  LABELS "cmdbuf;memory")
+
+cellframe_test(app_test
+  SOURCES app/disasm_command_test.cpp
+  DEPS cellframe::app
+  LABELS "app;memory")
+
+# The installed binary, driven as a user would: exit codes and messages of DESIGN.md's contract.
+function(cellframe_cli_test name)
+  cmake_parse_arguments(C "" "EXIT;MATCH" "ARGS" ${ARGN})
+  add_test(NAME cli.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> "-DARGS=${C_ARGS}" -DEXIT=${C_EXIT}
+                   "-DMATCH=${C_MATCH}" -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/app/run_cli.cmake)
+  set_tests_properties(cli.${name} PROPERTIES LABELS "app;cli")
+endfunction()
+
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty.bin "")
+cellframe_cli_test(version ARGS --version EXIT 0 MATCH "cellframe [0-9]+\\.[0-9]+\\.[0-9]+")
+cellframe_cli_test(help ARGS --help EXIT 0 MATCH "disasm")
+cellframe_cli_test(no_subcommand ARGS "" EXIT 2 MATCH "subcommand")
+cellframe_cli_test(unknown_subcommand ARGS frobnicate EXIT 2 MATCH "frobnicate")
+cellframe_cli_test(disasm_missing_file ARGS "disasm;--raw;does-not-exist.bin" EXIT 3 MATCH "does-not-exist.bin: cannot read file: No such file")
+cellframe_cli_test(disasm_empty_file ARGS "disasm;--raw;empty.bin" EXIT 3 MATCH "empty.bin: not a raw RSX word file: file is empty")
+cellframe_cli_test(disasm_directory ARGS "disasm;--raw;." EXIT 3 MATCH "it is a directory")
+cellframe_cli_test(disasm_needs_raw ARGS "disasm;empty.bin" EXIT 2 MATCH "--raw")
+cellframe_cli_test(disasm_example ARGS "disasm;--raw;${PROJECT_BINARY_DIR}/examples/light_volume.rsx" EXIT 0
+                   MATCH "NV4097_SET_RENDER_ENABLE conditional report=0x")
