@@ -4,11 +4,14 @@
 include(GoogleTest)
 
 function(cellframe_test name)
-  cmake_parse_arguments(T "" "LABELS" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main cellframe_warnings)
   target_compile_definitions(${name} PRIVATE CELLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+  # Tests are found in the sources at configure time, so their labels (a list) can be set here;
+  # gtest_discover_tests cannot carry a list-valued property. TEST_P suites are not supported.
+  gtest_add_tests(TARGET ${name} SOURCES ${T_SOURCES} TEST_LIST found)
+  set_tests_properties(${found} PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 
 cellframe_test(common_test
