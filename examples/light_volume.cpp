@@ -1,7 +1,8 @@
 // Writes an example raw RSX stream (little-endian words, IO offset 0 = first word): a main
 // list whose slot CALLs a light's sub-list written into two fence-guarded blocks, in the shape
 // of Killzone 2's light pass (seeds/killzone2-deferred-rendering-notes.txt):
-//   main list  0x000  CALL block A, then a back-end label write freeing block B
+//   main list  0x000  CALL block A, then a back-end label write freeing block B, SET_REFERENCE,
+//                     and a JUMP to the end of the stream (where put is)
 //   block A    0x100  occlusion query on a null-shader pass, then JUMP to block B
 //   block B    0x200  first command: back-end label write freeing block A; then the light drawn
 //                     under conditional rendering with depth bounds and the stencil mark; RETURN
@@ -15,7 +16,7 @@ namespace g = cmdbuf::gcm;
 
 namespace {
 
-constexpr uint32_t kBlockA = 0x100, kBlockB = 0x200, kBlockWords = 0x40;
+constexpr uint32_t kBlockA = 0x100, kBlockB = 0x200, kBlockWords = 0x40, kEnd = 0x300;
 constexpr uint32_t kFenceA = 64, kFenceB = 65;  // user labels, one per block
 constexpr uint32_t kQueryReport = 0x40;         // report entry of the light's occlusion query
 
@@ -38,14 +39,19 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "usage: %s OUT.rsx\n", argv[0]);
         return 2;
     }
-    std::vector<uint32_t> mem(0x300 / 4, 0);
+    std::vector<uint32_t> mem(kEnd / 4, 0);
 
     CommandWriter main(std::span<uint32_t>(mem).subspan(0, kBlockA / 4), 0);
-    bool ok = main.call(kBlockA) && fence(main, kFenceB, 0) && main.put(args::NV406E_SET_REFERENCE{.value = 1});
+    bool ok = main.call(kBlockA) && fence(main, kFenceB, 0) && main.put(args::NV406E_SET_REFERENCE{.value = 1}) &&
+              main.jump(kEnd);  // past the blocks, to put (the end of the file)
 
     // Block A: the occlusion query, colour and depth writes off (a null-shader pass).
     CommandWriter a(std::span<uint32_t>(mem).subspan(kBlockA / 4, kBlockWords), kBlockA);
-    ok = ok && a.put(args::NV4097_SET_COLOR_MASK{}) && a.put(args::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+    ok = ok &&
+         // The light volume's vertices: float3 positions at local offset 0.
+         a.put(args::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = g::VertexType::F, .size = 3, .stride = 12}, 0) &&
+         a.put(args::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = 0, .location = g::Location::LOCAL}, 0) &&
+         a.put(args::NV4097_SET_COLOR_MASK{}) && a.put(args::NV4097_SET_DEPTH_MASK{.enable = false}) &&
          a.put(args::NV4097_SET_CULL_FACE{.face = g::CullFace::BACK}) &&
          a.put(args::NV4097_CLEAR_REPORT_VALUE{.type = g::ReportType::ZPASS_PIXEL_CNT}) &&
          a.put(args::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE{.enable = true}) && lightVolume(a) &&

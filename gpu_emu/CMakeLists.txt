@@ -1,2 +1,5 @@
-# gpu_emu: the emulated RSX. Empty until its issue lands.
-cellframe_module(gpu_emu DEPS cellframe::common cellframe::cmdbuf)
+# gpu_emu: the emulated RSX — memory (local, IO-mapped main memory, labels, reports), the FIFO
+# and command processor with its back end, faults, watchdog and the timing model's clock.
+cellframe_module(gpu_emu
+  SOURCES src/memory.cpp src/rsx.cpp
+  DEPS cellframe::common cellframe::cmdbuf)

@@ -29,8 +29,18 @@ cellframe_test(cmdbuf_codec_test
   DEPS cellframe::cmdbuf
   LABELS "cmdbuf;memory")
 
+cellframe_test(gpu_emu_test
+  SOURCES gpu_emu/memory_test.cpp gpu_emu/fifo_test.cpp gpu_emu/sync_test.cpp
+  DEPS cellframe::gpu_emu
+  LABELS "gpu_emu;concurrency")
+
+cellframe_test(gpu_emu_random_test
+  SOURCES gpu_emu/random_stream_test.cpp
+  DEPS cellframe::gpu_emu
+  LABELS "gpu_emu;memory")
+
 cellframe_test(app_test
-  SOURCES app/disasm_command_test.cpp
+  SOURCES app/disasm_command_test.cpp app/replay_command_test.cpp
   DEPS cellframe::app
   LABELS "app;memory")
 
@@ -45,6 +55,9 @@ function(cellframe_cli_test name)
 endfunction()
 
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty.bin "")
+# 0x01010101: a new JUMP to 0x01010100, outside the replay's mapped MiB (CMake strings hold no NUL).
+string(ASCII 1 one)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_jump.bin "${one}${one}${one}${one}")
 cellframe_cli_test(version ARGS --version EXIT 0 MATCH "cellframe [0-9]+\\.[0-9]+\\.[0-9]+")
 cellframe_cli_test(help ARGS --help EXIT 0 MATCH "disasm")
 cellframe_cli_test(no_subcommand ARGS "" EXIT 2 MATCH "subcommand")
@@ -53,5 +66,12 @@ cellframe_cli_test(disasm_missing_file ARGS "disasm;--raw;does-not-exist.bin" EX
 cellframe_cli_test(disasm_empty_file ARGS "disasm;--raw;empty.bin" EXIT 3 MATCH "empty.bin: not a raw RSX word file: file is empty")
 cellframe_cli_test(disasm_directory ARGS "disasm;--raw;." EXIT 3 MATCH "it is a directory")
 cellframe_cli_test(disasm_needs_raw ARGS "disasm;empty.bin" EXIT 2 MATCH "--raw")
+cellframe_cli_test(replay_example ARGS "replay;--raw;--json;${PROJECT_BINARY_DIR}/examples/light_volume.rsx" EXIT 0
+                   MATCH "\"fault\": null")
+cellframe_cli_test(replay_fault ARGS "replay;--raw;bad_jump.bin" EXIT 4
+                   MATCH "RSX fault \\(bad_jump_target\\) at get=0x0, word 0x01010101")
+cellframe_cli_test(replay_fault_json ARGS "replay;--raw;--json;bad_jump.bin" EXIT 4 MATCH "\"kind\": \"bad_jump_target\"")
+cellframe_cli_test(replay_empty ARGS "replay;--raw;empty.bin" EXIT 3 MATCH "file is empty")
+cellframe_cli_test(replay_bad_watchdog ARGS "replay;--raw;--watchdog-ms;0;empty.bin" EXIT 2 MATCH "watchdog")
 cellframe_cli_test(disasm_example ARGS "disasm;--raw;${PROJECT_BINARY_DIR}/examples/light_volume.rsx" EXIT 0
                    MATCH "NV4097_SET_RENDER_ENABLE conditional report=0x")

@@ -1,0 +1,155 @@
+// The emulated RSX: FIFO control (put/get/ref), the command processor and its back end.
+//
+// The RSX is an object (no global state): two can run in one process. It owns two threads:
+//   front end  ("RSX FIFO")      fetches words while get != put, follows JUMP/CALL/RETURN, keeps
+//                                the register file, executes the front-end methods (command
+//                                labels, semaphore acquire, SET_REFERENCE's wait) and queues
+//                                rendering work;
+//   back end   ("RSX back end")  executes the queued work in order: draws, clears, report
+//                                writes, back-end and texture-read labels.
+// So a back-end label is written only after every earlier draw has completed, while a command
+// label (NV406E_SEMAPHORE_RELEASE) is written as soon as the FIFO reaches it — the distinction the
+// fence-guarded allocator relies on. With RsxConfig::backEndThread = false the back end runs
+// inline on the front-end thread (same results, deterministic timing).
+//
+// The host (PPU/SPU code, tests) talks to it through memory() (uploads, labels, reports),
+// setPut() to kick work, and get()/ref()/fault()/waitIdle() to observe it. Until the rasterizer
+// exists, the number of samples a draw passes is supplied by RsxConfig::sampleCounter, which is
+// what the occlusion-query reports count.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "common/trace.h"
+#include "gpu_emu/memory.h"
+
+namespace cf::gpu {
+
+enum class FaultKind : uint8_t {
+    kInvalidCommand,    // a word that is neither a method header nor a flow word
+    kUnknownMethod,     // a header naming a register no method has
+    kBadAddress,        // a (location, offset) outside memory, or a packet running off its region
+    kBadJumpTarget,     // JUMP/CALL to an unmapped IO offset
+    kNestedCall,        // CALL while a CALL is active (one level only)
+    kReturnWithoutCall,
+    kMisalignedLabel,   // semaphore offset not 16-byte aligned or outside the 4 KB area
+    kInvalidArgument,   // a method argument the RSX cannot execute (bad enum, draw outside BEGIN/END…)
+    kHang,              // the watchdog: a wait that did not end in time, or a JUMP loop
+};
+const char* faultKindName(FaultKind k);
+
+struct Fault {
+    FaultKind kind;
+    uint32_t get;        // IO offset of the word that faulted
+    uint32_t word;       // that word
+    std::string message; // what and why, naming labels, values, methods
+};
+
+// What the back end knows of a draw when it executes it.
+struct DrawInfo {
+    uint32_t primitive = 0;     // CELL_GCM_PRIMITIVE_*
+    uint32_t vertexCount = 0;   // summed over the draw's DRAW_ARRAYS / DRAW_INDEX_ARRAY words
+    uint32_t firstVertex = 0;   // of the first range
+    uint32_t ranges = 0;        // number of DRAW_* words
+    bool indexed = false;
+    bool inlineVertices = false;  // INLINE_ARRAY / ARRAY_ELEMENT*
+    uint64_t sequence = 0;      // 0, 1, 2 … in stream order
+};
+using SampleCounter = std::function<uint64_t(const DrawInfo&)>;
+
+// How SET_RENDER_ENABLE's condition is evaluated (docs/GPU_EMU.md "Conditional rendering").
+enum class ConditionalEvaluation : uint8_t {
+    kInOrder,   // by the back end when it reaches the draw: every earlier GET_REPORT has landed
+    kFrontEnd,  // by the front end when it reaches the draw, reading report memory as it is then
+};
+
+struct RsxConfig {
+    size_t localMemoryBytes = size_t{256} << 20;
+    std::chrono::milliseconds watchdog{2000};  // a wait longer than this is a kHang fault
+    bool backEndThread = true;
+    ConditionalEvaluation conditional = ConditionalEvaluation::kInOrder;
+    SampleCounter sampleCounter;    // samples passed by a draw; none when empty
+    cf::TraceRecorder* trace = nullptr;
+    std::string name = "RSX";       // thread and trace names
+};
+
+struct RsxCounters {
+    uint64_t wordsRead = 0;         // words fetched from the FIFO and consumed
+    uint64_t methodWords = 0;       // data words delivered to registers
+    uint64_t packets = 0;
+    uint64_t nops = 0, jumps = 0, calls = 0, returns = 0;
+    uint64_t draws = 0, drawsSkipped = 0;      // skipped: conditional rendering said no
+    uint64_t clears = 0, clearsSkipped = 0;
+    std::array<uint64_t, 11> drawsByPrimitive{};
+    uint64_t vertices = 0;
+    uint64_t samplesPassed = 0;
+    uint64_t commandLabelWrites = 0, backEndLabelWrites = 0, textureLabelWrites = 0;
+    uint64_t reportsWritten = 0;
+    uint64_t blits = 0;
+    uint64_t acquireStallNs = 0;    // front end waiting in SEMAPHORE_ACQUIRE
+    uint64_t starvationNs = 0;      // front end spinning on a JUMP to itself (an unpatched slot)
+    uint64_t drainNs = 0;           // front end waiting for the back end (SET_REFERENCE, WAIT_FOR_IDLE, full queue)
+    uint64_t gpuCycles = 0;         // the timing model's clock, 500 MHz
+};
+
+enum class WaitResult : uint8_t { kIdle, kFaulted, kTimeout };
+
+class Rsx {
+public:
+    static constexpr double kClockHz = 500e6;
+
+    explicit Rsx(RsxConfig config = {});
+    ~Rsx();
+    Rsx(const Rsx&) = delete;
+    Rsx& operator=(const Rsx&) = delete;
+
+    RsxMemory& memory();
+    const RsxMemory& memory() const;
+    const RsxConfig& config() const;
+
+    // FIFO control. Offsets are IO offsets (4-byte aligned; low bits are masked as PUT is).
+    // setGetPut() places the FIFO (as cellGcmInit does); call it only while the RSX is idle.
+    void setGetPut(uint32_t get, uint32_t put);
+    // Advances put (release): the RSX fetches everything before it. Any thread.
+    void setPut(uint32_t put);
+    uint32_t put() const;
+    uint32_t get() const;   // published after the words before it were consumed
+    uint32_t ref() const;
+
+    // Blocks until the FIFO reached put and the back end drained (kIdle), the RSX faulted
+    // (kFaulted), or `timeout` passed (kTimeout). Does not burn a core.
+    WaitResult waitIdle(std::chrono::milliseconds timeout);
+    bool idle() const;
+
+    std::optional<Fault> fault() const;
+    // Stops the FIFO with a kHang fault from outside (a host-side timeout); no effect when the
+    // RSX has already faulted.
+    void raiseHang(const std::string& message);
+
+    RsxCounters counters() const;
+    // The timing model's clock in ns (report timestamps use it).
+    uint64_t gpuTimeNs() const;
+
+    // The register file as the command processor left it (raw words, by register address).
+    uint32_t registerValue(uint32_t address) const;
+    float transformConstant(uint32_t index, uint32_t component) const;
+
+private:
+    class Impl;
+    std::unique_ptr<Impl> m_impl;
+};
+
+// The value to put in a BACK_END_WRITE_SEMAPHORE_RELEASE so the label ends up holding `label`:
+// the RSX swaps bytes 0 and 2 of that method's argument when it writes it (PSL1GHT pre-swaps the
+// same way). The swap is its own inverse.
+constexpr uint32_t backEndSemaphoreValue(uint32_t label) {
+    return (label & 0xFF00FF00u) | ((label & 0xFFu) << 16) | ((label >> 16) & 0xFFu);
+}
+
+}  // namespace cf::gpu

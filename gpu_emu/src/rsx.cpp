@@ -1,0 +1,950 @@
+#include "gpu_emu/rsx.h"
+
+#include <pthread.h>
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "backoff.h"
+#include "cmdbuf/args.h"
+#include "cmdbuf/decoder.h"
+#include "cmdbuf/method.h"
+#include "timing_model.h"
+
+namespace cf::gpu {
+
+using cmdbuf::Method;
+namespace g = cmdbuf::gcm;
+namespace args = cmdbuf::args;
+
+const char* faultKindName(FaultKind k) {
+    switch (k) {
+        case FaultKind::kInvalidCommand: return "invalid_command";
+        case FaultKind::kUnknownMethod: return "unknown_method";
+        case FaultKind::kBadAddress: return "bad_address";
+        case FaultKind::kBadJumpTarget: return "bad_jump_target";
+        case FaultKind::kNestedCall: return "nested_call";
+        case FaultKind::kReturnWithoutCall: return "return_without_call";
+        case FaultKind::kMisalignedLabel: return "misaligned_label";
+        case FaultKind::kInvalidArgument: return "invalid_argument";
+        case FaultKind::kHang: return "hang";
+    }
+    return "unknown";
+}
+
+namespace {
+
+// Enough for the longest packet (2047 data words + header) plus the words after it.
+constexpr size_t kPrefetchWords = 4096;
+// Back-end queue depth; a full queue stalls the front end (counted as drain time).
+constexpr size_t kMaxQueuedOps = 4096;
+// Flow words in a row without a single method word: a JUMP loop that can never make progress.
+constexpr uint64_t kMaxFlowRun = uint64_t{1} << 20;
+constexpr uint32_t kTransformConstants = 468;
+
+// Methods whose write does more than set a register.
+constexpr std::array<bool, cmdbuf::kMethodCount> buildSideEffects() {
+    std::array<bool, cmdbuf::kMethodCount> t{};
+    for (Method m : {Method::NV406E_SET_REFERENCE, Method::NV406E_SET_CONTEXT_DMA_SEMAPHORE,
+                     Method::NV406E_SEMAPHORE_OFFSET, Method::NV406E_SEMAPHORE_ACQUIRE,
+                     Method::NV406E_SEMAPHORE_RELEASE, Method::NV4097_SET_CONTEXT_DMA_SEMAPHORE,
+                     Method::NV4097_SET_CONTEXT_DMA_REPORT, Method::NV4097_SET_SEMAPHORE_OFFSET,
+                     Method::NV4097_BACK_END_WRITE_SEMAPHORE_RELEASE, Method::NV4097_TEXTURE_READ_SEMAPHORE_RELEASE,
+                     Method::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE, Method::NV4097_CLEAR_REPORT_VALUE,
+                     Method::NV4097_GET_REPORT, Method::NV4097_SET_RENDER_ENABLE, Method::NV4097_SET_BEGIN_END,
+                     Method::NV4097_DRAW_ARRAYS, Method::NV4097_DRAW_INDEX_ARRAY, Method::NV4097_INLINE_ARRAY,
+                     Method::NV4097_ARRAY_ELEMENT16, Method::NV4097_ARRAY_ELEMENT32, Method::NV4097_CLEAR_SURFACE,
+                     Method::NV4097_SET_TRANSFORM_CONSTANT, Method::NV4097_SET_INDEX_ARRAY_DMA,
+                     Method::NV4097_WAIT_FOR_IDLE, Method::NV3089_IMAGE_IN})
+        t[static_cast<size_t>(m)] = true;
+    return t;
+}
+constexpr auto kSideEffect = buildSideEffects();
+
+uint32_t regAddr(Method m, uint32_t index = 0) { return cmdbuf::methodInfo(m).address(index); }
+
+std::string hex(uint32_t v) {
+    char b[16];
+    std::snprintf(b, sizeof b, "0x%x", v);
+    return b;
+}
+
+uint64_t nowNs() {
+    return static_cast<uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+}
+
+void nameThisThread(const std::string& name) {
+    // Linux limits thread names to 15 characters.
+    pthread_setname_np(pthread_self(), name.substr(0, 15).c_str());
+}
+
+// Relaxed single-writer counter bump (the reader only needs a recent value).
+inline void bump(std::atomic<uint64_t>& a, uint64_t n = 1) { a.fetch_add(n, std::memory_order_relaxed); }
+
+struct AtomicCounters {
+    std::atomic<uint64_t> wordsRead{0}, methodWords{0}, packets{0}, nops{0}, jumps{0}, calls{0}, returns{0};
+    std::atomic<uint64_t> draws{0}, drawsSkipped{0}, clears{0}, clearsSkipped{0}, vertices{0}, samplesPassed{0};
+    std::array<std::atomic<uint64_t>, 11> drawsByPrimitive{};
+    std::atomic<uint64_t> commandLabelWrites{0}, backEndLabelWrites{0}, textureLabelWrites{0}, reportsWritten{0};
+    std::atomic<uint64_t> blits{0}, acquireStallNs{0}, starvationNs{0}, drainNs{0};
+};
+
+// The condition a draw or clear was issued under (SET_RENDER_ENABLE).
+struct Condition {
+    uint32_t mode = g::RenderEnableMode::always;
+    uint32_t offset = 0;
+    Location location = Location::kLocal;
+    bool decided = false;  // kFrontEnd evaluation: already decided when queued
+    bool pass = true;
+};
+
+struct BackEndOp {
+    enum class Kind : uint8_t { kDraw, kClear, kZpassEnable, kClearReport, kGetReport, kBackEndLabel, kTextureLabel };
+    explicit BackEndOp(Kind k, uint32_t a_ = 0, uint32_t b_ = 0, Location loc = Location::kLocal)
+        : kind(k), a(a_), b(b_), location(loc) {}
+    Kind kind;
+    uint32_t a = 0;  // label offset / report offset / report type / enable / clear mask
+    uint32_t b = 0;  // label value / report type
+    Location location = Location::kLocal;
+    Condition condition;
+    DrawInfo draw;
+    uint64_t clearBytes = 0;
+};
+
+}  // namespace
+
+class Rsx::Impl : public cmdbuf::DecoderVisitor {
+public:
+    explicit Impl(RsxConfig cfg) : m_cfg(std::move(cfg)), m_mem(m_cfg.localMemoryBytes) {
+        m_regs.assign(cmdbuf::kRegisterSlots, 0);
+        m_constants.assign(kTransformConstants * 4, 0.0f);
+        m_buf.resize(kPrefetchWords);
+        m_trace = m_cfg.trace;
+        m_frontThread = std::thread([this] { frontEndLoop(); });
+        if (m_cfg.backEndThread) m_backThread = std::thread([this] { backEndLoop(); });
+    }
+
+    ~Impl() {
+        {
+            std::lock_guard lk(m_mutex);
+            m_stop.store(true);
+        }
+        m_doorCv.notify_all();
+        m_workCv.notify_all();
+        m_doneCv.notify_all();
+        m_frontThread.join();
+        if (m_backThread.joinable()) m_backThread.join();
+    }
+
+    // ---- host API -------------------------------------------------------------------------
+    RsxMemory& memory() { return m_mem; }
+    const RsxConfig& config() const { return m_cfg; }
+
+    void setGetPut(uint32_t get, uint32_t put) {
+        std::unique_lock lk(m_mutex);
+        // Only while idle: wait for the front end to reach its idle wait (it may be starting).
+        m_doneCv.wait(lk, [&] { return m_faulted.load() || (m_frontIdle && m_completed == m_pushed); });
+        m_fetch = get & ~3u;
+        m_get.store(m_fetch, std::memory_order_release);
+        m_put.store(put & ~3u, std::memory_order_release);
+        m_doorCv.notify_all();
+    }
+
+    void setPut(uint32_t put) {
+        m_put.store(put & ~3u, std::memory_order_release);
+        { std::lock_guard lk(m_mutex); }
+        m_doorCv.notify_all();
+    }
+
+    uint32_t put() const { return m_put.load(std::memory_order_acquire); }
+    uint32_t get() const { return m_get.load(std::memory_order_acquire); }
+    uint32_t ref() const { return m_ref.load(std::memory_order_acquire); }
+
+    bool idleLocked() const {
+        return m_frontIdle && m_get.load(std::memory_order_acquire) == m_put.load(std::memory_order_acquire) &&
+               m_completed == m_pushed;
+    }
+    bool idle() const {
+        std::lock_guard lk(m_mutex);
+        return idleLocked();
+    }
+
+    WaitResult waitIdle(std::chrono::milliseconds timeout) {
+        std::unique_lock lk(m_mutex);
+        // After a fault, also wait for the front end to park and the back end to finish what was
+        // queued before the fault, so counters and memory are final when this returns.
+        const bool done = m_doneCv.wait_for(lk, timeout, [&] {
+            return idleLocked() || (m_faulted.load() && m_frontIdle && m_completed == m_pushed);
+        });
+        if (m_faulted.load()) return WaitResult::kFaulted;
+        return done ? WaitResult::kIdle : WaitResult::kTimeout;
+    }
+
+    std::optional<Fault> fault() const {
+        std::lock_guard lk(m_faultMutex);
+        return m_fault;
+    }
+
+    void raiseHang(const std::string& message) { setFault(FaultKind::kHang, m_get.load(), 0, message); }
+
+    RsxCounters counters() const {
+        RsxCounters c;
+        const AtomicCounters& a = m_counters;
+        auto ld = [](const std::atomic<uint64_t>& x) { return x.load(std::memory_order_relaxed); };
+        c.wordsRead = ld(a.wordsRead);
+        c.methodWords = ld(a.methodWords);
+        c.packets = ld(a.packets);
+        c.nops = ld(a.nops);
+        c.jumps = ld(a.jumps);
+        c.calls = ld(a.calls);
+        c.returns = ld(a.returns);
+        c.draws = ld(a.draws);
+        c.drawsSkipped = ld(a.drawsSkipped);
+        c.clears = ld(a.clears);
+        c.clearsSkipped = ld(a.clearsSkipped);
+        for (size_t i = 0; i < c.drawsByPrimitive.size(); ++i) c.drawsByPrimitive[i] = ld(a.drawsByPrimitive[i]);
+        c.vertices = ld(a.vertices);
+        c.samplesPassed = ld(a.samplesPassed);
+        c.commandLabelWrites = ld(a.commandLabelWrites);
+        c.backEndLabelWrites = ld(a.backEndLabelWrites);
+        c.textureLabelWrites = ld(a.textureLabelWrites);
+        c.reportsWritten = ld(a.reportsWritten);
+        c.blits = ld(a.blits);
+        c.acquireStallNs = ld(a.acquireStallNs);
+        c.starvationNs = ld(a.starvationNs);
+        c.drainNs = ld(a.drainNs);
+        c.gpuCycles = m_cycles.load(std::memory_order_relaxed);
+        return c;
+    }
+
+    uint64_t gpuTimeNs() const { return m_cycles.load(std::memory_order_relaxed) * timing::kNsPerCycle; }
+    uint32_t registerValue(uint32_t address) const { return m_regs[(address & 0xFFFCu) >> 2]; }
+    float transformConstant(uint32_t index, uint32_t component) const {
+        CHECK_LT(index, kTransformConstants);
+        CHECK_LT(component, 4u);
+        return m_constants[index * 4 + component];
+    }
+
+    // ---- decoder visitor (front-end thread) -----------------------------------------------
+    void onNop(size_t, uint32_t) { ++m_batchNops; }
+    void onPacket(size_t, const cmdbuf::PacketHeader& h) {
+        ++m_batchPackets;
+        m_batchMethodWords += h.count;
+        m_flowRun = 0;
+    }
+
+    bool onMethod(size_t at, const cmdbuf::MethodCall& c) {
+        m_regs[c.address >> 2] = c.value;
+        if (!kSideEffect[static_cast<size_t>(c.method)]) return true;
+        return execute(at, c);
+    }
+
+    bool onUnknownMethod(size_t at, uint32_t address, uint32_t value) {
+        return fail(FaultKind::kUnknownMethod, at,
+                    "no RSX method at register " + hex(address) + " (data word " + hex(value) + ")");
+    }
+
+    void onInvalid(size_t at, uint32_t word) {
+        fail(FaultKind::kInvalidCommand, at, "word " + hex(word) + " is neither a method header nor a flow word");
+    }
+
+    void onJump(size_t at, uint32_t target, bool newStyle) {
+        if (!countFlow(at)) return;
+        bump(m_counters.jumps);
+        const uint32_t self = addressOf(at);
+        if (target == self) {
+            if (!spinOnSelfJump(self, m_buf[at])) return;
+            redirect(self);
+            return;
+        }
+        if (!m_mem.translateIo(target, 4))
+            return void(fail(FaultKind::kBadJumpTarget, at,
+                             std::string(newStyle ? "new" : "old") + " JUMP to " + hex(target) +
+                                 ", which is not mapped in IO space"));
+        redirect(target);
+    }
+
+    void onCall(size_t at, uint32_t target) {
+        if (!countFlow(at)) return;
+        bump(m_counters.calls);
+        if (m_callReturn)
+            return void(fail(FaultKind::kNestedCall, at,
+                             "CALL to " + hex(target) + " while the CALL from " + hex(*m_callReturn - 4) +
+                                 " is active (one level only)"));
+        if (!m_mem.translateIo(target, 4))
+            return void(fail(FaultKind::kBadJumpTarget, at, "CALL to " + hex(target) + ", which is not mapped in IO space"));
+        m_callReturn = addressOf(at) + 4;
+        redirect(target);
+    }
+
+    void onReturn(size_t at) {
+        if (!countFlow(at)) return;
+        bump(m_counters.returns);
+        if (!m_callReturn) return void(fail(FaultKind::kReturnWithoutCall, at, "RETURN with no active CALL"));
+        const uint32_t back = *m_callReturn;
+        m_callReturn.reset();
+        redirect(back);
+    }
+
+private:
+    // ---- front end --------------------------------------------------------------------------
+    uint32_t addressOf(size_t at) const { return m_bufBase + static_cast<uint32_t>(at * 4); }
+
+    void redirect(uint32_t target) {
+        m_redirect = true;
+        m_redirectTo = target;
+    }
+
+    bool countFlow(size_t at) {
+        if (++m_flowRun > kMaxFlowRun) {
+            fail(FaultKind::kHang, at, "JUMP/CALL loop: " + std::to_string(kMaxFlowRun) + " flow words without a command");
+            return false;
+        }
+        return true;
+    }
+
+    // Records the first fault; the FIFO stops consuming. Callable from any thread.
+    void setFault(FaultKind kind, uint32_t get, uint32_t word, const std::string& message) {
+        {
+            std::lock_guard lk(m_faultMutex);
+            if (m_fault) return;
+            m_fault = Fault{kind, get, word, message};
+        }
+        {
+            std::lock_guard lk(m_mutex);
+            m_faulted.store(true);
+        }
+        if (m_trace) m_trace->instant(std::string("fault: ") + faultKindName(kind), "rsx", m_trace->nowNs());
+        m_doorCv.notify_all();
+        m_doneCv.notify_all();
+        m_workCv.notify_all();
+    }
+
+    bool fail(FaultKind kind, size_t at, const std::string& message) {
+        const uint32_t addr = addressOf(at);
+        m_get.store(addr, std::memory_order_release);  // get points at the faulting word
+        setFault(kind, addr, m_buf[at], message);
+        m_failed = true;
+        return false;
+    }
+
+    bool stopping() const { return m_stop.load(std::memory_order_relaxed) || m_faulted.load(std::memory_order_relaxed); }
+
+    void frontEndLoop() {
+        nameThisThread(m_cfg.name + " FIFO");
+        if (m_trace) m_trace->nameCurrentThread(m_cfg.name + " FIFO");
+        while (true) {
+            {
+                // Idle: get == put (or faulted). m_fetch is touched by the host only here, under the lock.
+                std::unique_lock lk(m_mutex);
+                m_frontIdle = true;
+                m_doneCv.notify_all();
+                m_doorCv.wait(lk, [&] {
+                    return m_stop.load() || (!m_faulted.load() && m_put.load(std::memory_order_acquire) != m_fetch);
+                });
+                if (m_stop.load()) return;
+                m_frontIdle = false;
+            }
+            while (!stopping()) {
+                const uint32_t p = m_put.load(std::memory_order_acquire);
+                if (m_fetch == p) break;
+                runBatch(p);
+            }
+            if (!m_faulted.load()) m_get.store(m_fetch, std::memory_order_release);
+        }
+    }
+
+    // Fetches up to kPrefetchWords from get (the RSX's own prefetch), decodes and executes them.
+    void runBatch(uint32_t put) {
+        const uint32_t start = m_fetch;
+        const size_t contiguous = m_mem.ioContiguousBytes(start);
+        if (contiguous == 0) {
+            m_bufBase = start;
+            m_buf[0] = 0;
+            fail(FaultKind::kBadAddress, 0, "FIFO get " + hex(start) + " is not in mapped main memory");
+            return;
+        }
+        // put may be behind get (a ring that wrapped through a JUMP) or in another region: then
+        // the stream must leave this region by a JUMP before its end.
+        const bool putHere = put > start && put - start <= contiguous;
+        const size_t bytes = putHere ? put - start : contiguous;
+        const size_t words = std::min(bytes / 4, kPrefetchWords);
+        uint32_t* src = reinterpret_cast<uint32_t*>(m_mem.translateIo(start, words * 4));
+        CHECK(src);
+        // Acquire loads: a slot an SPU patched (release) is seen together with its sub-list.
+        for (size_t i = 0; i < words; ++i) m_buf[i] = std::atomic_ref<uint32_t>(src[i]).load(std::memory_order_acquire);
+        m_bufBase = start;
+        m_failed = false;
+        m_redirect = false;
+        const uint64_t t0 = m_trace && m_trace->enabled() ? m_trace->nowNs() : 0;
+
+        size_t at = 0;
+        uint64_t flowWords = 0;
+        while (at < words) {
+            const size_t n = cmdbuf::decodePacket(std::span<const uint32_t>(m_buf.data() + at, words - at), *this, at);
+            if (n == 0) {
+                // The packet at `at` is longer than what was fetched.
+                if (words * 4 < bytes) break;  // the prefetch was full: refetch from its header
+                if (putHere) {                 // put lies inside the packet: wait for the rest
+                    m_fetch = addressOf(at);
+                    flush(at, flowWords);
+                    waitForRestOfPacket(at, put);
+                    return;
+                }
+                fail(FaultKind::kBadAddress, at,
+                     "packet of " + std::to_string(cmdbuf::headerCount(m_buf[at])) +
+                         " words runs past the end of its mapped region");
+                break;
+            }
+            if (m_failed) break;  // get already points at the faulting word
+            const cmdbuf::WordType t = cmdbuf::classifyWord(m_buf[at]);
+            if (t != cmdbuf::WordType::kIncreasingMethod && t != cmdbuf::WordType::kNonIncreasingMethod) ++flowWords;
+            at += n;
+            if (m_redirect) break;
+            if (stopping()) break;
+        }
+        if (m_failed) {
+            flush(at, flowWords);
+            return;
+        }
+        m_fetch = m_redirect ? m_redirectTo : addressOf(at);
+        flush(at, flowWords);
+        m_get.store(m_fetch, std::memory_order_release);  // published only after the words were consumed
+        if (t0) m_trace->complete("fetch", "rsx", t0, m_trace->nowNs() - t0, {{"words", static_cast<int64_t>(at)}});
+    }
+
+    void flush(size_t words, uint64_t flowWords) {
+        bump(m_counters.wordsRead, words);
+        bump(m_counters.methodWords, m_batchMethodWords);
+        bump(m_counters.packets, m_batchPackets);
+        bump(m_counters.nops, m_batchNops);
+        m_cycles.fetch_add(m_batchMethodWords * timing::kCyclesPerMethodWord + flowWords * timing::kCyclesPerFlowWord +
+                               m_batchNops,
+                           std::memory_order_relaxed);
+        m_batchMethodWords = m_batchPackets = m_batchNops = 0;
+    }
+
+    // put lies inside a packet: the host has not finished writing it. Wait for put to move.
+    void waitForRestOfPacket(size_t at, uint32_t put) {
+        m_get.store(m_fetch, std::memory_order_release);
+        std::unique_lock lk(m_mutex);
+        const bool moved = m_doorCv.wait_for(lk, m_cfg.watchdog, [&] {
+            return m_stop.load() || m_faulted.load() || m_put.load(std::memory_order_acquire) != put;
+        });
+        lk.unlock();
+        if (!moved)
+            fail(FaultKind::kHang, at,
+                 "packet at " + hex(m_fetch) + " needs " + std::to_string(cmdbuf::headerCount(m_buf[at])) +
+                     " data words but put stays at " + hex(put));
+    }
+
+    // A JUMP to its own address: an unpatched slot. Wait (backing off to sleeps) until the word
+    // changes; the time is GPU starvation.
+    bool spinOnSelfJump(uint32_t address, uint32_t word) {
+        uint32_t* p = reinterpret_cast<uint32_t*>(m_mem.translateIo(address, 4));
+        CHECK(p);
+        m_get.store(address, std::memory_order_release);  // the host sees get parked on the slot
+        const uint64_t t0 = nowNs();
+        Backoff backoff;
+        bool patched = false;
+        while (!stopping()) {
+            if (std::atomic_ref<uint32_t>(*p).load(std::memory_order_acquire) != word) {
+                patched = true;
+                break;
+            }
+            if (nowNs() - t0 > static_cast<uint64_t>(m_cfg.watchdog.count()) * 1000000) break;
+            backoff.pause();
+        }
+        const uint64_t waited = nowNs() - t0;
+        bump(m_counters.starvationNs, waited);
+        if (m_trace) m_trace->complete("starvation (slot " + hex(address) + ")", "rsx.wait", m_trace->nowNs() - waited, waited);
+        if (patched || stopping()) return patched;
+        const size_t at = (address - m_bufBase) / 4;
+        fail(FaultKind::kHang, at,
+             "JUMP to itself at " + hex(address) + " was never patched (waited " +
+                 std::to_string(m_cfg.watchdog.count()) + " ms)");
+        return false;
+    }
+
+    uint32_t reg(Method m, uint32_t index = 0) const { return m_regs[regAddr(m, index) >> 2]; }
+
+    bool checkLabelOffset(size_t at, Method m, uint32_t offset) {
+        if (RsxMemory::validLabelOffset(offset)) return true;
+        return fail(FaultKind::kMisalignedLabel, at,
+                    std::string(cmdbuf::methodInfo(m).name) + " " + hex(offset) +
+                        ": labels are 16-byte aligned offsets in the 4 KB semaphore area");
+    }
+
+    Location reportLocation() const {
+        return reg(Method::NV4097_SET_CONTEXT_DMA_REPORT) == g::ContextDma::REPORT_LOCATION_MAIN ? Location::kMain
+                                                                                                : Location::kLocal;
+    }
+    bool validReport(Location loc, uint32_t offset) {
+        if (loc == Location::kLocal) return RsxMemory::validReportOffset(offset);
+        return offset % kReportStride == 0 && offset < (1u << 24) && m_mem.translateIo(kMainReportIoBase + offset, 16);
+    }
+
+    bool execute(size_t at, const cmdbuf::MethodCall& c) {
+        switch (c.method) {
+            case Method::NV406E_SET_REFERENCE:
+                if (!drain(at, "SET_REFERENCE")) return false;
+                m_ref.store(c.value, std::memory_order_release);
+                return true;
+            case Method::NV406E_SET_CONTEXT_DMA_SEMAPHORE:
+            case Method::NV4097_SET_CONTEXT_DMA_SEMAPHORE:
+                if (c.value == g::ContextDma::SEMAPHORE_RW || c.value == g::ContextDma::SEMAPHORE_R) return true;
+                return fail(FaultKind::kInvalidArgument, at, "semaphore context DMA " + hex(c.value) + " is not SEMAPHORE_RW/R");
+            case Method::NV4097_SET_CONTEXT_DMA_REPORT:
+                if (c.value == g::ContextDma::REPORT_LOCATION_LOCAL || c.value == g::ContextDma::REPORT_LOCATION_MAIN)
+                    return true;
+                return fail(FaultKind::kInvalidArgument, at, "report context DMA " + hex(c.value) + " is not a report location");
+            case Method::NV406E_SEMAPHORE_OFFSET:
+            case Method::NV4097_SET_SEMAPHORE_OFFSET: return checkLabelOffset(at, c.method, c.value);
+            case Method::NV406E_SEMAPHORE_ACQUIRE: return acquire(at, reg(Method::NV406E_SEMAPHORE_OFFSET), c.value);
+            case Method::NV406E_SEMAPHORE_RELEASE: {
+                const uint32_t off = reg(Method::NV406E_SEMAPHORE_OFFSET);
+                if (!checkLabelOffset(at, Method::NV406E_SEMAPHORE_OFFSET, off)) return false;
+                m_mem.labelAt(off).store(c.value, std::memory_order_release);  // the command label: now
+                bump(m_counters.commandLabelWrites);
+                return true;
+            }
+            case Method::NV4097_BACK_END_WRITE_SEMAPHORE_RELEASE:
+            case Method::NV4097_TEXTURE_READ_SEMAPHORE_RELEASE: {
+                const uint32_t off = reg(Method::NV4097_SET_SEMAPHORE_OFFSET);
+                if (!checkLabelOffset(at, Method::NV4097_SET_SEMAPHORE_OFFSET, off)) return false;
+                const bool backEnd = c.method == Method::NV4097_BACK_END_WRITE_SEMAPHORE_RELEASE;
+                BackEndOp op{backEnd ? BackEndOp::Kind::kBackEndLabel : BackEndOp::Kind::kTextureLabel};
+                op.a = off;
+                op.b = backEnd ? backEndSemaphoreValue(c.value) : c.value;
+                return push(at, std::move(op));
+            }
+            case Method::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE: {
+                BackEndOp op{BackEndOp::Kind::kZpassEnable};
+                op.a = c.value & 1u;
+                return push(at, std::move(op));
+            }
+            case Method::NV4097_CLEAR_REPORT_VALUE:
+                if (c.value < g::ReportType::ZPASS_PIXEL_CNT || c.value > g::ReportType::ZCULL_STATS3)
+                    return fail(FaultKind::kInvalidArgument, at, "CLEAR_REPORT_VALUE type " + std::to_string(c.value));
+                return push(at, BackEndOp{BackEndOp::Kind::kClearReport, c.value});
+            case Method::NV4097_GET_REPORT: {
+                const auto r = args::NV4097_GET_REPORT::unpack(c.value);
+                if (r.type < g::ReportType::ZPASS_PIXEL_CNT || r.type > g::ReportType::ZCULL_STATS3)
+                    return fail(FaultKind::kInvalidArgument, at, "GET_REPORT type " + std::to_string(r.type));
+                const Location loc = reportLocation();
+                if (!validReport(loc, r.offset))
+                    return fail(FaultKind::kBadAddress, at, "GET_REPORT offset " + hex(r.offset) + " is not a report entry");
+                BackEndOp op{BackEndOp::Kind::kGetReport, r.offset, r.type, loc};
+                return push(at, std::move(op));
+            }
+            case Method::NV4097_SET_RENDER_ENABLE: {
+                const auto r = args::NV4097_SET_RENDER_ENABLE::unpack(c.value);
+                if (r.mode != g::RenderEnableMode::always && r.mode != g::RenderEnableMode::conditional)
+                    return fail(FaultKind::kInvalidArgument, at, "SET_RENDER_ENABLE mode " + std::to_string(r.mode));
+                const Location loc = reportLocation();
+                if (r.mode == g::RenderEnableMode::conditional && !validReport(loc, r.report))
+                    return fail(FaultKind::kBadAddress, at,
+                                "SET_RENDER_ENABLE report " + hex(r.report) + " is not a report entry");
+                m_condition = Condition{r.mode, r.report, loc};
+                return true;
+            }
+            case Method::NV4097_SET_BEGIN_END: return beginEnd(at, c.value);
+            case Method::NV4097_DRAW_ARRAYS:
+            case Method::NV4097_DRAW_INDEX_ARRAY: {
+                if (!m_draw.open) return fail(FaultKind::kInvalidArgument, at, std::string(cmdbuf::methodInfo(c.method).name) + " outside SET_BEGIN_END");
+                const bool indexed = c.method == Method::NV4097_DRAW_INDEX_ARRAY;
+                if (m_draw.info.ranges > 0 && m_draw.info.indexed != indexed)
+                    return fail(FaultKind::kInvalidArgument, at, "DRAW_ARRAYS and DRAW_INDEX_ARRAY mixed in one primitive");
+                const auto d = args::NV4097_DRAW_ARRAYS::unpack(c.value);
+                if (m_draw.info.ranges == 0) m_draw.info.firstVertex = d.first;
+                m_draw.info.indexed = indexed;
+                ++m_draw.info.ranges;
+                m_draw.info.vertexCount += d.count;
+                m_draw.minFirst = std::min(m_draw.minFirst, d.first);
+                m_draw.maxEnd = std::max(m_draw.maxEnd, d.first + d.count);
+                return true;
+            }
+            case Method::NV4097_INLINE_ARRAY:
+            case Method::NV4097_ARRAY_ELEMENT16:
+            case Method::NV4097_ARRAY_ELEMENT32:
+                if (!m_draw.open) return fail(FaultKind::kInvalidArgument, at, std::string(cmdbuf::methodInfo(c.method).name) + " outside SET_BEGIN_END");
+                m_draw.info.inlineVertices = true;
+                m_draw.info.vertexCount += c.method == Method::NV4097_ARRAY_ELEMENT16 ? 2 : 1;
+                return true;
+            case Method::NV4097_CLEAR_SURFACE: {
+                BackEndOp op{BackEndOp::Kind::kClear, c.value & 0xF3u};
+                op.condition = condition();
+                op.clearBytes = clearBytes(c.value);
+                return push(at, std::move(op));
+            }
+            case Method::NV4097_SET_TRANSFORM_CONSTANT: {
+                const uint32_t slot = reg(Method::NV4097_SET_TRANSFORM_CONSTANT_LOAD) + c.index / 4;
+                if (slot >= kTransformConstants)
+                    return fail(FaultKind::kInvalidArgument, at,
+                                "transform constant " + std::to_string(slot) + " (of " + std::to_string(kTransformConstants) + ")");
+                m_constants[slot * 4 + c.index % 4] = std::bit_cast<float>(c.value);
+                return true;
+            }
+            case Method::NV4097_SET_INDEX_ARRAY_DMA: {
+                const auto d = args::NV4097_SET_INDEX_ARRAY_DMA::unpack(c.value);
+                if (d.location > g::Location::MAIN || d.type > g::IndexType::U16)
+                    return fail(FaultKind::kInvalidArgument, at, "SET_INDEX_ARRAY_DMA " + hex(c.value));
+                return true;
+            }
+            case Method::NV4097_WAIT_FOR_IDLE: return drain(at, "WAIT_FOR_IDLE");
+            case Method::NV3089_IMAGE_IN: bump(m_counters.blits); return true;
+            default: return true;
+        }
+    }
+
+    Condition condition() {
+        Condition c = m_condition;
+        if (m_cfg.conditional == ConditionalEvaluation::kFrontEnd && c.mode == g::RenderEnableMode::conditional) {
+            c.decided = true;
+            c.pass = reportValue(c.location, c.offset) != 0;  // memory as it is now
+        }
+        return c;
+    }
+
+    uint64_t clearBytes(uint32_t mask) const {
+        const auto clipH = args::NV4097_SET_SURFACE_CLIP_HORIZONTAL::unpack(reg(Method::NV4097_SET_SURFACE_CLIP_HORIZONTAL));
+        const auto clipV = args::NV4097_SET_SURFACE_CLIP_VERTICAL::unpack(reg(Method::NV4097_SET_SURFACE_CLIP_VERTICAL));
+        const uint64_t pixels = uint64_t{clipH.width} * clipV.height;
+        const uint64_t perPixel = ((mask & 0x3u) ? 4 : 0) + ((mask & 0xF0u) ? 4 : 0);
+        return pixels * perPixel;
+    }
+
+    bool beginEnd(size_t at, uint32_t primitive) {
+        if (primitive != g::Primitive::END) {
+            if (primitive > g::Primitive::POLYGON)
+                return fail(FaultKind::kInvalidArgument, at, "SET_BEGIN_END primitive " + std::to_string(primitive));
+            if (m_draw.open) return fail(FaultKind::kInvalidArgument, at, "SET_BEGIN_END while a primitive is open");
+            m_draw = OpenDraw{};
+            m_draw.open = true;
+            m_draw.info.primitive = primitive;
+            return true;
+        }
+        if (!m_draw.open) return fail(FaultKind::kInvalidArgument, at, "SET_BEGIN_END END with no primitive open");
+        m_draw.open = false;
+        if (m_draw.info.vertexCount == 0) return true;  // nothing to draw
+        if (!m_draw.info.inlineVertices && !validateArrays(at)) return false;
+        BackEndOp op{BackEndOp::Kind::kDraw};
+        op.draw = m_draw.info;
+        op.draw.sequence = m_drawSequence++;
+        op.condition = condition();
+        return push(at, std::move(op));
+    }
+
+    // A draw may only fetch memory that exists: every enabled vertex attribute over the vertex
+    // range, and the index range of an indexed draw.
+    bool validateArrays(size_t at) {
+        uint32_t minVertex = m_draw.minFirst, maxVertex = m_draw.maxEnd - 1;
+        if (m_draw.info.indexed) {
+            const auto dma = args::NV4097_SET_INDEX_ARRAY_DMA::unpack(reg(Method::NV4097_SET_INDEX_ARRAY_DMA));
+            const uint32_t base = reg(Method::NV4097_SET_INDEX_ARRAY_ADDRESS);
+            const uint32_t size = dma.type == g::IndexType::U16 ? 2 : 4;
+            const Location loc = dma.location == g::Location::MAIN ? Location::kMain : Location::kLocal;
+            const uint64_t first = uint64_t{base} + uint64_t{m_draw.minFirst} * size;
+            const uint64_t bytes = uint64_t{m_draw.maxEnd - m_draw.minFirst} * size;
+            const uint8_t* p = first <= UINT32_MAX ? m_mem.translate(loc, static_cast<uint32_t>(first), bytes) : nullptr;
+            if (!p)
+                return fail(FaultKind::kBadAddress, at,
+                            "index array " + hex(base) + " (" + (loc == Location::kMain ? "main" : "local") +
+                                ") does not hold indices " + std::to_string(m_draw.minFirst) + ".." +
+                                std::to_string(m_draw.maxEnd - 1));
+            minVertex = UINT32_MAX;
+            maxVertex = 0;
+            for (uint64_t i = 0; i < bytes / size; ++i) {
+                uint32_t v;
+                if (size == 2) {
+                    uint16_t s;
+                    std::memcpy(&s, p + i * 2, 2);
+                    v = s;
+                } else {
+                    std::memcpy(&v, p + i * 4, 4);
+                }
+                minVertex = std::min(minVertex, v);
+                maxVertex = std::max(maxVertex, v);
+            }
+            const uint32_t baseIndex = reg(Method::NV4097_SET_VERTEX_DATA_BASE_INDEX);
+            minVertex += baseIndex;
+            maxVertex += baseIndex;
+        }
+        bool anyArray = false;
+        const uint32_t baseOffset = reg(Method::NV4097_SET_VERTEX_DATA_BASE_OFFSET);
+        for (uint32_t i = 0; i < 16; ++i) {
+            const auto fmt = args::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT::unpack(reg(Method::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT, i));
+            if (fmt.size == 0) continue;  // attribute disabled
+            anyArray = true;
+            uint32_t component = 0;
+            switch (fmt.type) {
+                case g::VertexType::F:
+                case g::VertexType::CMP: component = 4; break;
+                case g::VertexType::S1:
+                case g::VertexType::SF:
+                case g::VertexType::S32K: component = 2; break;
+                case g::VertexType::UB:
+                case g::VertexType::UB256: component = 1; break;
+                default:
+                    return fail(FaultKind::kInvalidArgument, at,
+                                "vertex attribute " + std::to_string(i) + " has type " + std::to_string(fmt.type));
+            }
+            const uint32_t element = fmt.type == g::VertexType::CMP ? 4 : component * fmt.size;
+            const auto off = args::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET::unpack(reg(Method::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET, i));
+            const Location loc = off.location == g::Location::MAIN ? Location::kMain : Location::kLocal;
+            const uint64_t lo = uint64_t{off.offset} + baseOffset + uint64_t{minVertex} * fmt.stride;
+            const uint64_t hi = uint64_t{off.offset} + baseOffset + uint64_t{maxVertex} * fmt.stride + element;
+            if (lo > UINT32_MAX || !m_mem.translate(loc, static_cast<uint32_t>(lo), hi - lo))
+                return fail(FaultKind::kBadAddress, at,
+                            "vertex attribute " + std::to_string(i) + " at " + hex(off.offset) + " (" +
+                                (loc == Location::kMain ? "main" : "local") + ", stride " + std::to_string(fmt.stride) +
+                                ") does not hold vertices " + std::to_string(minVertex) + ".." + std::to_string(maxVertex));
+        }
+        if (!anyArray) return fail(FaultKind::kInvalidArgument, at, "draw with no vertex array enabled");
+        return true;
+    }
+
+    bool acquire(size_t at, uint32_t offset, uint32_t value) {
+        if (!checkLabelOffset(at, Method::NV406E_SEMAPHORE_OFFSET, offset)) return false;
+        std::atomic<uint32_t>& label = m_mem.labelAt(offset);
+        if (label.load(std::memory_order_acquire) == value) return true;
+        m_get.store(addressOf(at), std::memory_order_release);  // get parked on the acquire
+        const uint64_t t0 = nowNs();
+        Backoff backoff;
+        bool met = false;
+        while (!stopping()) {
+            if (label.load(std::memory_order_acquire) == value) {
+                met = true;
+                break;
+            }
+            if (nowNs() - t0 > static_cast<uint64_t>(m_cfg.watchdog.count()) * 1000000) break;
+            backoff.pause();
+        }
+        const uint64_t waited = nowNs() - t0;
+        bump(m_counters.acquireStallNs, waited);
+        if (m_trace)
+            m_trace->complete("SEMAPHORE_ACQUIRE label " + std::to_string(offset / kLabelStride), "rsx.wait",
+                              m_trace->nowNs() - waited, waited, {{"value", value}});
+        if (met || m_stop.load()) return met;
+        if (m_faulted.load()) return false;
+        return fail(FaultKind::kHang, at,
+                    "SEMAPHORE_ACQUIRE: label " + std::to_string(offset / kLabelStride) + " (offset " + hex(offset) +
+                        ") never equalled " + hex(value) + " (it holds " + hex(label.load()) + ")");
+    }
+
+    // Waits until the back end has executed everything queued so far.
+    bool drain(size_t at, const char* why) {
+        if (!m_cfg.backEndThread) return true;
+        const uint64_t t0 = nowNs();
+        std::unique_lock lk(m_mutex);
+        const uint64_t target = m_pushed;
+        const bool done = m_doneCv.wait_for(lk, m_cfg.watchdog, [&] { return m_stop.load() || m_faulted.load() || m_completed >= target; });
+        const uint64_t pending = m_pushed - m_completed;
+        lk.unlock();
+        bump(m_counters.drainNs, nowNs() - t0);
+        if (m_stop.load() || m_faulted.load()) return false;
+        if (!done)
+            return fail(FaultKind::kHang, at,
+                        std::string(why) + ": the back end did not finish its " + std::to_string(pending) +
+                            " queued operations in time");
+        return true;
+    }
+
+    bool push(size_t at, BackEndOp&& op) {
+        if (!m_cfg.backEndThread) {
+            executeOp(op);
+            return true;
+        }
+        std::unique_lock lk(m_mutex);
+        if (m_queue.size() >= kMaxQueuedOps) {
+            const uint64_t t0 = nowNs();
+            const bool room = m_doneCv.wait_for(lk, m_cfg.watchdog, [&] {
+                return m_stop.load() || m_faulted.load() || m_queue.size() < kMaxQueuedOps;
+            });
+            bump(m_counters.drainNs, nowNs() - t0);
+            if (m_stop.load() || m_faulted.load()) return false;
+            if (!room) {
+                lk.unlock();
+                return fail(FaultKind::kHang, at, "the back end's queue stayed full");
+            }
+        }
+        m_queue.push_back(std::move(op));
+        ++m_pushed;
+        lk.unlock();
+        m_workCv.notify_one();
+        return true;
+    }
+
+    // ---- back end ---------------------------------------------------------------------------
+    void backEndLoop() {
+        nameThisThread(m_cfg.name + " back end");
+        if (m_trace) m_trace->nameCurrentThread(m_cfg.name + " back end");
+        std::vector<BackEndOp> batch;
+        while (true) {
+            {
+                std::unique_lock lk(m_mutex);
+                m_workCv.wait(lk, [&] { return m_stop.load() || !m_queue.empty(); });
+                if (m_stop.load()) return;
+                batch.assign(std::make_move_iterator(m_queue.begin()), std::make_move_iterator(m_queue.end()));
+                m_queue.clear();
+            }
+            for (const BackEndOp& op : batch) executeOp(op);
+            {
+                std::lock_guard lk(m_mutex);
+                m_completed += batch.size();
+            }
+            m_doneCv.notify_all();
+        }
+    }
+
+    uint32_t reportValue(Location loc, uint32_t offset) const {
+        if (loc == Location::kLocal) return m_mem.readReport(offset).value;
+        const uint8_t* p = m_mem.translate(Location::kMain, kMainReportIoBase + offset, 16);
+        if (!p) return 0;
+        return std::atomic_ref<uint32_t>(*reinterpret_cast<uint32_t*>(const_cast<uint8_t*>(p) + 8)).load(std::memory_order_acquire);
+    }
+
+    bool passes(const Condition& c) const {
+        if (c.mode != g::RenderEnableMode::conditional) return true;
+        if (c.decided) return c.pass;
+        return reportValue(c.location, c.offset) != 0;  // every earlier report has landed
+    }
+
+    void executeOp(const BackEndOp& op) {
+        switch (op.kind) {
+            case BackEndOp::Kind::kDraw: {
+                if (!passes(op.condition)) {
+                    bump(m_counters.drawsSkipped);
+                    return;
+                }
+                bump(m_counters.draws);
+                bump(m_counters.drawsByPrimitive[op.draw.primitive]);
+                bump(m_counters.vertices, op.draw.vertexCount);
+                const uint64_t samples = m_cfg.sampleCounter ? m_cfg.sampleCounter(op.draw) : 0;
+                bump(m_counters.samplesPassed, samples);
+                if (m_zpassEnabled) m_zpassCount += samples;
+                const double triangles = op.draw.primitive >= g::Primitive::TRIANGLES ? op.draw.vertexCount / 3.0 : 0.0;
+                addCycles(static_cast<uint64_t>(timing::kCyclesPerDraw + op.draw.vertexCount * timing::kCyclesPerVertex +
+                                                triangles * timing::kCyclesPerTriangle +
+                                                static_cast<double>(samples) / timing::kSamplesPerCycleColor));
+                return;
+            }
+            case BackEndOp::Kind::kClear:
+                if (!passes(op.condition)) {
+                    bump(m_counters.clearsSkipped);
+                    return;
+                }
+                bump(m_counters.clears);
+                addCycles(timing::kCyclesPerClear + static_cast<uint64_t>(static_cast<double>(op.clearBytes) / timing::kBytesPerCycle));
+                return;
+            case BackEndOp::Kind::kZpassEnable: m_zpassEnabled = op.a != 0; return;
+            case BackEndOp::Kind::kClearReport:
+                if (op.a == g::ReportType::ZPASS_PIXEL_CNT) m_zpassCount = 0;
+                return;
+            case BackEndOp::Kind::kGetReport: {
+                addCycles(timing::kCyclesPerReportWrite);
+                // ZCULL statistics are not modelled: those report types read 0.
+                const uint64_t v = op.b == g::ReportType::ZPASS_PIXEL_CNT ? m_zpassCount : 0;
+                ReportEntry e{gpuTimeNs(), static_cast<uint32_t>(std::min<uint64_t>(v, UINT32_MAX)), 0};
+                if (op.location == Location::kLocal) {
+                    m_mem.writeReport(op.a, e);
+                } else if (uint8_t* p = m_mem.translate(Location::kMain, kMainReportIoBase + op.a, 16)) {
+                    std::atomic_ref<uint64_t>(*reinterpret_cast<uint64_t*>(p)).store(e.timestamp, std::memory_order_relaxed);
+                    std::atomic_ref<uint32_t>(*reinterpret_cast<uint32_t*>(p + 12)).store(0, std::memory_order_relaxed);
+                    std::atomic_ref<uint32_t>(*reinterpret_cast<uint32_t*>(p + 8)).store(e.value, std::memory_order_release);
+                }
+                bump(m_counters.reportsWritten);
+                return;
+            }
+            case BackEndOp::Kind::kBackEndLabel:
+            case BackEndOp::Kind::kTextureLabel:
+                addCycles(timing::kCyclesPerLabelWrite);
+                m_mem.labelAt(op.a).store(op.b, std::memory_order_release);
+                bump(op.kind == BackEndOp::Kind::kBackEndLabel ? m_counters.backEndLabelWrites : m_counters.textureLabelWrites);
+                if (m_trace && m_trace->enabled())
+                    m_trace->instant("label " + std::to_string(op.a / kLabelStride) + " = " + hex(op.b), "rsx", m_trace->nowNs());
+                return;
+        }
+    }
+
+    void addCycles(uint64_t n) { m_cycles.fetch_add(n, std::memory_order_relaxed); }
+
+    struct OpenDraw {
+        bool open = false;
+        DrawInfo info;
+        uint32_t minFirst = UINT32_MAX;
+        uint32_t maxEnd = 0;
+    };
+
+    RsxConfig m_cfg;
+    RsxMemory m_mem;
+    cf::TraceRecorder* m_trace = nullptr;
+
+    std::atomic<uint32_t> m_put{0}, m_get{0}, m_ref{0};
+    std::atomic<uint64_t> m_cycles{0};
+    AtomicCounters m_counters;
+
+    // Front-end state (front-end thread only; read by the host only while idle).
+    uint32_t m_fetch = 0;
+    std::optional<uint32_t> m_callReturn;
+    std::vector<uint32_t> m_regs;
+    std::vector<float> m_constants;
+    std::vector<uint32_t> m_buf;
+    uint32_t m_bufBase = 0;
+    bool m_redirect = false, m_failed = false;
+    uint32_t m_redirectTo = 0;
+    uint64_t m_flowRun = 0;
+    uint64_t m_batchMethodWords = 0, m_batchPackets = 0, m_batchNops = 0;
+    Condition m_condition;
+    OpenDraw m_draw;
+    uint64_t m_drawSequence = 0;
+
+    // Back-end state (back-end thread, or the front end when it runs inline).
+    bool m_zpassEnabled = false;
+    uint64_t m_zpassCount = 0;
+
+    // Shared state under m_mutex.
+    mutable std::mutex m_mutex;
+    std::condition_variable m_doorCv, m_workCv, m_doneCv;
+    std::deque<BackEndOp> m_queue;
+    uint64_t m_pushed = 0, m_completed = 0;
+    bool m_frontIdle = false;
+    std::atomic<bool> m_stop{false};
+    std::atomic<bool> m_faulted{false};
+
+    mutable std::mutex m_faultMutex;
+    std::optional<Fault> m_fault;
+
+    std::thread m_frontThread, m_backThread;
+};
+
+Rsx::Rsx(RsxConfig config) : m_impl(std::make_unique<Impl>(std::move(config))) {}
+Rsx::~Rsx() = default;
+RsxMemory& Rsx::memory() { return m_impl->memory(); }
+const RsxMemory& Rsx::memory() const { return m_impl->memory(); }
+const RsxConfig& Rsx::config() const { return m_impl->config(); }
+void Rsx::setGetPut(uint32_t get, uint32_t put) { m_impl->setGetPut(get, put); }
+void Rsx::setPut(uint32_t put) { m_impl->setPut(put); }
+uint32_t Rsx::put() const { return m_impl->put(); }
+uint32_t Rsx::get() const { return m_impl->get(); }
+uint32_t Rsx::ref() const { return m_impl->ref(); }
+WaitResult Rsx::waitIdle(std::chrono::milliseconds timeout) { return m_impl->waitIdle(timeout); }
+bool Rsx::idle() const { return m_impl->idle(); }
+std::optional<Fault> Rsx::fault() const { return m_impl->fault(); }
+void Rsx::raiseHang(const std::string& message) { m_impl->raiseHang(message); }
+RsxCounters Rsx::counters() const { return m_impl->counters(); }
+uint64_t Rsx::gpuTimeNs() const { return m_impl->gpuTimeNs(); }
+uint32_t Rsx::registerValue(uint32_t address) const { return m_impl->registerValue(address); }
+float Rsx::transformConstant(uint32_t index, uint32_t component) const {
+    return m_impl->transformConstant(index, component);
+}
+
+}  // namespace cf::gpu
