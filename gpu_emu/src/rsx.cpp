@@ -45,6 +45,8 @@ namespace {
 constexpr size_t kPrefetchWords = 4096;
 // Back-end queue depth; a full queue stalls the front end (counted as drain time).
 constexpr size_t kMaxQueuedOps = 4096;
+// Ops the front end collects before handing them to the back end in one go.
+constexpr size_t kHandOverOps = 64;
 // Flow words in a row without a single method word: a JUMP loop that can never make progress.
 constexpr uint64_t kMaxFlowRun = uint64_t{1} << 20;
 constexpr uint32_t kTransformConstants = 468;
@@ -396,6 +398,7 @@ private:
                 if (putHere) {                 // put lies inside the packet: wait for the rest
                     m_fetch = addressOf(at);
                     flush(at, flowWords);
+                    if (!flushOps(at)) return;
                     waitForRestOfPacket(at, put);
                     return;
                 }
@@ -413,10 +416,12 @@ private:
         }
         if (m_failed) {
             flush(at, flowWords);
+            flushOps(at);  // work queued before the fault still executes
             return;
         }
         m_fetch = m_redirect ? m_redirectTo : addressOf(at);
         flush(at, flowWords);
+        if (!flushOps(at)) return;
         m_get.store(m_fetch, std::memory_order_release);  // published only after the words were consumed
         if (t0) m_trace->complete("fetch", "rsx", t0, m_trace->nowNs() - t0, {{"words", static_cast<int64_t>(at)}});
     }
@@ -451,6 +456,7 @@ private:
     bool spinOnSelfJump(uint32_t address, uint32_t word) {
         uint32_t* p = reinterpret_cast<uint32_t*>(m_mem.translateIo(address, 4));
         CHECK(p);
+        if (!flushOps((address - m_bufBase) / 4)) return false;  // earlier work (fences!) must not wait for the slot
         m_get.store(address, std::memory_order_release);  // the host sees get parked on the slot
         const uint64_t t0 = nowNs();
         Backoff backoff;
@@ -716,6 +722,7 @@ private:
         if (!checkLabelOffset(at, Method::NV406E_SEMAPHORE_OFFSET, offset)) return false;
         std::atomic<uint32_t>& label = m_mem.labelAt(offset);
         if (label.load(std::memory_order_acquire) == value) return true;
+        if (!flushOps(at)) return false;
         m_get.store(addressOf(at), std::memory_order_release);  // get parked on the acquire
         const uint64_t t0 = nowNs();
         Backoff backoff;
@@ -743,6 +750,7 @@ private:
     // Waits until the back end has executed everything queued so far.
     bool drain(size_t at, const char* why) {
         if (!m_cfg.backEndThread) return true;
+        if (!flushOps(at)) return false;
         const uint64_t t0 = nowNs();
         std::unique_lock lk(m_mutex);
         const uint64_t target = m_pushed;
@@ -758,11 +766,20 @@ private:
         return true;
     }
 
+    // Queues back-end work. Ops collect in a local batch that is handed over once per FIFO batch,
+    // before every front-end wait, or when it grows large: one lock per batch, not per op.
     bool push(size_t at, BackEndOp&& op) {
         if (!m_cfg.backEndThread) {
             executeOp(op);
             return true;
         }
+        m_pending.push_back(std::move(op));
+        if (m_pending.size() >= kHandOverOps) return flushOps(at);
+        return true;
+    }
+
+    bool flushOps(size_t at) {
+        if (m_pending.empty()) return true;
         std::unique_lock lk(m_mutex);
         if (m_queue.size() >= kMaxQueuedOps) {
             const uint64_t t0 = nowNs();
@@ -776,10 +793,12 @@ private:
                 return fail(FaultKind::kHang, at, "the back end's queue stayed full");
             }
         }
-        m_queue.push_back(std::move(op));
-        ++m_pushed;
+        const bool wake = m_backEndWaiting;  // the back end sleeps only on an empty queue
+        m_queue.insert(m_queue.end(), std::make_move_iterator(m_pending.begin()), std::make_move_iterator(m_pending.end()));
+        m_pushed += m_pending.size();
+        m_pending.clear();
         lk.unlock();
-        m_workCv.notify_one();
+        if (wake) m_workCv.notify_one();
         return true;
     }
 
@@ -791,7 +810,9 @@ private:
         while (true) {
             {
                 std::unique_lock lk(m_mutex);
+                m_backEndWaiting = true;
                 m_workCv.wait(lk, [&] { return m_stop.load() || !m_queue.empty(); });
+                m_backEndWaiting = false;
                 if (m_stop.load()) return;
                 batch.assign(std::make_move_iterator(m_queue.begin()), std::make_move_iterator(m_queue.end()));
                 m_queue.clear();
@@ -915,8 +936,10 @@ private:
     mutable std::mutex m_mutex;
     std::condition_variable m_doorCv, m_workCv, m_doneCv;
     std::deque<BackEndOp> m_queue;
+    std::vector<BackEndOp> m_pending;  // front end's batch, not yet handed over
     uint64_t m_pushed = 0, m_completed = 0;
     bool m_frontIdle = false;
+    bool m_backEndWaiting = false;
     std::atomic<bool> m_stop{false};
     std::atomic<bool> m_faulted{false};
 

@@ -240,3 +240,21 @@ TEST(Instances, AFaultInOneLeavesTheOtherRunning) {
     EXPECT_FALSE(good.rsx.fault().has_value());
     EXPECT_EQ(good.rsx.registerValue(0x032C), 1u);
 }
+
+TEST(Trace, WaitsLabelsAndFaultsAreRecorded) {
+    cf::TraceRecorder trace;
+    trace.setEnabled(true);
+    RsxConfig c = smallConfig();
+    c.trace = &trace;
+    c.watchdog = std::chrono::milliseconds(20);
+    Fifo f(c);
+    ASSERT_TRUE(emitBackEndLabel(f.w, 64, 1));
+    (void)f.w.jumpToSelf();
+    f.kick();
+    ASSERT_EQ(f.finish(), WaitResult::kFaulted);
+    const std::string json = trace.toJson();
+    EXPECT_NE(json.find("\"RSX FIFO\""), std::string::npos);       // thread name
+    EXPECT_NE(json.find("starvation (slot 0x10)"), std::string::npos);
+    EXPECT_NE(json.find("label 64 = 0x1"), std::string::npos);
+    EXPECT_NE(json.find("fault: hang"), std::string::npos);
+}
