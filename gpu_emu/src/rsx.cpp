@@ -108,6 +108,12 @@ struct Condition {
     bool pass = true;
 };
 
+struct DataRange {
+    Location location;
+    uint32_t offset;
+    uint32_t bytes;
+};
+
 struct BackEndOp {
     enum class Kind : uint8_t { kDraw, kClear, kZpassEnable, kClearReport, kGetReport, kBackEndLabel, kTextureLabel };
     explicit BackEndOp(Kind k, uint32_t a_ = 0, uint32_t b_ = 0, Location loc = Location::kLocal)
@@ -119,6 +125,7 @@ struct BackEndOp {
     Condition condition;
     DrawInfo draw;
     uint64_t clearBytes = 0;
+    std::vector<DataRange> reads;  // memory a draw reads (kept only when an observer is set)
 };
 
 }  // namespace
@@ -383,6 +390,7 @@ private:
         CHECK(src);
         // Acquire loads: a slot an SPU patched (release) is seen together with its sub-list.
         for (size_t i = 0; i < words; ++i) m_buf[i] = std::atomic_ref<uint32_t>(src[i]).load(std::memory_order_acquire);
+        if (m_cfg.observer) m_cfg.observer->onFetch(start, static_cast<uint32_t>(words * 4));
         m_bufBase = start;
         m_failed = false;
         m_redirect = false;
@@ -520,6 +528,7 @@ private:
                 if (!checkLabelOffset(at, Method::NV406E_SEMAPHORE_OFFSET, off)) return false;
                 m_mem.labelAt(off).store(c.value, std::memory_order_release);  // the command label: now
                 bump(m_counters.commandLabelWrites);
+                if (m_cfg.observer) m_cfg.observer->onLabelWrite(off / kLabelStride, c.value, LabelWriter::kCommand);
                 return true;
             }
             case Method::NV4097_BACK_END_WRITE_SEMAPHORE_RELEASE:
@@ -634,6 +643,7 @@ private:
                 return fail(FaultKind::kInvalidArgument, at, "SET_BEGIN_END primitive " + std::to_string(primitive));
             if (m_draw.open) return fail(FaultKind::kInvalidArgument, at, "SET_BEGIN_END while a primitive is open");
             m_draw = OpenDraw{};
+            m_drawReads.clear();
             m_draw.open = true;
             m_draw.info.primitive = primitive;
             return true;
@@ -643,6 +653,8 @@ private:
         if (m_draw.info.vertexCount == 0) return true;  // nothing to draw
         if (!m_draw.info.inlineVertices && !validateArrays(at)) return false;
         BackEndOp op{BackEndOp::Kind::kDraw};
+        op.reads = std::move(m_drawReads);
+        m_drawReads.clear();
         op.draw = m_draw.info;
         op.draw.sequence = m_drawSequence++;
         op.condition = condition();
@@ -661,6 +673,7 @@ private:
             const uint64_t first = uint64_t{base} + uint64_t{m_draw.minFirst} * size;
             const uint64_t bytes = uint64_t{m_draw.maxEnd - m_draw.minFirst} * size;
             const uint8_t* p = first <= UINT32_MAX ? m_mem.translate(loc, static_cast<uint32_t>(first), bytes) : nullptr;
+            if (p && m_cfg.observer) m_drawReads.push_back({loc, static_cast<uint32_t>(first), static_cast<uint32_t>(bytes)});
             if (!p)
                 return fail(FaultKind::kBadAddress, at,
                             "index array " + hex(base) + " (" + (loc == Location::kMain ? "main" : "local") +
@@ -708,7 +721,9 @@ private:
             const Location loc = off.location == g::Location::MAIN ? Location::kMain : Location::kLocal;
             const uint64_t lo = uint64_t{off.offset} + baseOffset + uint64_t{minVertex} * fmt.stride;
             const uint64_t hi = uint64_t{off.offset} + baseOffset + uint64_t{maxVertex} * fmt.stride + element;
-            if (lo > UINT32_MAX || !m_mem.translate(loc, static_cast<uint32_t>(lo), hi - lo))
+            const bool inside = lo <= UINT32_MAX && m_mem.translate(loc, static_cast<uint32_t>(lo), hi - lo);
+            if (inside && m_cfg.observer) m_drawReads.push_back({loc, static_cast<uint32_t>(lo), static_cast<uint32_t>(hi - lo)});
+            if (!inside)
                 return fail(FaultKind::kBadAddress, at,
                             "vertex attribute " + std::to_string(i) + " at " + hex(off.offset) + " (" +
                                 (loc == Location::kMain ? "main" : "local") + ", stride " + std::to_string(fmt.stride) +
@@ -848,6 +863,8 @@ private:
                 }
                 bump(m_counters.draws);
                 bump(m_counters.drawsByPrimitive[op.draw.primitive]);
+                if (m_cfg.observer)
+                    for (const DataRange& r : op.reads) m_cfg.observer->onRead(r.location, r.offset, r.bytes);
                 bump(m_counters.vertices, op.draw.vertexCount);
                 const uint64_t samples = m_cfg.sampleCounter ? m_cfg.sampleCounter(op.draw) : 0;
                 bump(m_counters.samplesPassed, samples);
@@ -890,6 +907,10 @@ private:
                 addCycles(timing::kCyclesPerLabelWrite);
                 m_mem.labelAt(op.a).store(op.b, std::memory_order_release);
                 bump(op.kind == BackEndOp::Kind::kBackEndLabel ? m_counters.backEndLabelWrites : m_counters.textureLabelWrites);
+                if (m_cfg.observer)
+                    m_cfg.observer->onLabelWrite(op.a / kLabelStride, op.b,
+                                                 op.kind == BackEndOp::Kind::kBackEndLabel ? LabelWriter::kBackEnd
+                                                                                           : LabelWriter::kTextureRead);
                 if (m_trace && m_trace->enabled())
                     m_trace->instant("label " + std::to_string(op.a / kLabelStride) + " = " + hex(op.b), "rsx", m_trace->nowNs());
                 return;
@@ -926,6 +947,7 @@ private:
     uint64_t m_batchMethodWords = 0, m_batchPackets = 0, m_batchNops = 0;
     Condition m_condition;
     OpenDraw m_draw;
+    std::vector<DataRange> m_drawReads;
     uint64_t m_drawSequence = 0;
 
     // Back-end state (back-end thread, or the front end when it runs inline).

@@ -1,6 +1,9 @@
 // The FIFO: put/get, flow control, the register file, faults and the watchdog.
 #include <atomic>
+#include <mutex>
 #include <thread>
+#include <tuple>
+#include <vector>
 
 #include "harness.h"
 
@@ -257,4 +260,46 @@ TEST(Trace, WaitsLabelsAndFaultsAreRecorded) {
     EXPECT_NE(json.find("starvation (slot 0x10)"), std::string::npos);
     EXPECT_NE(json.find("label 64 = 0x1"), std::string::npos);
     EXPECT_NE(json.find("fault: hang"), std::string::npos);
+}
+
+TEST(Observer, SeesFetchesDrawReadsAndLabelWrites) {
+    struct Log : RsxObserver {
+        std::mutex m;
+        std::vector<std::pair<uint32_t, uint32_t>> fetches, reads;
+        std::vector<std::tuple<uint32_t, uint32_t, LabelWriter>> labels;
+        void onFetch(uint32_t io, uint32_t bytes) override {
+            std::lock_guard l(m);
+            fetches.emplace_back(io, bytes);
+        }
+        void onRead(Location, uint32_t off, uint32_t bytes) override {
+            std::lock_guard l(m);
+            reads.emplace_back(off, bytes);
+        }
+        void onLabelWrite(uint32_t i, uint32_t v, LabelWriter w) override {
+            std::lock_guard l(m);
+            labels.emplace_back(i, v, w);
+        }
+    } log;
+    RsxConfig c = smallConfig();
+    c.observer = &log;
+    Fifo f(c);
+    ASSERT_TRUE(emitVertexArray(f.w));
+    ASSERT_TRUE(emitDraw(f.w, 6));
+    ASSERT_TRUE(emitCommandLabel(f.w, 64, 2));
+    ASSERT_TRUE(emitBackEndLabel(f.w, 65, 3));
+    ASSERT_TRUE(f.w.call(0x800));
+    const uint32_t afterCall = f.w.offset();
+    ASSERT_TRUE(f.w.nop());
+    auto s = f.sub(0x800);
+    ASSERT_TRUE(s.ret());
+    f.run();
+    ASSERT_EQ(log.fetches.size(), 3u);  // main list up to the CALL, the sub-list, the rest after RETURN
+    EXPECT_EQ(log.fetches[0].first, 0u);
+    EXPECT_EQ(log.fetches[1].first, 0x800u);
+    EXPECT_EQ(log.fetches[2], (std::pair<uint32_t, uint32_t>{afterCall, 4}));
+    ASSERT_EQ(log.reads.size(), 1u);
+    EXPECT_EQ(log.reads[0], (std::pair<uint32_t, uint32_t>{0, 6 * 12}));  // 6 float3 vertices
+    ASSERT_EQ(log.labels.size(), 2u);
+    EXPECT_EQ(log.labels[0], std::make_tuple(64u, 2u, LabelWriter::kCommand));
+    EXPECT_EQ(log.labels[1], std::make_tuple(65u, 3u, LabelWriter::kBackEnd));
 }

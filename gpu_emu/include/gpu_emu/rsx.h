@@ -63,6 +63,22 @@ struct DrawInfo {
 };
 using SampleCounter = std::function<uint64_t(const DrawInfo&)>;
 
+enum class LabelWriter : uint8_t { kCommand, kBackEnd, kTextureRead };
+
+// Sees what the RSX reads and when labels land, for checkers that must not trust the fences
+// (the allocator's block-reuse checker). Calls come from the RSX's threads, in each thread's
+// program order; an observer synchronises itself. Keep them cheap: they run on the hot path.
+class RsxObserver {
+public:
+    virtual ~RsxObserver() = default;
+    // The front end fetched [ioOffset, ioOffset + bytes) of IO space (before executing it).
+    virtual void onFetch(uint32_t /*ioOffset*/, uint32_t /*bytes*/) {}
+    // The back end read [offset, offset + bytes) at `location` for a draw (vertex and index data).
+    virtual void onRead(Location /*location*/, uint32_t /*offset*/, uint32_t /*bytes*/) {}
+    // A label was written (after the write is visible to other threads).
+    virtual void onLabelWrite(uint32_t /*index*/, uint32_t /*value*/, LabelWriter /*writer*/) {}
+};
+
 // How SET_RENDER_ENABLE's condition is evaluated (docs/GPU_EMU.md "Conditional rendering").
 enum class ConditionalEvaluation : uint8_t {
     kInOrder,   // by the back end when it reaches the draw: every earlier GET_REPORT has landed
@@ -76,6 +92,7 @@ struct RsxConfig {
     ConditionalEvaluation conditional = ConditionalEvaluation::kInOrder;
     SampleCounter sampleCounter;    // samples passed by a draw; none when empty
     cf::TraceRecorder* trace = nullptr;
+    RsxObserver* observer = nullptr;  // must outlive the Rsx
     std::string name = "RSX";       // thread and trace names
 };
 
