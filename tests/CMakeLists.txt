@@ -34,6 +34,11 @@ cellframe_test(gpu_emu_test
   DEPS cellframe::gpu_emu
   LABELS "gpu_emu;concurrency")
 
+cellframe_test(gpu_emu_raster_test
+  SOURCES gpu_emu/raster_test.cpp
+  DEPS cellframe::gpu_emu
+  LABELS "gpu_emu;concurrency;memory")
+
 cellframe_test(gpu_emu_random_test
   SOURCES gpu_emu/random_stream_test.cpp
   DEPS cellframe::gpu_emu

@@ -13,6 +13,9 @@
 #include <vector>
 
 #include "backoff.h"
+#include "blit.h"
+#include "draw_state.h"
+#include "rasterizer.h"
 #include "cmdbuf/args.h"
 #include "cmdbuf/decoder.h"
 #include "cmdbuf/method.h"
@@ -49,7 +52,6 @@ constexpr size_t kMaxQueuedOps = 4096;
 constexpr size_t kHandOverOps = 64;
 // Flow words in a row without a single method word: a JUMP loop that can never make progress.
 constexpr uint64_t kMaxFlowRun = uint64_t{1} << 20;
-constexpr uint32_t kTransformConstants = 468;
 
 // Methods whose write does more than set a register.
 constexpr std::array<bool, cmdbuf::kMethodCount> buildSideEffects() {
@@ -97,6 +99,9 @@ struct AtomicCounters {
     std::array<std::atomic<uint64_t>, 11> drawsByPrimitive{};
     std::atomic<uint64_t> commandLabelWrites{0}, backEndLabelWrites{0}, textureLabelWrites{0}, reportsWritten{0};
     std::atomic<uint64_t> blits{0}, acquireStallNs{0}, starvationNs{0}, drainNs{0};
+    std::atomic<uint64_t> trianglesSetUp{0}, trianglesCulled{0}, trianglesClipped{0}, samplesTested{0};
+    std::atomic<uint64_t> rejectedDepthBounds{0}, rejectedStencil{0}, rejectedDepth{0}, rejectedKill{0};
+    std::atomic<uint64_t> fragmentsShaded{0}, textureTaps{0}, ropWrites{0};
 };
 
 // The condition a draw or clear was issued under (SET_RENDER_ENABLE).
@@ -115,7 +120,7 @@ struct DataRange {
 };
 
 struct BackEndOp {
-    enum class Kind : uint8_t { kDraw, kClear, kZpassEnable, kClearReport, kGetReport, kBackEndLabel, kTextureLabel };
+    enum class Kind : uint8_t { kDraw, kClear, kZpassEnable, kClearReport, kGetReport, kBackEndLabel, kTextureLabel, kBlit };
     explicit BackEndOp(Kind k, uint32_t a_ = 0, uint32_t b_ = 0, Location loc = Location::kLocal)
         : kind(k), a(a_), b(b_), location(loc) {}
     Kind kind;
@@ -126,6 +131,9 @@ struct BackEndOp {
     DrawInfo draw;
     uint64_t clearBytes = 0;
     std::vector<DataRange> reads;  // memory a draw reads (kept only when an observer is set)
+    std::shared_ptr<DrawState> state;  // the snapshot the rasterizer draws with
+    std::shared_ptr<BlitState> blit;
+    uint32_t get = 0;                  // IO offset of the word that issued it (for faults)
 };
 
 }  // namespace
@@ -134,7 +142,12 @@ class Rsx::Impl : public cmdbuf::DecoderVisitor {
 public:
     explicit Impl(RsxConfig cfg) : m_cfg(std::move(cfg)), m_mem(m_cfg.localMemoryBytes) {
         m_regs.assign(cmdbuf::kRegisterSlots, 0);
-        m_constants.assign(kTransformConstants * 4, 0.0f);
+        setResetState();
+        m_constants = std::make_shared<std::vector<float>>(kTransformConstants * 4, 0.0f);
+        if (m_cfg.programs) {
+            const uint32_t n = m_cfg.rasterThreads ? m_cfg.rasterThreads : std::max(1u, std::thread::hardware_concurrency());
+            m_raster = std::make_unique<Rasterizer>(n, m_cfg.name);
+        }
         m_buf.resize(kPrefetchWords);
         m_trace = m_cfg.trace;
         m_frontThread = std::thread([this] { frontEndLoop(); });
@@ -151,6 +164,36 @@ public:
         m_doneCv.notify_all();
         m_frontThread.join();
         if (m_backThread.joinable()) m_backThread.join();
+    }
+
+    // The register file after reset: OpenGL's initial state, as libgcm's cellGcmInit leaves it
+    // (colour writes on, depth LESS with writes, stencil ALWAYS/KEEP with full masks, blend
+    // ONE/ZERO/ADD, back-face culling state CCW, depth bounds [0, 1], a 4096² scissor).
+    void setResetState() {
+        auto set = [&](Method m, uint32_t v, uint32_t index = 0) { m_regs[regAddr(m, index) >> 2] = v; };
+        set(Method::NV4097_SET_COLOR_MASK, 0x01010101);
+        set(Method::NV4097_SET_COLOR_MASK_MRT, 0xFFF0);
+        set(Method::NV4097_SET_DEPTH_FUNC, g::CompareFunc::LESS);
+        set(Method::NV4097_SET_DEPTH_MASK, 1);
+        for (Method m : {Method::NV4097_SET_STENCIL_FUNC, Method::NV4097_SET_BACK_STENCIL_FUNC, Method::NV4097_SET_ALPHA_FUNC})
+            set(m, g::CompareFunc::ALWAYS);
+        for (Method m : {Method::NV4097_SET_STENCIL_MASK, Method::NV4097_SET_STENCIL_FUNC_MASK, Method::NV4097_SET_BACK_STENCIL_MASK,
+                         Method::NV4097_SET_BACK_STENCIL_FUNC_MASK})
+            set(m, 0xFF);
+        for (Method m : {Method::NV4097_SET_STENCIL_OP_FAIL, Method::NV4097_SET_STENCIL_OP_ZFAIL, Method::NV4097_SET_STENCIL_OP_ZPASS,
+                         Method::NV4097_SET_BACK_STENCIL_OP_FAIL, Method::NV4097_SET_BACK_STENCIL_OP_ZFAIL,
+                         Method::NV4097_SET_BACK_STENCIL_OP_ZPASS})
+            set(m, g::StencilOp::KEEP);
+        set(Method::NV4097_SET_BLEND_FUNC_SFACTOR, (g::BlendFactor::ONE << 16) | g::BlendFactor::ONE);
+        set(Method::NV4097_SET_BLEND_FUNC_DFACTOR, 0);
+        set(Method::NV4097_SET_BLEND_EQUATION, (g::BlendEquation::FUNC_ADD << 16) | g::BlendEquation::FUNC_ADD);
+        set(Method::NV4097_SET_CULL_FACE, g::CullFace::BACK);
+        set(Method::NV4097_SET_FRONT_FACE, g::FrontFace::CCW);
+        set(Method::NV4097_SET_SHADE_MODE, g::ShadeMode::SMOOTH);
+        set(Method::NV4097_SET_DEPTH_BOUNDS_MAX, std::bit_cast<uint32_t>(1.0f));
+        set(Method::NV4097_SET_CLIP_MAX, std::bit_cast<uint32_t>(1.0f));
+        set(Method::NV4097_SET_SCISSOR_HORIZONTAL, 4096u << 16);
+        set(Method::NV4097_SET_SCISSOR_VERTICAL, 4096u << 16);
     }
 
     // ---- host API -------------------------------------------------------------------------
@@ -230,6 +273,17 @@ public:
         c.acquireStallNs = ld(a.acquireStallNs);
         c.starvationNs = ld(a.starvationNs);
         c.drainNs = ld(a.drainNs);
+        c.trianglesSetUp = ld(a.trianglesSetUp);
+        c.trianglesCulled = ld(a.trianglesCulled);
+        c.trianglesClipped = ld(a.trianglesClipped);
+        c.samplesTested = ld(a.samplesTested);
+        c.rejectedDepthBounds = ld(a.rejectedDepthBounds);
+        c.rejectedStencil = ld(a.rejectedStencil);
+        c.rejectedDepth = ld(a.rejectedDepth);
+        c.rejectedKill = ld(a.rejectedKill);
+        c.fragmentsShaded = ld(a.fragmentsShaded);
+        c.textureTaps = ld(a.textureTaps);
+        c.ropWrites = ld(a.ropWrites);
         c.gpuCycles = m_cycles.load(std::memory_order_relaxed);
         return c;
     }
@@ -239,7 +293,7 @@ public:
     float transformConstant(uint32_t index, uint32_t component) const {
         CHECK_LT(index, kTransformConstants);
         CHECK_LT(component, 4u);
-        return m_constants[index * 4 + component];
+        return (*m_constants)[index * 4 + component];
     }
 
     // ---- decoder visitor (front-end thread) -----------------------------------------------
@@ -582,6 +636,7 @@ private:
                 if (m_draw.info.ranges == 0) m_draw.info.firstVertex = d.first;
                 m_draw.info.indexed = indexed;
                 ++m_draw.info.ranges;
+                if (m_raster) m_draw.ranges.push_back({d.first, d.count});
                 m_draw.info.vertexCount += d.count;
                 m_draw.minFirst = std::min(m_draw.minFirst, d.first);
                 m_draw.maxEnd = std::max(m_draw.maxEnd, d.first + d.count);
@@ -596,6 +651,11 @@ private:
                 return true;
             case Method::NV4097_CLEAR_SURFACE: {
                 BackEndOp op{BackEndOp::Kind::kClear, c.value & 0xF3u};
+                op.get = addressOf(at);
+                if (m_raster) {
+                    op.state = snapshot();
+                    op.state->clearMask = c.value & 0xF3u;
+                }
                 op.condition = condition();
                 op.clearBytes = clearBytes(c.value);
                 return push(at, std::move(op));
@@ -605,7 +665,9 @@ private:
                 if (slot >= kTransformConstants)
                     return fail(FaultKind::kInvalidArgument, at,
                                 "transform constant " + std::to_string(slot) + " (of " + std::to_string(kTransformConstants) + ")");
-                m_constants[slot * 4 + c.index % 4] = std::bit_cast<float>(c.value);
+                // Copy on write: queued draws keep the constants they were issued with.
+                if (m_constants.use_count() > 1) m_constants = std::make_shared<std::vector<float>>(*m_constants);
+                (*m_constants)[slot * 4 + c.index % 4] = std::bit_cast<float>(c.value);
                 return true;
             }
             case Method::NV4097_SET_INDEX_ARRAY_DMA: {
@@ -615,9 +677,22 @@ private:
                 return true;
             }
             case Method::NV4097_WAIT_FOR_IDLE: return drain(at, "WAIT_FOR_IDLE");
-            case Method::NV3089_IMAGE_IN: bump(m_counters.blits); return true;
+            case Method::NV3089_IMAGE_IN: {
+                // Writing IMAGE_IN starts the scaled blit with the NV3089/NV3062 state as it is now.
+                BackEndOp op{BackEndOp::Kind::kBlit};
+                op.get = addressOf(at);
+                op.blit = std::make_shared<BlitState>(BlitState::fromRegisters(m_regs.data()));
+                return push(at, std::move(op));
+            }
             default: return true;
         }
+    }
+
+    std::shared_ptr<DrawState> snapshot() {
+        auto st = std::make_shared<DrawState>();
+        DrawState::decode(m_regs.data(), *st);
+        st->constants = m_constants;
+        return st;
     }
 
     Condition condition() {
@@ -653,6 +728,18 @@ private:
         if (m_draw.info.vertexCount == 0) return true;  // nothing to draw
         if (!m_draw.info.inlineVertices && !validateArrays(at)) return false;
         BackEndOp op{BackEndOp::Kind::kDraw};
+        op.get = addressOf(at);
+        if (m_raster) {
+            if (m_draw.info.inlineVertices)
+                return fail(FaultKind::kInvalidArgument, at, "INLINE_ARRAY / ARRAY_ELEMENT draws are not rasterized");
+            const uint32_t slot = reg(Method::NV4097_SET_TRANSFORM_PROGRAM_START);
+            if (!m_cfg.programs->vertex(slot))
+                return fail(FaultKind::kInvalidArgument, at, "no vertex program is registered at slot " + std::to_string(slot));
+            op.state = snapshot();
+            op.state->primitive = m_draw.info.primitive;
+            op.state->indexed = m_draw.info.indexed;
+            op.state->ranges = std::move(m_draw.ranges);
+        }
         op.reads = std::move(m_drawReads);
         m_drawReads.clear();
         op.draw = m_draw.info;
@@ -866,6 +953,10 @@ private:
                 if (m_cfg.observer)
                     for (const DataRange& r : op.reads) m_cfg.observer->onRead(r.location, r.offset, r.bytes);
                 bump(m_counters.vertices, op.draw.vertexCount);
+                if (m_raster && op.state) {
+                    rasterize(op);
+                    return;
+                }
                 const uint64_t samples = m_cfg.sampleCounter ? m_cfg.sampleCounter(op.draw) : 0;
                 bump(m_counters.samplesPassed, samples);
                 if (m_zpassEnabled) m_zpassCount += samples;
@@ -881,6 +972,13 @@ private:
                     return;
                 }
                 bump(m_counters.clears);
+                if (m_raster && op.state) {
+                    DrawStats st;
+                    std::string error;
+                    if (!m_raster->clear(*op.state, m_mem, st, &error)) setFault(FaultKind::kBadAddress, op.get, 0, "CLEAR_SURFACE: " + error);
+                    addCycles(timing::kCyclesPerClear + static_cast<uint64_t>(static_cast<double>(st.clearedBytes) / timing::kBytesPerCycle));
+                    return;
+                }
                 addCycles(timing::kCyclesPerClear + static_cast<uint64_t>(static_cast<double>(op.clearBytes) / timing::kBytesPerCycle));
                 return;
             case BackEndOp::Kind::kZpassEnable: m_zpassEnabled = op.a != 0; return;
@@ -902,6 +1000,14 @@ private:
                 bump(m_counters.reportsWritten);
                 return;
             }
+            case BackEndOp::Kind::kBlit: {
+                bump(m_counters.blits);
+                if (!m_raster) return;  // the modelled-GPU mode counts blits only
+                const BlitResult r = executeBlit(*op.blit, m_mem);
+                if (!r.ok) setFault(FaultKind::kBadAddress, op.get, 0, "NV3089 blit: " + r.error);
+                addCycles(timing::kCyclesPerClear + static_cast<uint64_t>(static_cast<double>(r.pixels) * 8 / timing::kBytesPerCycle));
+                return;
+            }
             case BackEndOp::Kind::kBackEndLabel:
             case BackEndOp::Kind::kTextureLabel:
                 addCycles(timing::kCyclesPerLabelWrite);
@@ -919,9 +1025,33 @@ private:
 
     void addCycles(uint64_t n) { m_cycles.fetch_add(n, std::memory_order_relaxed); }
 
+    void rasterize(const BackEndOp& op) {
+        DrawStats st;
+        std::string error;
+        if (!m_raster->draw(*op.state, m_mem, *m_cfg.programs, st, &error)) {
+            setFault(FaultKind::kBadAddress, op.get, 0, "draw: " + error);
+            return;
+        }
+        bump(m_counters.samplesPassed, st.samplesPassed);
+        if (m_zpassEnabled) m_zpassCount += st.samplesPassed;
+        bump(m_counters.trianglesSetUp, st.trianglesSetUp);
+        bump(m_counters.trianglesCulled, st.trianglesCulled);
+        bump(m_counters.trianglesClipped, st.trianglesClipped);
+        bump(m_counters.samplesTested, st.samplesTested);
+        bump(m_counters.rejectedDepthBounds, st.rejectedDepthBounds);
+        bump(m_counters.rejectedStencil, st.rejectedStencil);
+        bump(m_counters.rejectedDepth, st.rejectedDepth);
+        bump(m_counters.rejectedKill, st.rejectedKill);
+        bump(m_counters.fragmentsShaded, st.fragmentsShaded);
+        bump(m_counters.textureTaps, st.textureTaps);
+        bump(m_counters.ropWrites, st.ropWrites);
+        addCycles(timing::drawCycles(st));
+    }
+
     struct OpenDraw {
         bool open = false;
         DrawInfo info;
+        std::vector<DrawRange> ranges;
         uint32_t minFirst = UINT32_MAX;
         uint32_t maxEnd = 0;
     };
@@ -938,7 +1068,8 @@ private:
     uint32_t m_fetch = 0;
     std::optional<uint32_t> m_callReturn;
     std::vector<uint32_t> m_regs;
-    std::vector<float> m_constants;
+    std::shared_ptr<std::vector<float>> m_constants;
+    std::unique_ptr<Rasterizer> m_raster;  // with RsxConfig::programs
     std::vector<uint32_t> m_buf;
     uint32_t m_bufBase = 0;
     bool m_redirect = false, m_failed = false;

@@ -26,5 +26,23 @@ inline constexpr double kBytesPerCycle = 41.6;          // 20.8 GB/s local memor
 inline constexpr uint64_t kCyclesPerLabelWrite = 10;
 inline constexpr uint64_t kCyclesPerReportWrite = 20;
 inline constexpr uint64_t kCyclesPerClear = 50;         // plus the bytes it writes
+inline constexpr double kSamplesPerCycleZOnly = 16.0;   // ~8 Gsample/s depth/stencil-only
+inline constexpr double kFragmentPipes = 24.0;          // pixel shader pipes
+inline constexpr double kCyclesPerFragment = 8.0;       // a short G-buffer/light program, per pipe
+inline constexpr double kTextureUnits = 24.0;           // one bilinear tap per unit per cycle
+
+// A rasterized draw: setup, then the busiest of the parallel units (ROP, depth test, shader,
+// texture) — they overlap on the hardware.
+template <typename Stats>
+uint64_t drawCycles(const Stats& s) {
+    const double setup = kCyclesPerDraw + s.vertices * kCyclesPerVertex + (s.trianglesSetUp + s.trianglesCulled) * kCyclesPerTriangle;
+    const double rop = s.ropWrites / kSamplesPerCycleColor;
+    const double z = s.samplesTested / kSamplesPerCycleZOnly;
+    const double shade = s.fragmentsShaded * kCyclesPerFragment / kFragmentPipes;
+    const double tex = s.textureTaps / 4.0 / kTextureUnits;  // bilinear = 4 taps
+    double busiest = rop;
+    for (double v : {z, shade, tex}) busiest = v > busiest ? v : busiest;
+    return static_cast<uint64_t>(setup + busiest);
+}
 
 }  // namespace cf::gpu::timing

@@ -28,6 +28,7 @@
 
 #include "common/trace.h"
 #include "gpu_emu/memory.h"
+#include "gpu_emu/programs.h"
 
 namespace cf::gpu {
 
@@ -93,6 +94,10 @@ struct RsxConfig {
     SampleCounter sampleCounter;    // samples passed by a draw; none when empty
     cf::TraceRecorder* trace = nullptr;
     RsxObserver* observer = nullptr;  // must outlive the Rsx
+    // The shader programs. With a registry, draws and clears are rasterized into memory; without
+    // one the RSX only counts them (samples come from sampleCounter): the modelled-GPU mode.
+    const ProgramRegistry* programs = nullptr;  // must outlive the Rsx
+    uint32_t rasterThreads = 0;                 // tile threads; 0 = one per host core
     std::string name = "RSX";       // thread and trace names
 };
 
@@ -109,6 +114,10 @@ struct RsxCounters {
     uint64_t commandLabelWrites = 0, backEndLabelWrites = 0, textureLabelWrites = 0;
     uint64_t reportsWritten = 0;
     uint64_t blits = 0;
+    // Rasterizer (zero in the modelled-GPU mode).
+    uint64_t trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
+    uint64_t samplesTested = 0, rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
+    uint64_t fragmentsShaded = 0, textureTaps = 0, ropWrites = 0;
     uint64_t acquireStallNs = 0;    // front end waiting in SEMAPHORE_ACQUIRE
     uint64_t starvationNs = 0;      // front end spinning on a JUMP to itself (an unpatched slot)
     uint64_t drainNs = 0;           // front end waiting for the back end (SET_REFERENCE, WAIT_FOR_IDLE, full queue)

@@ -1,0 +1,604 @@
+#include "bench/raster_bench.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "cmdbuf/writer.h"
+#include "gpu_emu/programs.h"
+#include "gpu_emu/rsx.h"
+
+namespace cf::bench {
+namespace {
+
+namespace a = cmdbuf::args;
+namespace g = cmdbuf::gcm;
+using cmdbuf::Method;
+using namespace cf::gpu;
+
+constexpr uint32_t kW = 1280, kH = 720;
+constexpr float kFovY = glm::radians(60.0f), kAspect = 16.0f / 9.0f, kNear = 0.5f, kFar = 200.0f;
+
+// Local memory layout.
+constexpr uint32_t kRt[4] = {0x0000000, 0x0400000, 0x0800000, 0x0C00000};        // 1x targets (3.5 MiB each)
+constexpr uint32_t kZeta = 0x1000000;
+constexpr uint32_t kRtMsaa[4] = {0x2000000, 0x2E80000, 0x3D00000, 0x4B80000};   // 4x targets (14 MiB each)
+constexpr uint32_t kZetaMsaa = 0x5A00000;
+constexpr uint32_t kResolve[4] = {0x6880000, 0x6C80000, 0x7080000, 0x7480000};
+constexpr uint32_t kSunOut = 0x7880000;
+constexpr uint32_t kShadowMap = 0x7D00000;  // 2048² D24S8 (16 MiB)
+constexpr uint32_t kPrograms = 0x8D00000;
+constexpr uint32_t kGeometry = 0x9000000;   // vertices and indices from here (up to 256 MiB)
+
+enum Program : uint32_t { kFpGbuffer = 1, kFpSun = 2, kFpSunPcf = 3, kFpLight = 4 };
+enum VertexSlot : uint32_t { kVpGrid = 0, kVpFullscreen = 1, kVpSphere = 2 };
+
+// ---- programs ---------------------------------------------------------------------------------
+
+// Constants: 0..3 the model-view-projection rows, 4..6 the view rotation rows.
+void vpGrid(const VertexIn& in, const float* c, VertexOut& out) {
+    const float* p = in.attr[0];
+    for (int r = 0; r < 4; ++r) out.position[r] = c[r * 4] * p[0] + c[r * 4 + 1] * p[1] + c[r * 4 + 2] * p[2] + c[r * 4 + 3];
+    const float* n = in.attr[1];
+    for (int r = 0; r < 3; ++r) out.varyings[0][r] = c[16 + r * 4] * n[0] + c[16 + r * 4 + 1] * n[1] + c[16 + r * 4 + 2] * n[2];
+    out.varyings[0][3] = 0;
+    out.varyings[1][0] = in.attr[2][0];
+    out.varyings[1][1] = in.attr[2][1];
+    out.varyings[1][2] = out.varyings[1][3] = 0;
+}
+
+// The G-buffer: RT0 ambient light + intensity, RT1 normal.xy, RT2 specular constants, RT3 albedo.
+void fpGbuffer(FragmentQuad& q) {
+    for (int p = 0; p < 4; ++p) {
+        const float u = q.varyings[1][0][p], v = q.varyings[1][1][p];
+        const float checker = (static_cast<int>(std::floor(u * 16)) + static_cast<int>(std::floor(v * 16))) & 1 ? 0.8f : 0.35f;
+        const float albedo[3] = {checker, checker * (0.5f + 0.5f * u), checker * (0.5f + 0.5f * v)};
+        for (int c = 0; c < 3; ++c) {
+            q.color[0][c][p] = albedo[c] * 0.15f;
+            q.color[3][c][p] = albedo[c];
+        }
+        q.color[0][3][p] = 0.1f;
+        q.color[1][0][p] = q.varyings[0][0][p] * 0.5f + 0.5f;
+        q.color[1][1][p] = q.varyings[0][1][p] * 0.5f + 0.5f;
+        q.color[1][2][p] = 0;
+        q.color[1][3][p] = 1;
+        for (int c = 0; c < 4; ++c) q.color[2][c][p] = q.constants[c];
+        q.color[3][3][p] = 1;
+    }
+}
+
+void vpFullscreen(const VertexIn& in, const float*, VertexOut& out) {
+    out.position[0] = in.attr[0][0];
+    out.position[1] = in.attr[0][1];
+    out.position[2] = 0;
+    out.position[3] = 1;
+    out.varyings[0][0] = in.attr[0][0] * 0.5f + 0.5f;
+    out.varyings[0][1] = 0.5f - in.attr[0][1] * 0.5f;
+    out.varyings[0][2] = out.varyings[0][3] = 0;
+}
+
+// Sun constants: 0 light direction (view), 1 light colour, 2 inverse projection (x, y scale; z, w
+// depth terms), 3..6 view -> shadow map rows.
+inline void sunShade(FragmentQuad& q, bool pcf) {
+    float rt1[4][4], rt2[4][4], rt3[4][4], depth[4][4];
+    const float* u = q.varyings[0][0];
+    const float* v = q.varyings[0][1];
+    quadSample(q, 1, u, v, rt1);
+    quadSample(q, 2, u, v, rt2);
+    quadSample(q, 3, u, v, rt3);
+    quadSample(q, 4, u, v, depth);
+    const float* L = q.constants;
+    const float* col = q.constants + 4;
+    const float* ip = q.constants + 8;
+    float shadow[4] = {1, 1, 1, 1};
+    float pos[4][3];
+    for (int p = 0; p < 4; ++p) {
+        const float zn = depth[p][0] * 2 - 1;
+        const float vz = ip[3] / (zn + ip[2]);  // view z from depth
+        pos[p][0] = (u[p] * 2 - 1) * ip[0] * -vz;
+        pos[p][1] = (1 - v[p] * 2) * ip[1] * -vz;
+        pos[p][2] = vz;
+    }
+    if (pcf) {
+        static constexpr float kPoisson[12][2] = {{-0.326f, -0.406f}, {-0.840f, -0.074f}, {-0.696f, 0.457f}, {-0.203f, 0.621f},
+                                                  {0.962f, -0.195f},  {0.473f, -0.480f},  {0.519f, 0.767f},  {0.185f, -0.893f},
+                                                  {0.507f, 0.064f},   {0.896f, 0.412f},   {-0.322f, -0.933f}, {-0.792f, -0.598f}};
+        const float* m = q.constants + 12;
+        float su[4], sv[4], sz[4];
+        for (int p = 0; p < 4; ++p) {
+            su[p] = m[0] * pos[p][0] + m[1] * pos[p][1] + m[2] * pos[p][2] + m[3];
+            sv[p] = m[4] * pos[p][0] + m[5] * pos[p][1] + m[6] * pos[p][2] + m[7];
+            sz[p] = m[8] * pos[p][0] + m[9] * pos[p][1] + m[10] * pos[p][2] + m[11];
+            shadow[p] = 0;
+        }
+        for (const auto& o : kPoisson) {
+            float tu[4], tv[4], r[4];
+            for (int p = 0; p < 4; ++p) tu[p] = su[p] + o[0] / 1024.0f, tv[p] = sv[p] + o[1] / 1024.0f;
+            quadCompare(q, 5, tu, tv, sz, r);
+            for (int p = 0; p < 4; ++p) shadow[p] += r[p] / 12.0f;
+        }
+    }
+    for (int p = 0; p < 4; ++p) {
+        float n[3] = {rt1[p][0] * 2 - 1, rt1[p][1] * 2 - 1, 0};
+        n[2] = std::sqrt(std::max(0.0f, 1 - n[0] * n[0] - n[1] * n[1]));
+        const float len = std::sqrt(pos[p][0] * pos[p][0] + pos[p][1] * pos[p][1] + pos[p][2] * pos[p][2]) + 1e-6f;
+        const float V[3] = {-pos[p][0] / len, -pos[p][1] / len, -pos[p][2] / len};
+        float H[3] = {L[0] + V[0], L[1] + V[1], L[2] + V[2]};
+        const float hl = std::sqrt(H[0] * H[0] + H[1] * H[1] + H[2] * H[2]) + 1e-6f;
+        for (float& h : H) h /= hl;
+        const float ndl = std::max(0.0f, n[0] * L[0] + n[1] * L[1] + n[2] * L[2]);
+        const float ndh = std::max(0.0f, n[0] * H[0] + n[1] * H[1] + n[2] * H[2]);
+        const float ndv = std::max(1e-3f, n[0] * V[0] + n[1] * V[1] + n[2] * V[2]);
+        const float rough = 0.2f + 0.6f * rt2[p][0], a2 = rough * rough * rough * rough;
+        const float d = ndh * ndh * (a2 - 1) + 1;
+        const float D = a2 / (3.14159265f * d * d);                                  // GGX
+        const float k = rough * rough / 2, Gv = ndv / (ndv * (1 - k) + k), Gl = ndl / (ndl * (1 - k) + k);
+        const float F = 0.04f + 0.96f * std::pow(1 - std::max(0.0f, V[0] * H[0] + V[1] * H[1] + V[2] * H[2]), 5.0f);
+        const float spec = D * Gv * Gl * F / (4 * ndv * std::max(ndl, 1e-3f)) * rt2[p][1];
+        for (int c = 0; c < 3; ++c) q.color[0][c][p] = (rt3[p][c] * ndl + spec * ndl) * col[c] * shadow[p];
+        q.color[0][3][p] = 0;
+    }
+}
+void fpSun(FragmentQuad& q) { sunShade(q, false); }
+void fpSunPcf(FragmentQuad& q) { sunShade(q, true); }
+
+// Sphere of radius 1 scaled by the light: constants 0..3 MVP rows, 7 light (view xyz, radius).
+void vpSphere(const VertexIn& in, const float* c, VertexOut& out) {
+    const float* p = in.attr[0];
+    for (int r = 0; r < 4; ++r) out.position[r] = c[r * 4] * p[0] + c[r * 4 + 1] * p[1] + c[r * 4 + 2] * p[2] + c[r * 4 + 3];
+}
+
+// Point light: reads normal and albedo at the pixel, fake position from a constant depth plane.
+void fpLight(FragmentQuad& q) {
+    float u[4], v[4], rt1[4][4], rt3[4][4];
+    for (int p = 0; p < 4; ++p) u[p] = q.x[p] / kW, v[p] = q.y[p] / kH;
+    quadSample(q, 1, u, v, rt1);
+    quadSample(q, 3, u, v, rt3);
+    const float* light = q.constants;  // xyz in screen uv + depth, radius
+    for (int p = 0; p < 4; ++p) {
+        const float dx = (u[p] - light[0]) * 16, dy = (v[p] - light[1]) * 9;
+        const float att = std::max(0.0f, 1 - (dx * dx + dy * dy) / (light[3] * light[3]));
+        const float n = rt1[p][0] * 0.5f + 0.5f;
+        for (int c = 0; c < 3; ++c) q.color[0][c][p] = rt3[p][c] * att * n * q.constants[4 + c];
+        q.color[0][3][p] = 0;
+    }
+}
+
+const ProgramRegistry& registry() {
+    static const ProgramRegistry r = [] {
+        ProgramRegistry p;
+        p.addVertex(kVpGrid, {"grid", vpGrid, 2});
+        p.addVertex(kVpFullscreen, {"fullscreen", vpFullscreen, 1});
+        p.addVertex(kVpSphere, {"sphere", vpSphere, 0});
+        p.addFragment(kFpGbuffer, {"gbuffer", fpGbuffer, 2, false});
+        p.addFragment(kFpSun, {"sun", fpSun, 1, false});
+        p.addFragment(kFpSunPcf, {"sun-pcf12", fpSunPcf, 1, false});
+        p.addFragment(kFpLight, {"point light", fpLight, 0, false});
+        return p;
+    }();
+    return r;
+}
+
+// ---- the harness ------------------------------------------------------------------------------
+
+struct Harness {
+    explicit Harness(uint32_t threads)
+        : rsx([threads] {
+              RsxConfig c;
+              c.programs = &registry();
+              c.rasterThreads = threads;
+              c.localMemoryBytes = size_t{256} << 20;
+              c.watchdog = std::chrono::milliseconds(60000);
+              return c;
+          }()),
+          fifo(static_cast<uint32_t*>(std::aligned_alloc(4096, kFifoBytes)), &std::free) {
+        std::memset(fifo.get(), 0, kFifoBytes);
+        if (!rsx.memory().mapMainMemory(0, fifo.get(), kFifoBytes).ok()) std::abort();
+    }
+    static constexpr size_t kFifoBytes = size_t{4} << 20;
+
+    cmdbuf::CommandWriter writer() { return cmdbuf::CommandWriter(std::span<uint32_t>(fifo.get(), kFifoBytes / 4), 0); }
+
+    // Runs words [0, size) once; returns host ms.
+    double run(size_t words) {
+        const auto t0 = std::chrono::steady_clock::now();
+        rsx.setGetPut(0, static_cast<uint32_t>(words * 4));
+        if (rsx.waitIdle(std::chrono::milliseconds(120000)) != WaitResult::kIdle) {
+            std::fprintf(stderr, "raster bench: %s\n", rsx.fault() ? rsx.fault()->message.c_str() : "timeout");
+            std::abort();
+        }
+        return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
+
+    uint32_t upload(const void* data, size_t bytes) {
+        const uint32_t at = m_geometry;
+        if (!rsx.memory().writeLocal(at, std::span(static_cast<const std::byte*>(data), bytes))) std::abort();
+        m_geometry += static_cast<uint32_t>((bytes + 255) & ~size_t{255});
+        return at;
+    }
+
+    Rsx rsx;
+    std::unique_ptr<uint32_t, decltype(&std::free)> fifo;
+    uint32_t m_geometry = kGeometry;
+    uint32_t m_programSlot = 0;
+};
+
+void check(bool ok) {
+    if (!ok) {
+        std::fprintf(stderr, "raster bench: command buffer overflow\n");
+        std::abort();
+    }
+}
+
+void putFloats(cmdbuf::CommandWriter& w, Method m, std::initializer_list<float> f) {
+    std::vector<uint32_t> words;
+    for (float x : f) words.push_back(std::bit_cast<uint32_t>(x));
+    check(w.putArray(m, 0, words));
+}
+
+void constants(cmdbuf::CommandWriter& w, uint32_t slot, const float* data, uint32_t vec4s) {
+    check(w.put(a::NV4097_SET_TRANSFORM_CONSTANT_LOAD{.slot = slot}));
+    std::vector<uint32_t> words(data ? vec4s * 4 : 0);
+    for (size_t i = 0; i < words.size(); ++i) words[i] = std::bit_cast<uint32_t>(data[i]);
+    for (size_t i = 0; i < words.size(); i += 32) {
+        const size_t n = std::min<size_t>(32, words.size() - i);
+        if (i) check(w.put(a::NV4097_SET_TRANSFORM_CONSTANT_LOAD{.slot = slot + static_cast<uint32_t>(i / 4)}));
+        check(w.putArray(Method::NV4097_SET_TRANSFORM_CONSTANT, 0, std::span(words).subspan(i, n)));
+    }
+}
+
+uint32_t program(Harness& h, uint32_t id, std::initializer_list<float> c) {
+    std::vector<uint32_t> d = {id, static_cast<uint32_t>((c.size() + 3) / 4)};
+    for (float f : c) d.push_back(std::bit_cast<uint32_t>(f));
+    while ((d.size() - 2) % 4) d.push_back(0);
+    const uint32_t at = kPrograms + (h.m_programSlot++) * 0x200;
+    if (!h.rsx.memory().writeLocal(at, std::as_bytes(std::span(d)))) std::abort();
+    return at;
+}
+
+void surface(cmdbuf::CommandWriter& w, bool msaa, uint32_t targets, uint32_t width = kW, uint32_t height = kH,
+             const uint32_t* offsets = nullptr, uint32_t zeta = 0) {
+    const uint32_t sx = msaa ? 2 : 1;
+    const uint32_t* rt = offsets ? offsets : (msaa ? kRtMsaa : kRt);
+    const uint32_t z = zeta ? zeta : (msaa ? kZetaMsaa : kZeta);
+    const uint32_t targetEnum = targets == 4 ? g::SurfaceTarget::TARGET_MRT3 : targets == 0 ? g::SurfaceTarget::NONE : g::SurfaceTarget::TARGET_0;
+    check(w.put(a::NV4097_SET_SURFACE_FORMAT{.color = g::SurfaceColorFormat::A8R8G8B8, .depth = g::SurfaceDepthFormat::Z24S8,
+                                             .type = g::SurfaceType::PITCH,
+                                             .antialias = msaa ? g::SurfaceAntialias::SQUARE_CENTERED_4 : g::SurfaceAntialias::CENTER_1}) &&
+          w.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = targetEnum}) &&
+          w.put(a::NV4097_SET_SURFACE_COLOR_AOFFSET{.offset = rt[0]}) && w.put(a::NV4097_SET_SURFACE_PITCH_A{.pitch = width * sx * 4}) &&
+          w.put(a::NV4097_SET_SURFACE_COLOR_BOFFSET{.offset = rt[1]}) && w.put(a::NV4097_SET_SURFACE_PITCH_B{.pitch = width * sx * 4}) &&
+          w.put(a::NV4097_SET_SURFACE_COLOR_COFFSET{.offset = rt[2]}) && w.put(a::NV4097_SET_SURFACE_PITCH_C{.pitch = width * sx * 4}) &&
+          w.put(a::NV4097_SET_SURFACE_COLOR_DOFFSET{.offset = rt[3]}) && w.put(a::NV4097_SET_SURFACE_PITCH_D{.pitch = width * sx * 4}) &&
+          w.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = z}) && w.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = width * sx * 4}) &&
+          w.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = width}) &&
+          w.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = height}) &&
+          w.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = width}) && w.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = height}) &&
+          w.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
+          w.put(a::NV4097_SET_COLOR_MASK_MRT{.mrt1_a = true, .mrt1_r = true, .mrt1_g = true, .mrt1_b = true, .mrt2_a = true,
+                                             .mrt2_r = true, .mrt2_g = true, .mrt2_b = true, .mrt3_a = true, .mrt3_r = true,
+                                             .mrt3_g = true, .mrt3_b = true}));
+    putFloats(w, Method::NV4097_SET_VIEWPORT_SCALE, {width / 2.0f, -(height / 2.0f), 0.5f, 0});
+    putFloats(w, Method::NV4097_SET_VIEWPORT_OFFSET, {width / 2.0f, height / 2.0f, 0.5f, 0});
+}
+
+void clearAll(cmdbuf::CommandWriter& w) {
+    check(w.put(a::NV4097_SET_COLOR_CLEAR_VALUE{}) && w.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = 0, .depth = 0xFFFFFF}) &&
+          w.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) &&
+          w.put(a::NV4097_CLEAR_SURFACE{.z = true, .s = true, .r = true, .g = true, .b = true, .a = true}));
+}
+
+struct Mesh {
+    uint32_t vertexOffset, indexOffset, indexCount;
+};
+
+// One grid layer at view depth d (the camera looks down -z from the origin).
+Mesh gridLayer(Harness& h, int layer, uint64_t& triangles) {
+    const float d = 8.0f + 1.5f * static_cast<float>(layer);
+    const float hh = std::tan(kFovY / 2) * d * 1.02f, hw = hh * kAspect;
+    const float cellPx = std::sqrt(2.0f * 16.0f);
+    const uint32_t cx = static_cast<uint32_t>(std::ceil(kW * 1.02f / cellPx)), cy = static_cast<uint32_t>(std::ceil(kH * 1.02f / cellPx));
+    std::vector<float> v;
+    v.reserve(size_t{cx + 1} * (cy + 1) * 8);
+    for (uint32_t j = 0; j <= cy; ++j) {
+        for (uint32_t i = 0; i <= cx; ++i) {
+            const float x = -hw + 2 * hw * static_cast<float>(i) / static_cast<float>(cx);
+            const float y = -hh + 2 * hh * static_cast<float>(j) / static_cast<float>(cy);
+            const float z = -d + 0.25f * std::sin(x * 6 / hw + static_cast<float>(layer)) * std::cos(y * 5 / hh);
+            v.insert(v.end(), {x, y, z, 0, 0, 1, static_cast<float>(i) / static_cast<float>(cx), static_cast<float>(j) / static_cast<float>(cy)});
+        }
+    }
+    std::vector<uint32_t> idx;
+    idx.reserve(size_t{cx} * cy * 6);
+    for (uint32_t j = 0; j < cy; ++j) {
+        for (uint32_t i = 0; i < cx; ++i) {
+            const uint32_t a0 = j * (cx + 1) + i, a1 = a0 + 1, b0 = a0 + cx + 1, b1 = b0 + 1;
+            idx.insert(idx.end(), {a0, a1, b1, a0, b1, b0});  // counter-clockwise seen from the camera
+        }
+    }
+    triangles += idx.size() / 3;
+    Mesh m;
+    m.vertexOffset = h.upload(v.data(), v.size() * 4);
+    m.indexOffset = h.upload(idx.data(), idx.size() * 4);
+    m.indexCount = static_cast<uint32_t>(idx.size());
+    return m;
+}
+
+void drawIndexed(cmdbuf::CommandWriter& w, const Mesh& m, uint32_t attributes, uint32_t stride) {
+    for (uint32_t i = 0; i < 16; ++i) check(w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{}, i));
+    const uint32_t sizes[3] = {3, 3, 2};
+    uint32_t off = 0;
+    for (uint32_t i = 0; i < attributes; ++i) {
+        check(w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = g::VertexType::F, .size = sizes[i], .stride = stride}, i) &&
+              w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = m.vertexOffset + off}, i));
+        off += sizes[i] * 4;
+    }
+    check(w.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = m.indexOffset}) &&
+          w.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = g::Location::LOCAL, .type = g::IndexType::U32}) &&
+          w.put(a::NV4097_SET_BEGIN_END{.primitive = g::Primitive::TRIANGLES}));
+    std::vector<uint32_t> draws;
+    for (uint32_t first = 0; first < m.indexCount; first += 256)
+        draws.push_back(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = std::min(256u, m.indexCount - first)}.pack());
+    check(w.putNonIncreasing(Method::NV4097_DRAW_INDEX_ARRAY, 0, draws));
+    check(w.put(a::NV4097_SET_BEGIN_END{.primitive = g::Primitive::END}));
+}
+
+struct Scene {
+    std::vector<Mesh> layers;
+    uint64_t triangles = 0;
+};
+
+void gridState(Harness& h, cmdbuf::CommandWriter& w, bool depthOnly) {
+    const glm::mat4 proj = glm::perspective(kFovY, kAspect, kNear, kFar);
+    const glm::mat4 mvp = proj;  // camera at the origin looking down -z
+    float c[28] = {};
+    for (int r = 0; r < 4; ++r)
+        for (int k = 0; k < 4; ++k) c[r * 4 + k] = mvp[k][r];
+    c[16] = c[21] = c[26] = 1;  // view rotation = identity
+    constants(w, 0, c, 7);
+    check(w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = kVpGrid}) &&
+          w.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}) && w.put(a::NV4097_SET_CULL_FACE{.face = g::CullFace::BACK}) &&
+          w.put(a::NV4097_SET_FRONT_FACE{.face = g::FrontFace::CCW}) && w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+          w.put(a::NV4097_SET_DEPTH_FUNC{.func = g::CompareFunc::LESS}) && w.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) &&
+          w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) && w.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}));
+    if (depthOnly) {
+        check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = program(h, 0, {})}));
+    } else {
+        check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL,
+                                                 .offset = program(h, kFpGbuffer, {0.5f, 0.25f, 0, 1})}));
+    }
+}
+
+size_t gbufferStream(Harness& h, cmdbuf::CommandWriter& w, const Scene& s, bool msaa, bool frontToBack, bool depthOnly) {
+    surface(w, msaa, depthOnly ? 0 : 4);
+    clearAll(w);
+    gridState(h, w, depthOnly);
+    const size_t n = s.layers.size();
+    for (size_t k = 0; k < n; ++k) drawIndexed(w, s.layers[frontToBack ? k : n - 1 - k], 3, 32);
+    return w.size();
+}
+
+void textureUnit(cmdbuf::CommandWriter& w, uint32_t unit, uint32_t offset, uint32_t width, uint32_t height, uint32_t format,
+                 uint32_t zfunc = g::TextureZfunc::NEVER, bool linearFilter = false) {
+    check(w.put(a::NV4097_SET_TEXTURE_OFFSET{.offset = offset}, unit) &&
+          w.put(a::NV4097_SET_TEXTURE_FORMAT{.location = g::LocationPlus1::LOCAL, .dimension = 2, .format = format, .linear = true,
+                                             .format_bit7 = true, .mipmap = 1}, unit) &&
+          w.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = g::TextureWrap::CLAMP_TO_EDGE, .wrap_t = g::TextureWrap::CLAMP_TO_EDGE,
+                                              .wrap_r = g::TextureWrap::CLAMP_TO_EDGE, .zfunc = zfunc}, unit) &&
+          w.put(a::NV4097_SET_TEXTURE_CONTROL0{.max_lod = 12 * 256, .enable = true}, unit) &&
+          w.put(a::NV4097_SET_TEXTURE_FILTER{.min = linearFilter ? g::TextureMinFilter::LINEAR : g::TextureMinFilter::NEAREST,
+                                             .mag = linearFilter ? g::TextureMagFilter::LINEAR : g::TextureMagFilter::NEAREST}, unit) &&
+          w.put(a::NV4097_SET_TEXTURE_IMAGE_RECT{.height = height, .width = width}, unit) &&
+          w.put(a::NV4097_SET_TEXTURE_CONTROL3{.pitch = width * 4, .depth = 1}, unit));
+}
+
+Mesh fullscreenTriangle(Harness& h) {
+    const float v[6] = {-1, -1, 3, -1, -1, 3};
+    const uint32_t idx[3] = {0, 1, 2};
+    Mesh m;
+    m.vertexOffset = h.upload(v, sizeof v);
+    m.indexOffset = h.upload(idx, sizeof idx);
+    m.indexCount = 3;
+    return m;
+}
+
+size_t sunStream(Harness& h, cmdbuf::CommandWriter& w, bool pcf) {
+    surface(w, false, 1, kW, kH, std::array<uint32_t, 4>{kSunOut, kSunOut, kSunOut, kSunOut}.data());
+    for (uint32_t u = 1; u <= 3; ++u) textureUnit(w, u, kRt[u], kW, kH, g::TextureFormat::A8R8G8B8);
+    textureUnit(w, 4, kZeta, kW, kH, g::TextureFormat::DEPTH24_D8);
+    if (pcf) textureUnit(w, 5, kShadowMap, 2048, 2048, g::TextureFormat::DEPTH24_D8, g::TextureZfunc::LEQUAL, true);
+    const glm::mat4 proj = glm::perspective(kFovY, kAspect, kNear, kFar);
+    const float ipx = 1.0f / proj[0][0], ipy = 1.0f / proj[1][1];
+    // NDC z = (A·vz + B) / −vz  →  vz = −B / (zn + A)
+    const float A = proj[2][2], B = proj[3][2];
+    const glm::vec3 L = glm::normalize(glm::vec3(0.3f, 0.8f, 0.5f));
+    const uint32_t prog = program(h, pcf ? kFpSunPcf : kFpSun,
+                                  {L.x, L.y, L.z, 0, 1.0f, 0.95f, 0.9f, 1, ipx, ipy, A, -B, 0.02f, 0, 0, 0.5f, 0, 0.02f, 0, 0.5f,
+                                   0, 0, -0.005f, 0.5f});
+    const Mesh tri = fullscreenTriangle(h);
+    check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = prog}) &&
+          w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = kVpFullscreen}) &&
+          w.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) &&
+          w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) && w.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}) &&
+          w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = g::BlendFactor::ONE, .alpha = g::BlendFactor::ONE}) &&
+          w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = g::BlendFactor::ONE, .alpha = g::BlendFactor::ONE}) &&
+          w.put(a::NV4097_SET_BLEND_EQUATION{.rgb = g::BlendEquation::FUNC_ADD, .alpha = g::BlendEquation::FUNC_ADD}));
+    check(w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{}, 1) && w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{}, 2) &&
+          w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = g::VertexType::F, .size = 2, .stride = 8}, 0) &&
+          w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = tri.vertexOffset}, 0) &&
+          w.put(a::NV4097_SET_BEGIN_END{.primitive = g::Primitive::TRIANGLES}) &&
+          w.put(a::NV4097_DRAW_ARRAYS{.first = 0, .count = 3}) && w.put(a::NV4097_SET_BEGIN_END{.primitive = g::Primitive::END}));
+    return w.size();
+}
+
+Mesh sphere(Harness& h) {
+    // 10 × 10 latitude/longitude: 200 triangles, outward-facing (counter-clockwise seen from outside).
+    constexpr int kSlices = 10, kStacks = 10;
+    std::vector<float> v;
+    for (int j = 0; j <= kStacks; ++j)
+        for (int i = 0; i <= kSlices; ++i) {
+            const float th = 3.14159265f * static_cast<float>(j) / kStacks, ph = 6.2831853f * static_cast<float>(i) / kSlices;
+            v.insert(v.end(), {std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph)});
+        }
+    std::vector<uint32_t> idx;
+    for (int j = 0; j < kStacks; ++j)
+        for (int i = 0; i < kSlices; ++i) {
+            const uint32_t a0 = static_cast<uint32_t>(j * (kSlices + 1) + i), a1 = a0 + 1, b0 = a0 + kSlices + 1, b1 = b0 + 1;
+            idx.insert(idx.end(), {a0, b0, a1, a1, b0, b1});
+        }
+    Mesh m;
+    m.vertexOffset = h.upload(v.data(), v.size() * 4);
+    m.indexOffset = h.upload(idx.data(), idx.size() * 4);
+    m.indexCount = static_cast<uint32_t>(idx.size());
+    return m;
+}
+
+size_t lightsStream(Harness& h, cmdbuf::CommandWriter& w) {
+    surface(w, false, 1, kW, kH, std::array<uint32_t, 4>{kSunOut, kSunOut, kSunOut, kSunOut}.data());
+    textureUnit(w, 1, kRt[1], kW, kH, g::TextureFormat::A8R8G8B8);
+    textureUnit(w, 3, kRt[3], kW, kH, g::TextureFormat::A8R8G8B8);
+    const Mesh s = sphere(h);
+    const glm::mat4 proj = glm::perspective(kFovY, kAspect, kNear, kFar);
+    const uint32_t nullProgram = program(h, 0, {});
+    check(w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = kVpSphere}) && w.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}) &&
+          w.put(a::NV4097_SET_FRONT_FACE{.face = g::FrontFace::CCW}) && w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+          w.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) && w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
+          w.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) && w.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = 0xFF}) &&
+          w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = g::BlendFactor::ONE, .alpha = g::BlendFactor::ONE}) &&
+          w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = g::BlendFactor::ONE, .alpha = g::BlendFactor::ONE}));
+    uint32_t seed = 12345;
+    auto rnd = [&seed] {
+        seed = seed * 1664525u + 1013904223u;
+        return static_cast<float>(seed >> 8) / 16777216.0f;
+    };
+    for (int l = 0; l < 100; ++l) {
+        const float x = (rnd() * 2 - 1) * 7, y = (rnd() * 2 - 1) * 4, z = -(8.5f + rnd() * 4), r = 0.8f + rnd() * 1.2f;
+        const glm::mat4 model = glm::scale(glm::translate(glm::mat4(1), glm::vec3(x, y, z)), glm::vec3(r));
+        const glm::mat4 mvp = proj * model;
+        float c[16];
+        for (int rr = 0; rr < 4; ++rr)
+            for (int k = 0; k < 4; ++k) c[rr * 4 + k] = mvp[k][rr];
+        constants(w, 0, c, 4);
+        const glm::vec4 clip = proj * glm::vec4(x, y, z, 1);
+        const float su = clip.x / clip.w * 0.5f + 0.5f, sv = 0.5f - clip.y / clip.w * 0.5f;
+        const uint32_t prog = program(h, kFpLight, {su, sv, 0, r, rnd(), rnd(), rnd(), 1});
+        // Mark: back faces behind the geometry (GEQUAL) set stencil to 1.
+        check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = nullProgram}) &&
+              w.put(a::NV4097_SET_CULL_FACE{.face = g::CullFace::FRONT}) && w.put(a::NV4097_SET_DEPTH_FUNC{.func = g::CompareFunc::GEQUAL}) &&
+              w.put(a::NV4097_SET_STENCIL_FUNC{.func = g::CompareFunc::ALWAYS}) && w.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = 1}) &&
+              w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = g::StencilOp::REPLACE}) && w.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}));
+        drawIndexed(w, s, 1, 12);
+        // Shade: front faces (LEQUAL) where marked; the stencil is reset as it is shaded.
+        check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = prog}) &&
+              w.put(a::NV4097_SET_CULL_FACE{.face = g::CullFace::BACK}) && w.put(a::NV4097_SET_DEPTH_FUNC{.func = g::CompareFunc::LEQUAL}) &&
+              w.put(a::NV4097_SET_STENCIL_FUNC{.func = g::CompareFunc::EQUAL}) &&
+              w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = g::StencilOp::ZERO}) && w.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}));
+        drawIndexed(w, s, 1, 12);
+    }
+    return w.size();
+}
+
+size_t resolveStream(cmdbuf::CommandWriter& w) {
+    for (uint32_t t = 0; t < 4; ++t) {
+        check(w.put(a::NV3089_SET_CONTEXT_DMA_IMAGE{.handle = g::ContextDma::MEMORY_FRAME_BUFFER}) &&
+              w.put(a::NV3089_SET_CONTEXT_SURFACE{.handle = g::ContextSurface::SURFACE2D}) &&
+              w.put(a::NV3062_SET_CONTEXT_DMA_IMAGE_DESTIN{.handle = g::ContextDma::MEMORY_FRAME_BUFFER}) &&
+              w.put(a::NV3062_SET_COLOR_FORMAT{.format = g::Surface2dFormat::A8R8G8B8}) &&
+              w.put(a::NV3062_SET_PITCH{.source = kW * 4, .destin = kW * 4}) &&
+              w.put(a::NV3062_SET_OFFSET_DESTIN{.offset = kResolve[t]}) &&
+              w.put(a::NV3089_SET_COLOR_CONVERSION{.conversion = g::TransferConversion::TRUNCATE}) &&
+              w.put(a::NV3089_SET_COLOR_FORMAT{.format = g::TransferScaleFormat::A8R8G8B8}) &&
+              w.put(a::NV3089_SET_OPERATION{.operation = g::TransferOperation::SRCCOPY}) &&
+              w.put(a::NV3089_CLIP_POINT{.x = 0, .y = 0}) && w.put(a::NV3089_CLIP_SIZE{.width = kW, .height = kH}) &&
+              w.put(a::NV3089_IMAGE_OUT_POINT{.x = 0, .y = 0}) && w.put(a::NV3089_IMAGE_OUT_SIZE{.width = kW, .height = kH}) &&
+              w.put(a::NV3089_DS_DX{.ratio = 2u << 20}) && w.put(a::NV3089_DT_DY{.ratio = 2u << 20}) &&
+              w.put(a::NV3089_IMAGE_IN_SIZE{.width = 2 * kW, .height = 2 * kH}) &&
+              w.put(a::NV3089_IMAGE_IN_FORMAT{.pitch = 2 * kW * 4, .origin = g::TransferOrigin::CORNER,
+                                              .interpolator = g::TransferInterpolator::FOH}) &&
+              w.put(a::NV3089_IMAGE_IN_OFFSET{.offset = kRtMsaa[t]}) && w.put(a::NV3089_IMAGE_IN{.x = 0, .y = 0}));
+    }
+    return w.size();
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : (v[v.size() / 2 - 1] + v[v.size() / 2]) / 2;
+}
+
+}  // namespace
+
+std::vector<RasterResult> runRasterBench(const RasterBenchOptions& o) {
+    std::vector<RasterResult> results;
+    for (uint32_t threads : o.threads) {
+        Harness h(threads);
+        Scene s4, s17;
+        for (int i = 0; i < 17; ++i) {
+            Mesh m = gridLayer(h, i, s17.triangles);
+            if (i < 4) {
+                s4.layers.push_back(m);
+                s4.triangles += m.indexCount / 3;
+            }
+            s17.layers.push_back(m);
+        }
+        // A shadow map with content: the depth of a tilted plane.
+        {
+            std::vector<uint32_t> sm(size_t{2048} * 2048);
+            for (uint32_t y = 0; y < 2048; ++y)
+                for (uint32_t x = 0; x < 2048; ++x) sm[size_t{y} * 2048 + x] = static_cast<uint32_t>((0.3 + 0.4 * x / 2048.0) * 0xFFFFFF) << 8;
+            if (!h.rsx.memory().writeLocal(kShadowMap, std::as_bytes(std::span(sm)))) std::abort();
+        }
+        for (const RasterCase& c : kRasterCases) {
+            if (!o.only.empty() && o.only != c.name) continue;
+            const std::string name = c.name;
+            auto w = h.writer();
+            // Setup not timed: the G-buffers the post passes read.
+            if (name == "resolve-msaa4") {
+                const size_t n = gbufferStream(h, w, s4, true, false, false);
+                h.run(n);
+                w = h.writer();
+            } else if (name == "sun" || name == "sun-pcf12" || name == "lights-100") {
+                const size_t n = gbufferStream(h, w, s4, false, false, false);
+                h.run(n);
+                w = h.writer();
+            }
+            size_t words = 0;
+            uint64_t triangles = s4.triangles;
+            if (name == "gbuffer-240k") words = gbufferStream(h, w, s4, false, false, false);
+            else if (name == "gbuffer-240k-f2b") words = gbufferStream(h, w, s4, false, true, false);
+            else if (name == "depth-240k") words = gbufferStream(h, w, s4, false, false, true);
+            else if (name == "gbuffer-1m") words = gbufferStream(h, w, s17, false, false, false), triangles = s17.triangles;
+            else if (name == "gbuffer-240k-msaa4") words = gbufferStream(h, w, s4, true, false, false);
+            else if (name == "resolve-msaa4") words = resolveStream(w), triangles = 0;
+            else if (name == "sun") words = sunStream(h, w, false), triangles = 1;
+            else if (name == "sun-pcf12") words = sunStream(h, w, true), triangles = 1;
+            else if (name == "lights-100") words = lightsStream(h, w), triangles = 100 * 400;
+            std::vector<double> ms;
+            const RsxCounters before = h.rsx.counters();
+            for (uint32_t r = 0; r < std::max(1u, o.repetitions); ++r) ms.push_back(h.run(words));
+            const RsxCounters after = h.rsx.counters();
+            const double reps = std::max(1u, o.repetitions);
+            RasterResult res;
+            res.name = name;
+            res.threads = threads;
+            res.msMedian = median(ms);
+            res.msMin = *std::min_element(ms.begin(), ms.end());
+            res.llvmpipeMs = c.llvmpipeMs;
+            res.triangles = triangles;
+            res.fragmentsShaded = static_cast<uint64_t>((after.fragmentsShaded - before.fragmentsShaded) / reps);
+            res.samplesTested = static_cast<uint64_t>((after.samplesTested - before.samplesTested) / reps);
+            res.estRsxMs = static_cast<double>(after.gpuCycles - before.gpuCycles) / reps / Rsx::kClockHz * 1e3;
+            results.push_back(res);
+        }
+    }
+    return results;
+}
+
+}  // namespace cf::bench

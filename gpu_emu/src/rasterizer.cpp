@@ -1,0 +1,1117 @@
+#include "rasterizer.h"
+
+#include <pthread.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstring>
+
+#include "cmdbuf/method.h"
+#include "common/check.h"
+#include "half.h"
+#include "texture.h"
+
+namespace cf::gpu {
+
+namespace g = cmdbuf::gcm;
+
+void DrawStats::add(const DrawStats& o) {
+    vertices += o.vertices;
+    trianglesSetUp += o.trianglesSetUp;
+    trianglesCulled += o.trianglesCulled;
+    trianglesClipped += o.trianglesClipped;
+    samplesTested += o.samplesTested;
+    rejectedDepthBounds += o.rejectedDepthBounds;
+    rejectedStencil += o.rejectedStencil;
+    rejectedDepth += o.rejectedDepth;
+    rejectedKill += o.rejectedKill;
+    samplesPassed += o.samplesPassed;
+    fragmentsShaded += o.fragmentsShaded;
+    textureTaps += o.textureTaps;
+    ropWrites += o.ropWrites;
+    depthWrites += o.depthWrites;
+    clearedBytes += o.clearedBytes;
+}
+
+// ---- TilePool ---------------------------------------------------------------------------------
+
+TilePool::TilePool(uint32_t threads, const std::string& name) {
+    const uint32_t n = std::max<uint32_t>(threads, 1);
+    for (uint32_t w = 1; w < n; ++w) {
+        m_workers.emplace_back([this, w, name] {
+            pthread_setname_np(pthread_self(), (name + " tile" + std::to_string(w)).substr(0, 15).c_str());
+            workerLoop(w);
+        });
+    }
+}
+
+TilePool::~TilePool() {
+    {
+        std::lock_guard lk(m_mutex);
+        m_stop = true;
+    }
+    m_start.notify_all();
+    for (auto& t : m_workers) t.join();
+}
+
+void TilePool::run(uint32_t tasks, const std::function<void(uint32_t, uint32_t)>& fn) {
+    if (tasks == 0) return;
+    if (m_workers.empty() || tasks == 1) {
+        for (uint32_t t = 0; t < tasks; ++t) fn(t, 0);
+        return;
+    }
+    {
+        std::lock_guard lk(m_mutex);
+        m_fn = &fn;
+        m_tasks = tasks;
+        m_next.store(0);
+        m_running = static_cast<uint32_t>(m_workers.size());
+        ++m_generation;
+    }
+    m_start.notify_all();
+    for (uint32_t t; (t = m_next.fetch_add(1)) < tasks;) fn(t, 0);
+    std::unique_lock lk(m_mutex);
+    m_done.wait(lk, [&] { return m_running == 0; });
+    m_fn = nullptr;
+}
+
+void TilePool::workerLoop(uint32_t worker) {
+    uint64_t seen = 0;
+    while (true) {
+        const std::function<void(uint32_t, uint32_t)>* fn;
+        uint32_t tasks;
+        {
+            std::unique_lock lk(m_mutex);
+            m_start.wait(lk, [&] { return m_stop || m_generation != seen; });
+            if (m_stop) return;
+            seen = m_generation;
+            fn = m_fn;
+            tasks = m_tasks;
+        }
+        for (uint32_t t; (t = m_next.fetch_add(1)) < tasks;) (*fn)(t, worker);
+        std::lock_guard lk(m_mutex);
+        if (--m_running == 0) m_done.notify_all();
+    }
+}
+
+// ---- the fragment program's texture access ----------------------------------------------------
+
+class QuadTextures {
+public:
+    std::array<TextureSampler, 16> units;
+};
+
+void quadSample(FragmentQuad& q, uint32_t unit, const float u[4], const float v[4], float out[4][4]) {
+    DCHECK(q.textures && unit < 16);
+    TextureSampler& s = q.textures->units[unit & 15];
+    if (!s.bound()) {
+        for (int i = 0; i < 4; ++i) out[i][0] = out[i][1] = out[i][2] = 0, out[i][3] = 1;
+        return;
+    }
+    s.sampleQuad(u, v, out);
+}
+
+void quadCompare(FragmentQuad& q, uint32_t unit, const float u[4], const float v[4], const float ref[4], float out[4]) {
+    DCHECK(q.textures && unit < 16);
+    TextureSampler& s = q.textures->units[unit & 15];
+    if (!s.bound()) {
+        for (int i = 0; i < 4; ++i) out[i] = 1;
+        return;
+    }
+    s.sampleQuadCompare(u, v, ref, out);
+}
+
+namespace {
+
+constexpr int kSubPixelBits = 8;  // setup precision: 1/256 pixel
+constexpr int64_t kOne = int64_t{1} << kSubPixelBits;
+constexpr uint32_t kTileSize = 64;
+constexpr float kGuardBand = 8192.0f;  // pixels beyond the viewport before clipping against it
+constexpr uint32_t kDepthMax = 0xFFFFFF;
+
+// Sample positions in 1/256 pixel, in storage order (docs/GPU_EMU.md "MSAA").
+struct SamplePattern {
+    uint32_t count;
+    int32_t x[4], y[4];
+    uint32_t sx[4], sy[4];  // position in the super-sampled layout
+};
+constexpr SamplePattern kPattern1{1, {128}, {128}, {0}, {0}};
+constexpr SamplePattern kPattern2{2, {64, 192}, {64, 192}, {0, 1}, {0, 0}};
+constexpr SamplePattern kPattern4{4, {64, 192, 64, 192}, {64, 64, 192, 192}, {0, 1, 0, 1}, {0, 0, 1, 1}};
+
+const SamplePattern& patternFor(uint32_t samples) {
+    return samples == 4 ? kPattern4 : samples == 2 ? kPattern2 : kPattern1;
+}
+
+bool compareFunc(uint32_t func, uint32_t a, uint32_t b) {  // a OP b
+    switch (func) {
+        case g::CompareFunc::NEVER: return false;
+        case g::CompareFunc::LESS: return a < b;
+        case g::CompareFunc::EQUAL: return a == b;
+        case g::CompareFunc::LEQUAL: return a <= b;
+        case g::CompareFunc::GREATER: return a > b;
+        case g::CompareFunc::NOTEQUAL: return a != b;
+        case g::CompareFunc::GEQUAL: return a >= b;
+        default: return true;  // ALWAYS
+    }
+}
+
+uint32_t stencilOp(uint32_t op, uint32_t s, uint32_t ref) {
+    switch (op) {
+        case g::StencilOp::ZERO: return 0;
+        case g::StencilOp::REPLACE: return ref;
+        case g::StencilOp::INCR: return s < 0xFF ? s + 1 : 0xFF;
+        case g::StencilOp::DECR: return s > 0 ? s - 1 : 0;
+        case g::StencilOp::INVERT: return ~s & 0xFF;
+        case g::StencilOp::INCR_WRAP: return (s + 1) & 0xFF;
+        case g::StencilOp::DECR_WRAP: return (s - 1) & 0xFF;
+        default: return s;  // KEEP
+    }
+}
+
+float unorm8(uint32_t v) { return static_cast<float>(v & 0xFF) * (1.0f / 255.0f); }
+uint32_t toUnorm8(float f) {
+    f = std::clamp(f, 0.0f, 1.0f);
+    return static_cast<uint32_t>(f * 255.0f + 0.5f);
+}
+
+void blendFactor(uint32_t f, const float src[4], const float dst[4], const float constant[4], float out[4]) {
+    for (int c = 0; c < 4; ++c) {
+        const bool alpha = c == 3;
+        float v;
+        switch (f) {
+            case g::BlendFactor::ZERO: v = 0; break;
+            case g::BlendFactor::ONE: v = 1; break;
+            case g::BlendFactor::SRC_COLOR: v = src[c]; break;
+            case g::BlendFactor::ONE_MINUS_SRC_COLOR: v = 1 - src[c]; break;
+            case g::BlendFactor::SRC_ALPHA: v = src[3]; break;
+            case g::BlendFactor::ONE_MINUS_SRC_ALPHA: v = 1 - src[3]; break;
+            case g::BlendFactor::DST_ALPHA: v = dst[3]; break;
+            case g::BlendFactor::ONE_MINUS_DST_ALPHA: v = 1 - dst[3]; break;
+            case g::BlendFactor::DST_COLOR: v = dst[c]; break;
+            case g::BlendFactor::ONE_MINUS_DST_COLOR: v = 1 - dst[c]; break;
+            case g::BlendFactor::SRC_ALPHA_SATURATE: v = alpha ? 1 : std::min(src[3], 1 - dst[3]); break;
+            case g::BlendFactor::CONSTANT_COLOR: v = constant[c]; break;
+            case g::BlendFactor::ONE_MINUS_CONSTANT_COLOR: v = 1 - constant[c]; break;
+            case g::BlendFactor::CONSTANT_ALPHA: v = constant[3]; break;
+            case g::BlendFactor::ONE_MINUS_CONSTANT_ALPHA: v = 1 - constant[3]; break;
+            default: v = 1; break;
+        }
+        out[c] = v;
+    }
+}
+
+float blendEquation(uint32_t eq, float s, float sf, float d, float df) {
+    switch (eq) {
+        case g::BlendEquation::MIN: return std::min(s, d);
+        case g::BlendEquation::MAX: return std::max(s, d);
+        case g::BlendEquation::FUNC_SUBTRACT: return s * sf - d * df;
+        case g::BlendEquation::FUNC_REVERSE_SUBTRACT: return d * df - s * sf;
+        default: return s * sf + d * df;  // FUNC_ADD (and the signed variants, unmodelled)
+    }
+}
+
+// ---- vertex fetch -----------------------------------------------------------------------------
+
+struct BoundArray {
+    const uint8_t* base = nullptr;  // address of vertex 0 (offset + base offset)
+    uint32_t type = 0, size = 0, stride = 0, element = 0;
+    Location location = Location::kLocal;
+    uint64_t offset = 0;
+};
+
+uint32_t elementBytes(uint32_t type, uint32_t size) {
+    switch (type) {
+        case g::VertexType::F: return 4 * size;
+        case g::VertexType::SF:
+        case g::VertexType::S1:
+        case g::VertexType::S32K: return 2 * size;
+        case g::VertexType::UB:
+        case g::VertexType::UB256: return size;
+        case g::VertexType::CMP: return 4;
+        default: return 0;
+    }
+}
+
+void decodeAttribute(const BoundArray& a, const uint8_t* p, float out[4]) {
+    out[0] = out[1] = out[2] = 0;
+    out[3] = 1;
+    switch (a.type) {
+        case g::VertexType::F:
+            for (uint32_t c = 0; c < a.size; ++c) std::memcpy(&out[c], p + 4 * c, 4);
+            break;
+        case g::VertexType::SF:
+            for (uint32_t c = 0; c < a.size; ++c) {
+                uint16_t h;
+                std::memcpy(&h, p + 2 * c, 2);
+                out[c] = halfToFloat(h);
+            }
+            break;
+        case g::VertexType::S1:  // signed normalized short
+            for (uint32_t c = 0; c < a.size; ++c) {
+                int16_t v;
+                std::memcpy(&v, p + 2 * c, 2);
+                out[c] = std::max(static_cast<float>(v) / 32767.0f, -1.0f);
+            }
+            break;
+        case g::VertexType::S32K:
+            for (uint32_t c = 0; c < a.size; ++c) {
+                int16_t v;
+                std::memcpy(&v, p + 2 * c, 2);
+                out[c] = static_cast<float>(v);
+            }
+            break;
+        case g::VertexType::UB:
+            for (uint32_t c = 0; c < a.size; ++c) out[c] = static_cast<float>(p[c]) / 255.0f;
+            break;
+        case g::VertexType::UB256:
+            for (uint32_t c = 0; c < a.size; ++c) out[c] = static_cast<float>(p[c]);
+            break;
+        case g::VertexType::CMP: {  // 11:11:10 signed normalized
+            uint32_t v;
+            std::memcpy(&v, p, 4);
+            auto sx = [](uint32_t bits, int n) {
+                const int32_t s = static_cast<int32_t>(bits << (32 - n)) >> (32 - n);
+                return std::max(static_cast<float>(s) / static_cast<float>((1 << (n - 1)) - 1), -1.0f);
+            };
+            out[0] = sx(v & 0x7FF, 11);
+            out[1] = sx((v >> 11) & 0x7FF, 11);
+            out[2] = sx(v >> 22, 10);
+            break;
+        }
+        default: break;
+    }
+}
+
+// ---- setup ------------------------------------------------------------------------------------
+
+struct ClipVertex {
+    float pos[4];
+    float var[kMaxVaryings][4];
+};
+
+struct Plane {
+    float a0, ax, ay;  // value at the origin (window 0, 0), d/dx, d/dy
+    float at(float x, float y) const { return a0 + ax * x + ay * y; }
+};
+
+struct Triangle {
+    int64_t A[3], B[3], C[3];  // edge i: A·x + B·y + C ≥ 0 inside (fixed point, bias applied)
+    int32_t minX, minY, maxX, maxY;  // pixel bounds, inclusive, clipped to the scissor
+    bool front;
+    Plane z, invW;
+    Plane var[kMaxVaryings][4];  // attribute / w
+};
+
+Plane makePlane(const float x[3], const float y[3], const float v[3]) {
+    const float det = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
+    const float ax = ((v[1] - v[0]) * (y[2] - y[0]) - (v[2] - v[0]) * (y[1] - y[0])) / det;
+    const float ay = ((v[2] - v[0]) * (x[1] - x[0]) - (v[1] - v[0]) * (x[2] - x[0])) / det;
+    return {v[0] - ax * x[0] - ay * y[0], ax, ay};
+}
+
+// Clips a polygon against one plane (dist ≥ 0 is inside): Sutherland–Hodgman.
+template <typename Dist>
+uint32_t clipPolygon(const ClipVertex* in, uint32_t n, ClipVertex* out, uint32_t varyings, Dist dist) {
+    uint32_t m = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        const ClipVertex& a = in[i];
+        const ClipVertex& b = in[(i + 1) % n];
+        const float da = dist(a), db = dist(b);
+        if (da >= 0) out[m++] = a;
+        if ((da >= 0) != (db >= 0)) {
+            const float t = da / (da - db);
+            ClipVertex& v = out[m++];
+            for (int c = 0; c < 4; ++c) v.pos[c] = a.pos[c] + t * (b.pos[c] - a.pos[c]);
+            for (uint32_t k = 0; k < varyings; ++k)
+                for (int c = 0; c < 4; ++c) v.var[k][c] = a.var[k][c] + t * (b.var[k][c] - a.var[k][c]);
+        }
+    }
+    return m;
+}
+
+struct SetupContext {
+    const DrawState* s;
+    uint32_t varyings;
+    int32_t clipMinX, clipMinY, clipMaxX, clipMaxY;  // inclusive pixel bounds: surface clip ∩ scissor
+    float gbx, gby;                                   // guard band in clip space (× w)
+    std::vector<Triangle>* out;
+    DrawStats* stats;
+};
+
+void setupTriangle(SetupContext& ctx, const ClipVertex* v) {
+    const DrawState& s = *ctx.s;
+    float wx[3], wy[3], wz[3], iw[3];
+    for (int i = 0; i < 3; ++i) {
+        iw[i] = 1.0f / v[i].pos[3];
+        wx[i] = v[i].pos[0] * iw[i] * s.viewportScale[0] + s.viewportOffset[0];
+        wy[i] = v[i].pos[1] * iw[i] * s.viewportScale[1] + s.viewportOffset[1];
+        wz[i] = v[i].pos[2] * iw[i] * s.viewportScale[2] + s.viewportOffset[2];
+    }
+    int64_t X[3], Y[3];
+    for (int i = 0; i < 3; ++i) {
+        X[i] = std::llround(static_cast<double>(wx[i]) * kOne);
+        Y[i] = std::llround(static_cast<double>(wy[i]) * kOne);
+    }
+    const int64_t area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
+    if (area == 0) {
+        ++ctx.stats->trianglesCulled;
+        return;
+    }
+    // Orientation is judged in NDC (x right, y up): window area times the viewport's flips.
+    const float flip = (s.viewportScale[0] < 0) != (s.viewportScale[1] < 0) ? -1.0f : 1.0f;
+    const bool ccw = (static_cast<float>(area) * flip) > 0;
+    const bool front = (s.frontFace == g::FrontFace::CW) ? !ccw : ccw;
+    if (s.cullEnable) {
+        const bool cull = s.cullFace == g::CullFace::FRONT_AND_BACK || (s.cullFace == g::CullFace::FRONT && front) ||
+                          (s.cullFace == g::CullFace::BACK && !front);
+        if (cull) {
+            ++ctx.stats->trianglesCulled;
+            return;
+        }
+    }
+    int o[3] = {0, 1, 2};
+    if (area < 0) std::swap(o[1], o[2]);  // positive orientation: inside is E ≥ 0
+
+    Triangle t;
+    t.front = front;
+    for (int e = 0; e < 3; ++e) {
+        const int i0 = o[e], i1 = o[(e + 1) % 3];
+        const int64_t dx = X[i1] - X[i0], dy = Y[i1] - Y[i0];
+        t.A[e] = -dy;
+        t.B[e] = dx;
+        t.C[e] = dy * X[i0] - dx * Y[i0];
+        // Top-left rule (rows grow downward): a left edge goes up, a top edge goes right and is
+        // horizontal. Samples exactly on other edges are outside.
+        const bool topLeft = dy < 0 || (dy == 0 && dx > 0);
+        if (!topLeft) t.C[e] -= 1;
+    }
+    auto floorDiv = [](int64_t a) { return static_cast<int32_t>(a >= 0 ? a >> kSubPixelBits : -((-a + kOne - 1) >> kSubPixelBits)); };
+    t.minX = std::max(ctx.clipMinX, floorDiv(std::min({X[0], X[1], X[2]})));
+    t.minY = std::max(ctx.clipMinY, floorDiv(std::min({Y[0], Y[1], Y[2]})));
+    t.maxX = std::min(ctx.clipMaxX, floorDiv(std::max({X[0], X[1], X[2]})));
+    t.maxY = std::min(ctx.clipMaxY, floorDiv(std::max({Y[0], Y[1], Y[2]})));
+    if (t.minX > t.maxX || t.minY > t.maxY) {
+        ++ctx.stats->trianglesCulled;
+        return;
+    }
+    t.z = makePlane(wx, wy, wz);
+    t.invW = makePlane(wx, wy, iw);
+    for (uint32_t k = 0; k < ctx.varyings; ++k) {
+        for (int c = 0; c < 4; ++c) {
+            const float vv[3] = {v[0].var[k][c] * iw[0], v[1].var[k][c] * iw[1], v[2].var[k][c] * iw[2]};
+            t.var[k][c] = makePlane(wx, wy, vv);
+        }
+    }
+    ++ctx.stats->trianglesSetUp;
+    ctx.out->push_back(t);
+}
+
+// Clip (near plane and guard band), project, set up.
+void processTriangle(SetupContext& ctx, const VertexOut& a, const VertexOut& b, const VertexOut& c) {
+    const VertexOut* v[3] = {&a, &b, &c};
+    // Trivial reject: all three outside one frustum plane.
+    auto outside = [&](auto f) { return f(*v[0]) && f(*v[1]) && f(*v[2]); };
+    if (outside([](const VertexOut& p) { return p.position[0] > p.position[3]; }) ||
+        outside([](const VertexOut& p) { return p.position[0] < -p.position[3]; }) ||
+        outside([](const VertexOut& p) { return p.position[1] > p.position[3]; }) ||
+        outside([](const VertexOut& p) { return p.position[1] < -p.position[3]; }) ||
+        outside([](const VertexOut& p) { return p.position[2] < -p.position[3]; }) ||
+        outside([](const VertexOut& p) { return p.position[2] > p.position[3]; })) {
+        ++ctx.stats->trianglesCulled;
+        return;
+    }
+    const float gx = ctx.gbx, gy = ctx.gby;
+    bool needClip = false;
+    for (const VertexOut* p : v) {
+        const float w = p->position[3];
+        if (p->position[2] < -w || std::fabs(p->position[0]) > gx * w || std::fabs(p->position[1]) > gy * w || !(w > 0))
+            needClip = true;
+    }
+    ClipVertex bufA[12], bufB[12];
+    for (int i = 0; i < 3; ++i) {
+        std::memcpy(bufA[i].pos, v[i]->position, sizeof bufA[i].pos);
+        for (uint32_t k = 0; k < ctx.varyings; ++k) std::memcpy(bufA[i].var[k], v[i]->varyings[k], sizeof bufA[i].var[k]);
+    }
+    if (!needClip) {
+        setupTriangle(ctx, bufA);
+        return;
+    }
+    ++ctx.stats->trianglesClipped;
+    uint32_t n = 3;
+    const uint32_t vars = ctx.varyings;
+    n = clipPolygon(bufA, n, bufB, vars, [](const ClipVertex& p) { return p.pos[2] + p.pos[3]; });  // near: z ≥ −w
+    n = clipPolygon(bufB, n, bufA, vars, [](const ClipVertex& p) { return p.pos[3] - 1e-6f; });     // w > 0
+    n = clipPolygon(bufA, n, bufB, vars, [](const ClipVertex& p) { return p.pos[3] - 1e-6f; });     // (keeps the ping-pong even)
+    n = clipPolygon(bufB, n, bufA, vars, [gx](const ClipVertex& p) { return gx * p.pos[3] - p.pos[0]; });
+    n = clipPolygon(bufA, n, bufB, vars, [gx](const ClipVertex& p) { return gx * p.pos[3] + p.pos[0]; });
+    n = clipPolygon(bufB, n, bufA, vars, [gy](const ClipVertex& p) { return gy * p.pos[3] - p.pos[1]; });
+    n = clipPolygon(bufA, n, bufB, vars, [gy](const ClipVertex& p) { return gy * p.pos[3] + p.pos[1]; });
+    for (uint32_t i = 1; i + 1 < n; ++i) {
+        const ClipVertex tri[3] = {bufB[0], bufB[i], bufB[i + 1]};
+        setupTriangle(ctx, tri);
+    }
+}
+
+// ---- raster -----------------------------------------------------------------------------------
+
+struct Target {
+    uint8_t* base = nullptr;
+    uint32_t pitch = 0;
+    bool enabled = false;
+    bool blend = false;
+    uint32_t mask = 0;  // bit 0 R, 1 G, 2 B, 3 A
+};
+
+struct RasterContext {
+    const DrawState* s;
+    const SamplePattern* pattern;
+    const FragmentProgram* program;  // null: the null program
+    const float* fpConstants;
+    uint32_t fpConstantCount;
+    uint32_t varyings;
+    uint32_t colorFormat, colorBytes;
+    std::array<Target, 4> targets;
+    uint8_t* zeta = nullptr;
+    uint32_t zetaPitch = 0;
+    bool earlyZ;
+    uint32_t dbMin, dbMax;  // depth bounds as 24-bit integers
+    float blendConstant[4];
+    const std::vector<Triangle>* tris;
+};
+
+inline uint32_t* zetaAt(const RasterContext& rc, uint32_t x, uint32_t y, uint32_t s) {
+    const SamplePattern& p = *rc.pattern;
+    const uint32_t sxCount = p.count >= 2 ? 2 : 1, syCount = p.count == 4 ? 2 : 1;
+    return reinterpret_cast<uint32_t*>(rc.zeta + static_cast<size_t>(y * syCount + p.sy[s]) * rc.zetaPitch +
+                                       static_cast<size_t>(x * sxCount + p.sx[s]) * 4);
+}
+
+inline uint8_t* colorAt(const RasterContext& rc, const Target& t, uint32_t x, uint32_t y, uint32_t s) {
+    const SamplePattern& p = *rc.pattern;
+    const uint32_t sxCount = p.count >= 2 ? 2 : 1, syCount = p.count == 4 ? 2 : 1;
+    return t.base + static_cast<size_t>(y * syCount + p.sy[s]) * t.pitch +
+           static_cast<size_t>(x * sxCount + p.sx[s]) * rc.colorBytes;
+}
+
+void readColor(uint32_t format, const uint8_t* p, float out[4]) {
+    switch (format) {
+        case g::SurfaceColorFormat::F_W16Z16Y16X16: {
+            uint16_t h[4];
+            std::memcpy(h, p, 8);
+            for (int c = 0; c < 4; ++c) out[c] = halfToFloat(h[c]);
+            return;
+        }
+        case g::SurfaceColorFormat::F_W32Z32Y32X32: std::memcpy(out, p, 16); return;
+        case g::SurfaceColorFormat::F_X32:
+            std::memcpy(out, p, 4);
+            out[1] = out[2] = 0;
+            out[3] = 1;
+            return;
+        default: {
+            uint32_t v;
+            std::memcpy(&v, p, 4);
+            out[0] = unorm8(v >> 16);
+            out[1] = unorm8(v >> 8);
+            out[2] = unorm8(v);
+            out[3] = unorm8(v >> 24);
+            return;
+        }
+    }
+}
+
+void writeColor(uint32_t format, uint8_t* p, const float in[4], uint32_t mask) {
+    switch (format) {
+        case g::SurfaceColorFormat::F_W16Z16Y16X16: {
+            uint16_t h[4];
+            std::memcpy(h, p, 8);
+            for (int c = 0; c < 4; ++c)
+                if (mask & (1u << c)) h[c] = floatToHalf(in[c]);
+            std::memcpy(p, h, 8);
+            return;
+        }
+        case g::SurfaceColorFormat::F_W32Z32Y32X32: {
+            float f[4];
+            std::memcpy(f, p, 16);
+            for (int c = 0; c < 4; ++c)
+                if (mask & (1u << c)) f[c] = in[c];
+            std::memcpy(p, f, 16);
+            return;
+        }
+        case g::SurfaceColorFormat::F_X32:
+            if (mask & 1u) std::memcpy(p, &in[0], 4);
+            return;
+        default: {
+            uint32_t v;
+            std::memcpy(&v, p, 4);
+            const uint32_t shift[4] = {16, 8, 0, 24};
+            for (int c = 0; c < 4; ++c) {
+                if (!(mask & (1u << c))) continue;
+                v = (v & ~(0xFFu << shift[c])) | (toUnorm8(in[c]) << shift[c]);
+            }
+            std::memcpy(p, &v, 4);
+            return;
+        }
+    }
+}
+
+// Stencil and depth for one sample; returns true when the sample passes both. Applies the
+// stencil ops and the depth write.
+inline bool depthStencil(const RasterContext& rc, uint32_t* zs, uint32_t depth, bool front, DrawStats& st) {
+    const DrawState& s = *rc.s;
+    uint32_t stored = *zs;
+    uint32_t stencil = stored & 0xFF;
+    const uint32_t storedDepth = stored >> 8;
+    const StencilFace& f = (!front && s.twoSidedStencil) ? s.back : s.front;
+    auto writeStencil = [&](uint32_t op) {
+        const uint32_t n = stencilOp(op, stencil, f.ref);
+        stencil = (stencil & ~f.writeMask) | (n & f.writeMask);
+    };
+    if (s.stencilTest && !compareFunc(f.func, f.ref & f.funcMask, stencil & f.funcMask)) {
+        writeStencil(f.opFail);
+        *zs = (stored & ~0xFFu) | stencil;
+        ++st.rejectedStencil;
+        return false;
+    }
+    if (s.depthTest && !compareFunc(s.depthFunc, depth, storedDepth)) {
+        if (s.stencilTest) {
+            writeStencil(f.opZfail);
+            *zs = (stored & ~0xFFu) | stencil;
+        }
+        ++st.rejectedDepth;
+        return false;
+    }
+    if (s.stencilTest) writeStencil(f.opZpass);
+    uint32_t newDepth = storedDepth;
+    if (s.depthTest && s.depthWrite) {
+        newDepth = depth;
+        ++st.depthWrites;
+    }
+    *zs = (newDepth << 8) | stencil;
+    return true;
+}
+
+void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint32_t tileX, uint32_t tileY,
+                QuadTextures& textures, DrawStats& st) {
+    const DrawState& s = *rc.s;
+    const SamplePattern& pat = *rc.pattern;
+    const uint32_t S = pat.count;
+    const bool needZeta = s.depthTest || s.stencilTest || s.depthBounds;
+    const int32_t tx0 = static_cast<int32_t>(tileX * kTileSize), ty0 = static_cast<int32_t>(tileY * kTileSize);
+    const int32_t tx1 = tx0 + static_cast<int32_t>(kTileSize) - 1, ty1 = ty0 + static_cast<int32_t>(kTileSize) - 1;
+    FragmentQuad q;
+    q.textures = &textures;
+    q.constants = rc.fpConstants;
+    q.constantCount = rc.fpConstantCount;
+
+    for (uint32_t ti : bin) {
+        const Triangle& t = (*rc.tris)[ti];
+        const int32_t x0 = std::max(t.minX, tx0) & ~1, y0 = std::max(t.minY, ty0) & ~1;
+        const int32_t x1 = std::min(t.maxX, tx1), y1 = std::min(t.maxY, ty1);
+        for (int32_t qy = y0; qy <= y1; qy += 2) {
+            for (int32_t qx = x0; qx <= x1; qx += 2) {
+                // Coverage: bit (pixel * 4 + sample).
+                uint32_t cover = 0;
+                for (uint32_t p = 0; p < 4; ++p) {
+                    const int32_t px = qx + static_cast<int32_t>(p & 1), py = qy + static_cast<int32_t>(p >> 1);
+                    if (px < t.minX || px > t.maxX || py < t.minY || py > t.maxY) continue;
+                    for (uint32_t si = 0; si < S; ++si) {
+                        const int64_t sx = int64_t{px} * kOne + pat.x[si], sy = int64_t{py} * kOne + pat.y[si];
+                        if (t.A[0] * sx + t.B[0] * sy + t.C[0] >= 0 && t.A[1] * sx + t.B[1] * sy + t.C[1] >= 0 &&
+                            t.A[2] * sx + t.B[2] * sy + t.C[2] >= 0)
+                            cover |= 1u << (p * 4 + si);
+                    }
+                }
+                if (!cover) continue;
+
+                // Per-sample depth, and the early tests in hardware order.
+                uint32_t depth[16] = {};
+                uint32_t live = 0;
+                for (uint32_t bit = cover; bit; bit &= bit - 1) {
+                    const uint32_t i = static_cast<uint32_t>(std::countr_zero(bit));
+                    const uint32_t p = i >> 2, si = i & 3;
+                    const float fx = static_cast<float>(qx + static_cast<int32_t>(p & 1)) + pat.x[si] / 256.0f;
+                    const float fy = static_cast<float>(qy + static_cast<int32_t>(p >> 1)) + pat.y[si] / 256.0f;
+                    const float z = t.z.at(fx, fy);
+                    ++st.samplesTested;
+                    if (!(z >= 0.0f && z <= 1.0f)) continue;  // outside [0, 1]: the far/near depth clip
+                    depth[i] = static_cast<uint32_t>(std::lround(static_cast<double>(z) * kDepthMax));
+                    if (s.depthBounds) {
+                        // Depth bounds reads the depth already stored at the sample, not the fragment's.
+                        const uint32_t stored = *zetaAt(rc, static_cast<uint32_t>(qx) + (p & 1), static_cast<uint32_t>(qy) + (p >> 1), si) >> 8;
+                        if (stored < rc.dbMin || stored > rc.dbMax) {
+                            ++st.rejectedDepthBounds;
+                            continue;
+                        }
+                    }
+                    live |= 1u << i;
+                }
+                if (!live) continue;
+
+                uint32_t pass = live;
+                if (rc.earlyZ && needZeta) {
+                    pass = 0;
+                    for (uint32_t bit = live; bit; bit &= bit - 1) {
+                        const uint32_t i = static_cast<uint32_t>(std::countr_zero(bit));
+                        const uint32_t p = i >> 2;
+                        uint32_t* zs = zetaAt(rc, static_cast<uint32_t>(qx) + (p & 1), static_cast<uint32_t>(qy) + (p >> 1), i & 3);
+                        if (depthStencil(rc, zs, depth[i], t.front, st)) pass |= 1u << i;
+                    }
+                    if (!pass) continue;
+                }
+
+                if (rc.program) {
+                    q.covered = 0;
+                    for (uint32_t p = 0; p < 4; ++p) {
+                        if ((pass >> (p * 4)) & 0xF) q.covered |= static_cast<uint8_t>(1u << p);
+                        const float fx = static_cast<float>(qx + static_cast<int32_t>(p & 1)) + 0.5f;
+                        const float fy = static_cast<float>(qy + static_cast<int32_t>(p >> 1)) + 0.5f;
+                        q.x[p] = fx;
+                        q.y[p] = fy;
+                        q.z[p] = t.z.at(fx, fy);
+                        const float w = 1.0f / t.invW.at(fx, fy);
+                        for (uint32_t k = 0; k < rc.varyings; ++k)
+                            for (int c = 0; c < 4; ++c) q.varyings[k][c][p] = t.var[k][c].at(fx, fy) * w;
+                    }
+                    q.frontFacing = t.front;
+                    q.kill = 0;
+                    rc.program->fn(q);
+                    st.fragmentsShaded += 4;
+                    if (q.kill) {
+                        for (uint32_t p = 0; p < 4; ++p) {
+                            if (!(q.kill & (1u << p))) continue;
+                            st.rejectedKill += static_cast<uint64_t>(std::popcount((pass >> (p * 4)) & 0xFu));
+                            pass &= ~(0xFu << (p * 4));
+                        }
+                    }
+                }
+
+                if (!rc.earlyZ && needZeta) {
+                    const uint32_t before = pass;
+                    pass = 0;
+                    for (uint32_t bit = before; bit; bit &= bit - 1) {
+                        const uint32_t i = static_cast<uint32_t>(std::countr_zero(bit));
+                        const uint32_t p = i >> 2;
+                        uint32_t* zs = zetaAt(rc, static_cast<uint32_t>(qx) + (p & 1), static_cast<uint32_t>(qy) + (p >> 1), i & 3);
+                        if (depthStencil(rc, zs, depth[i], t.front, st)) pass |= 1u << i;
+                    }
+                }
+                if (!pass) continue;
+                st.samplesPassed += static_cast<uint64_t>(std::popcount(pass));
+
+                if (!rc.program) continue;  // the null program writes no colour
+                for (uint32_t ti2 = 0; ti2 < 4; ++ti2) {
+                    const Target& tg = rc.targets[ti2];
+                    if (!tg.enabled || !tg.mask) continue;
+                    for (uint32_t bit = pass; bit; bit &= bit - 1) {
+                        const uint32_t i = static_cast<uint32_t>(std::countr_zero(bit));
+                        const uint32_t p = i >> 2;
+                        uint8_t* dst = colorAt(rc, tg, static_cast<uint32_t>(qx) + (p & 1), static_cast<uint32_t>(qy) + (p >> 1), i & 3);
+                        float src[4] = {q.color[ti2][0][p], q.color[ti2][1][p], q.color[ti2][2][p], q.color[ti2][3][p]};
+                        if (tg.blend) {
+                            float d[4], sf[4], df[4], r[4];
+                            readColor(rc.colorFormat, dst, d);
+                            blendFactor(s.blendSrcRgb, src, d, rc.blendConstant, sf);
+                            blendFactor(s.blendDstRgb, src, d, rc.blendConstant, df);
+                            float sfa[4], dfa[4];
+                            blendFactor(s.blendSrcA, src, d, rc.blendConstant, sfa);
+                            blendFactor(s.blendDstA, src, d, rc.blendConstant, dfa);
+                            for (int c = 0; c < 3; ++c) r[c] = blendEquation(s.blendEqRgb, src[c], sf[c], d[c], df[c]);
+                            r[3] = blendEquation(s.blendEqA, src[3], sfa[3], d[3], dfa[3]);
+                            writeColor(rc.colorFormat, dst, r, tg.mask);
+                        } else {
+                            writeColor(rc.colorFormat, dst, src, tg.mask);
+                        }
+                        ++st.ropWrites;
+                    }
+                }
+            }
+        }
+    }
+}
+
+uint32_t rgbaMaskFromColorMask(uint32_t m) {  // SET_COLOR_MASK: B bit 0, G 8, R 16, A 24
+    return ((m >> 16) & 1u) | (((m >> 8) & 1u) << 1) | ((m & 1u) << 2) | (((m >> 24) & 1u) << 3);
+}
+uint32_t rgbaMaskFromMrt(uint32_t m, uint32_t target) {  // SET_COLOR_MASK_MRT: A R G B per target from bit 4
+    const uint32_t b = m >> (4 * target);
+    return ((b >> 1) & 1u) | (((b >> 2) & 1u) << 1) | (((b >> 3) & 1u) << 2) | ((b & 1u) << 3);
+}
+
+struct SurfaceBinding {
+    std::array<Target, 4> targets{};
+    uint8_t* zeta = nullptr;
+    uint32_t zetaPitch = 0;
+};
+
+bool bindSurfaces(const DrawState& s, RsxMemory& mem, bool needColor, bool needZeta, SurfaceBinding& b, std::string* error) {
+    const SurfaceState& sf = s.surface;
+    const uint32_t rows = (sf.clipY + sf.clipH) * sf.samplesY();
+    const uint32_t cols = (sf.clipX + sf.clipW) * sf.samplesX();
+    if (needColor) {
+        const uint32_t bpp = sf.colorBytes();
+        if (bpp == 0) {
+            *error = "surface colour format " + std::to_string(sf.colorFormat) + " is not supported";
+            return false;
+        }
+        for (uint32_t i = 0; i < 4; ++i) {
+            if (!(sf.targets & (1u << i))) continue;
+            const uint32_t pitch = sf.colorPitch[i];
+            if (pitch < uint64_t{cols} * bpp) {
+                *error = "colour target " + std::to_string(i) + " pitch " + std::to_string(pitch) + " is smaller than a row";
+                return false;
+            }
+            uint8_t* p = mem.translate(sf.colorLocation[i], sf.colorOffset[i], static_cast<size_t>(pitch) * rows);
+            if (!p) {
+                *error = "colour target " + std::to_string(i) + " at offset " + std::to_string(sf.colorOffset[i]) +
+                         " does not fit in memory";
+                return false;
+            }
+            b.targets[i].base = p;
+            b.targets[i].pitch = pitch;
+            b.targets[i].enabled = true;
+        }
+    }
+    if (needZeta) {
+        if (sf.depthFormat != g::SurfaceDepthFormat::Z24S8) {
+            *error = "depth format " + std::to_string(sf.depthFormat) + " is not supported (Z24S8 only)";
+            return false;
+        }
+        if (sf.zetaPitch < uint64_t{cols} * 4) {
+            *error = "zeta pitch " + std::to_string(sf.zetaPitch) + " is smaller than a row";
+            return false;
+        }
+        uint8_t* p = mem.translate(sf.zetaLocation, sf.zetaOffset, static_cast<size_t>(sf.zetaPitch) * rows);
+        if (!p) {
+            *error = "zeta buffer at offset " + std::to_string(sf.zetaOffset) + " does not fit in memory";
+            return false;
+        }
+        b.zeta = p;
+        b.zetaPitch = sf.zetaPitch;
+    }
+    return true;
+}
+
+void clipRect(const DrawState& s, int32_t& x0, int32_t& y0, int32_t& x1, int32_t& y1) {
+    const SurfaceState& sf = s.surface;
+    x0 = static_cast<int32_t>(std::max(sf.clipX, s.scissorX));
+    y0 = static_cast<int32_t>(std::max(sf.clipY, s.scissorY));
+    x1 = static_cast<int32_t>(std::min(sf.clipX + sf.clipW, s.scissorX + s.scissorW)) - 1;
+    y1 = static_cast<int32_t>(std::min(sf.clipY + sf.clipH, s.scissorY + s.scissorH)) - 1;
+}
+
+}  // namespace
+
+bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry& programs, DrawStats& stats,
+                      std::string* error) {
+    const VertexProgram* vp = programs.vertex(s.vertexProgram);
+    if (!vp || !vp->fn) {
+        *error = "no vertex program is registered at slot " + std::to_string(s.vertexProgram);
+        return false;
+    }
+    // The fragment program descriptor, read now: SPU code may have patched its constants.
+    const FragmentProgram* fp = nullptr;
+    const float* fpConstants = nullptr;
+    uint32_t fpCount = 0;
+    if (s.hasFragmentProgram) {
+        const uint8_t* d = mem.translate(s.programLocation, s.programOffset, 8);
+        if (!d) {
+            *error = "fragment program descriptor at " + std::to_string(s.programOffset) + " is outside memory";
+            return false;
+        }
+        uint32_t id, count;
+        std::memcpy(&id, d, 4);
+        std::memcpy(&count, d + 4, 4);
+        if (id != 0) {
+            fp = programs.fragment(id);
+            if (!fp || !fp->fn) {
+                *error = "no fragment program is registered with id " + std::to_string(id);
+                return false;
+            }
+            const uint8_t* c = count ? mem.translate(s.programLocation, s.programOffset + 8, size_t{count} * 16) : d;
+            if (!c || count > 4096) {
+                *error = "fragment program " + std::to_string(id) + ": " + std::to_string(count) + " constants do not fit in memory";
+                return false;
+            }
+            fpConstants = reinterpret_cast<const float*>(c);
+            fpCount = count;
+        }
+    }
+
+    // Vertex arrays.
+    std::array<BoundArray, kVertexAttributes> arrays{};
+    uint32_t enabledMask = 0;
+    for (uint32_t i = 0; i < kVertexAttributes; ++i) {
+        const VertexArray& va = s.arrays[i];
+        if (va.size == 0) continue;
+        BoundArray& b = arrays[i];
+        b.type = va.type;
+        b.size = va.size;
+        b.stride = va.stride;
+        b.element = elementBytes(va.type, va.size);
+        b.location = va.location;
+        b.offset = uint64_t{va.offset} + s.baseOffset;
+        enabledMask |= 1u << i;
+    }
+    auto fetch = [&](uint32_t index, VertexIn& in) -> bool {
+        for (uint32_t i = 0; i < kVertexAttributes; ++i) {
+            if (!(enabledMask & (1u << i))) {
+                in.attr[i][0] = in.attr[i][1] = in.attr[i][2] = 0;
+                in.attr[i][3] = 1;
+                continue;
+            }
+            const BoundArray& b = arrays[i];
+            const uint64_t addr = b.offset + uint64_t{index} * b.stride;
+            const uint8_t* p = addr <= UINT32_MAX ? mem.translate(b.location, static_cast<uint32_t>(addr), b.element) : nullptr;
+            if (!p) {
+                *error = "vertex " + std::to_string(index) + " of attribute " + std::to_string(i) + " is outside memory";
+                return false;
+            }
+            decodeAttribute(b, p, in.attr[i]);
+        }
+        return true;
+    };
+
+    // The element list (vertex indices in draw order; ~0u restarts the primitive).
+    std::vector<uint32_t> elements;
+    for (const DrawRange& r : s.ranges) {
+        if (!s.indexed) {
+            for (uint32_t i = 0; i < r.count; ++i) elements.push_back(r.first + i);
+            continue;
+        }
+        const uint32_t size = s.indexType == g::IndexType::U16 ? 2 : 4;
+        const uint8_t* p = mem.translate(s.indexLocation, s.indexOffset + r.first * size, size_t{r.count} * size);
+        if (!p) {
+            *error = "index range is outside memory";
+            return false;
+        }
+        for (uint32_t i = 0; i < r.count; ++i) {
+            uint32_t v = 0;
+            if (size == 2) {
+                uint16_t h;
+                std::memcpy(&h, p + 2 * i, 2);
+                v = h;
+            } else {
+                std::memcpy(&v, p + 4 * i, 4);
+            }
+            if (s.restartEnable && v == s.restartIndex) {
+                elements.push_back(~0u);
+                continue;
+            }
+            elements.push_back(v + s.baseIndex);
+        }
+    }
+
+    // Transform: indexed draws transform each distinct vertex once when the index range is dense.
+    std::vector<VertexOut> outs(elements.size());
+    std::vector<uint32_t> slot(elements.size());
+    {
+        uint32_t lo = UINT32_MAX, hi = 0;
+        for (uint32_t e : elements)
+            if (e != ~0u) lo = std::min(lo, e), hi = std::max(hi, e);
+        const bool dense = s.indexed && lo <= hi && uint64_t{hi - lo} + 1 <= 2 * uint64_t{elements.size()} + 64;
+        const float* constants = s.constants ? s.constants->data() : nullptr;
+        std::vector<float> zeros;
+        if (!constants) {
+            zeros.assign(kTransformConstants * 4, 0.0f);
+            constants = zeros.data();
+        }
+        VertexIn in;
+        if (dense) {
+            outs.resize(hi - lo + 1);
+            std::vector<uint8_t> used(hi - lo + 1, 0);
+            for (uint32_t e : elements)
+                if (e != ~0u) used[e - lo] = 1;
+            for (uint32_t v = lo; v <= hi; ++v) {
+                if (!used[v - lo]) continue;
+                if (!fetch(v, in)) return false;
+                vp->fn(in, constants, outs[v - lo]);
+                ++stats.vertices;
+            }
+            for (size_t i = 0; i < elements.size(); ++i) slot[i] = elements[i] == ~0u ? ~0u : elements[i] - lo;
+        } else {
+            for (size_t i = 0; i < elements.size(); ++i) {
+                slot[i] = elements[i] == ~0u ? ~0u : static_cast<uint32_t>(i);
+                if (elements[i] == ~0u) continue;
+                if (!fetch(elements[i], in)) return false;
+                vp->fn(in, constants, outs[i]);
+                ++stats.vertices;
+            }
+        }
+    }
+
+    // Surfaces.
+    const bool needZeta = s.depthTest || s.stencilTest || s.depthBounds;
+    SurfaceBinding sb;
+    if (!bindSurfaces(s, mem, fp != nullptr, needZeta, sb, error)) return false;
+
+    // Setup.
+    std::vector<Triangle> tris;
+    SetupContext sc;
+    sc.s = &s;
+    sc.varyings = std::max(vp->varyings, fp ? fp->varyings : 0u);
+    sc.varyings = std::min(sc.varyings, kMaxVaryings);
+    clipRect(s, sc.clipMinX, sc.clipMinY, sc.clipMaxX, sc.clipMaxY);
+    sc.gbx = 1.0f + kGuardBand / std::max(std::fabs(s.viewportScale[0]), 1.0f);
+    sc.gby = 1.0f + kGuardBand / std::max(std::fabs(s.viewportScale[1]), 1.0f);
+    sc.out = &tris;
+    sc.stats = &stats;
+    if (sc.clipMinX > sc.clipMaxX || sc.clipMinY > sc.clipMaxY) return true;
+
+    auto tri = [&](uint32_t a, uint32_t b, uint32_t c) {
+        if (a == ~0u || b == ~0u || c == ~0u) return;
+        processTriangle(sc, outs[a], outs[b], outs[c]);
+    };
+    // Primitive assembly, restarting at ~0u.
+    size_t start = 0;
+    while (start < slot.size()) {
+        size_t end = start;
+        while (end < slot.size() && slot[end] != ~0u) ++end;
+        const size_t n = end - start;
+        const uint32_t* v = slot.data() + start;
+        switch (s.primitive) {
+            case g::Primitive::TRIANGLES:
+                for (size_t i = 0; i + 2 < n; i += 3) tri(v[i], v[i + 1], v[i + 2]);
+                break;
+            case g::Primitive::TRIANGLE_STRIP:
+                for (size_t i = 0; i + 2 < n; ++i) {
+                    if (i % 2 == 0) tri(v[i], v[i + 1], v[i + 2]);
+                    else tri(v[i + 1], v[i], v[i + 2]);
+                }
+                break;
+            case g::Primitive::TRIANGLE_FAN:
+            case g::Primitive::POLYGON:
+                for (size_t i = 1; i + 1 < n; ++i) tri(v[0], v[i], v[i + 1]);
+                break;
+            case g::Primitive::QUADS:
+                for (size_t i = 0; i + 3 < n; i += 4) {
+                    tri(v[i], v[i + 1], v[i + 2]);
+                    tri(v[i], v[i + 2], v[i + 3]);
+                }
+                break;
+            case g::Primitive::QUAD_STRIP:
+                for (size_t i = 0; i + 3 < n; i += 2) {
+                    tri(v[i], v[i + 1], v[i + 3]);
+                    tri(v[i], v[i + 3], v[i + 2]);
+                }
+                break;
+            default: break;  // points and lines are not rasterized
+        }
+        start = end + 1;
+    }
+    if (tris.empty()) return true;
+
+    // Bin into 64×64 tiles.
+    const uint32_t tilesX = (static_cast<uint32_t>(sc.clipMaxX) / kTileSize) + 1;
+    const uint32_t tilesY = (static_cast<uint32_t>(sc.clipMaxY) / kTileSize) + 1;
+    std::vector<std::vector<uint32_t>> bins(size_t{tilesX} * tilesY);
+    for (uint32_t i = 0; i < tris.size(); ++i) {
+        const Triangle& t = tris[i];
+        for (uint32_t ty = static_cast<uint32_t>(t.minY) / kTileSize; ty <= static_cast<uint32_t>(t.maxY) / kTileSize; ++ty)
+            for (uint32_t tx = static_cast<uint32_t>(t.minX) / kTileSize; tx <= static_cast<uint32_t>(t.maxX) / kTileSize; ++tx)
+                bins[ty * tilesX + tx].push_back(i);
+    }
+    std::vector<uint32_t> work;
+    for (uint32_t i = 0; i < bins.size(); ++i)
+        if (!bins[i].empty()) work.push_back(i);
+
+    RasterContext rc;
+    rc.s = &s;
+    rc.pattern = &patternFor(s.surface.samples());
+    rc.program = fp;
+    rc.fpConstants = fpConstants;
+    rc.fpConstantCount = fpCount;
+    rc.varyings = fp ? std::min(fp->varyings, kMaxVaryings) : 0;
+    rc.colorFormat = s.surface.colorFormat;
+    rc.colorBytes = s.surface.colorBytes();
+    rc.targets = sb.targets;
+    for (uint32_t i = 0; i < 4; ++i) {
+        rc.targets[i].blend = s.blend[i];
+        rc.targets[i].mask = i == 0 ? rgbaMaskFromColorMask(s.colorMask) : rgbaMaskFromMrt(s.colorMaskMrt, i);
+    }
+    rc.zeta = sb.zeta;
+    rc.zetaPitch = sb.zetaPitch;
+    rc.earlyZ = !(fp && fp->mayKill);
+    rc.dbMin = static_cast<uint32_t>(std::lround(std::clamp(s.depthBoundsMin, 0.0f, 1.0f) * kDepthMax));
+    rc.dbMax = static_cast<uint32_t>(std::lround(std::clamp(s.depthBoundsMax, 0.0f, 1.0f) * kDepthMax));
+    rc.blendConstant[0] = unorm8(s.blendColor >> 16);
+    rc.blendConstant[1] = unorm8(s.blendColor >> 8);
+    rc.blendConstant[2] = unorm8(s.blendColor);
+    rc.blendConstant[3] = unorm8(s.blendColor >> 24);
+    rc.tris = &tris;
+
+    // Textures: validated once here, then copied per raster thread (each keeps its own tap count).
+    QuadTextures bound;
+    if (fp) {
+        for (uint32_t u = 0; u < 16; ++u) {
+            if (!s.textures[u].enabled) continue;
+            if (!bound.units[u].bind(s.textures[u], mem, error)) {
+                *error = "texture unit " + std::to_string(u) + ": " + *error;
+                return false;
+            }
+        }
+    }
+    const uint32_t workers = m_pool.threads();
+    std::vector<QuadTextures> perWorker(workers, bound);
+    std::vector<DrawStats> perWorkerStats(workers);
+    m_pool.run(static_cast<uint32_t>(work.size()), [&](uint32_t task, uint32_t worker) {
+        const uint32_t tile = work[task];
+        rasterTile(rc, bins[tile], tile % tilesX, tile / tilesX, perWorker[worker], perWorkerStats[worker]);
+    });
+    for (uint32_t w = 0; w < workers; ++w) {
+        stats.add(perWorkerStats[w]);
+        for (const TextureSampler& t : perWorker[w].units) stats.textureTaps += t.taps();
+    }
+    return true;
+}
+
+bool Rasterizer::clear(const DrawState& s, RsxMemory& mem, DrawStats& stats, std::string* error) {
+    const bool color = (s.clearMask & 0xF0u) != 0;
+    const bool zs = (s.clearMask & 0x3u) != 0;
+    SurfaceBinding sb;
+    if (!bindSurfaces(s, mem, color, zs, sb, error)) return false;
+    int32_t x0, y0, x1, y1;
+    clipRect(s, x0, y0, x1, y1);
+    if (x0 > x1 || y0 > y1) return true;
+    const SurfaceState& sf = s.surface;
+    const uint32_t sx = sf.samplesX(), sy = sf.samplesY();
+    if (color) {
+        // CLEAR_SURFACE R/G/B/A bits 4..7; the clear value is A8R8G8B8.
+        const uint32_t mask = ((s.clearMask >> 4) & 1u) | (((s.clearMask >> 5) & 1u) << 1) |
+                              (((s.clearMask >> 6) & 1u) << 2) | (((s.clearMask >> 7) & 1u) << 3);
+        const float value[4] = {unorm8(s.clearColor >> 16), unorm8(s.clearColor >> 8), unorm8(s.clearColor),
+                                unorm8(s.clearColor >> 24)};
+        const uint32_t bpp = sf.colorBytes();
+        uint8_t texel[16];
+        writeColor(sf.colorFormat, texel, value, 0xF);
+        for (const Target& t : sb.targets) {
+            if (!t.enabled) continue;
+            for (uint32_t row = static_cast<uint32_t>(y0) * sy; row < static_cast<uint32_t>(y1 + 1) * sy; ++row) {
+                uint8_t* p = t.base + static_cast<size_t>(row) * t.pitch + static_cast<size_t>(x0) * sx * bpp;
+                const uint32_t n = static_cast<uint32_t>(x1 - x0 + 1) * sx;
+                for (uint32_t i = 0; i < n; ++i, p += bpp) {
+                    if (mask == 0xF) std::memcpy(p, texel, bpp);
+                    else writeColor(sf.colorFormat, p, value, mask);
+                }
+                stats.clearedBytes += uint64_t{n} * bpp;
+            }
+        }
+    }
+    if (zs) {
+        const bool clearZ = s.clearMask & 1u, clearS = s.clearMask & 2u;
+        const uint32_t stencilMask = clearS ? s.front.writeMask : 0;
+        const uint32_t keep = (clearZ ? 0u : 0xFFFFFF00u) | (~stencilMask & 0xFFu);
+        const uint32_t value = s.clearDepthStencil & ~keep;
+        for (uint32_t row = static_cast<uint32_t>(y0) * sy; row < static_cast<uint32_t>(y1 + 1) * sy; ++row) {
+            uint32_t* p = reinterpret_cast<uint32_t*>(sb.zeta + static_cast<size_t>(row) * sb.zetaPitch) + static_cast<size_t>(x0) * sx;
+            const uint32_t n = static_cast<uint32_t>(x1 - x0 + 1) * sx;
+            for (uint32_t i = 0; i < n; ++i) p[i] = (p[i] & keep) | value;
+            stats.clearedBytes += uint64_t{n} * 4;
+        }
+    }
+    return true;
+}
+
+}  // namespace cf::gpu

@@ -1,0 +1,84 @@
+// The rasterizer: vertex fetch and programs → clipping → fixed-point setup → binning into tiles →
+// tiles rasterized in parallel (early tests, fragment programs on quads, ROP).
+//
+// Split as llvmpipe's setup / bin / raster, with an explicit DrawState snapshot per draw and no
+// global state. Tiles cover disjoint pixels and each tile processes its triangles in draw order,
+// so the result is bit-identical for any number of raster threads.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "draw_state.h"
+#include "gpu_emu/memory.h"
+#include "gpu_emu/programs.h"
+
+namespace cf::gpu {
+
+struct DrawStats {
+    uint64_t vertices = 0;
+    uint64_t trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
+    uint64_t samplesTested = 0;
+    uint64_t rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
+    uint64_t samplesPassed = 0;     // passed every test: what the zpass counter counts
+    uint64_t fragmentsShaded = 0;   // pixels the fragment program ran for (helpers included)
+    uint64_t textureTaps = 0;
+    uint64_t ropWrites = 0;         // sample writes to colour targets
+    uint64_t depthWrites = 0;       // sample writes to the zeta buffer
+    uint64_t clearedBytes = 0;
+
+    void add(const DrawStats& o);
+};
+
+// A pool of host threads that rasterizes tiles: the RSX's own parallelism, separate from the SPU
+// workers. run() blocks until every task ran; the calling thread takes part.
+class TilePool {
+public:
+    explicit TilePool(uint32_t threads, const std::string& name);
+    ~TilePool();
+    TilePool(const TilePool&) = delete;
+    TilePool& operator=(const TilePool&) = delete;
+
+    uint32_t threads() const { return static_cast<uint32_t>(m_workers.size()) + 1; }
+    // fn(task, worker): worker is 0 for the caller, 1.. for pool threads.
+    void run(uint32_t tasks, const std::function<void(uint32_t, uint32_t)>& fn);
+
+private:
+    void workerLoop(uint32_t worker);
+
+    std::vector<std::thread> m_workers;
+    std::mutex m_mutex;
+    std::condition_variable m_start, m_done;
+    const std::function<void(uint32_t, uint32_t)>* m_fn = nullptr;
+    uint32_t m_tasks = 0;
+    std::atomic<uint32_t> m_next{0};
+    uint32_t m_running = 0;
+    uint64_t m_generation = 0;
+    bool m_stop = false;
+};
+
+class Rasterizer {
+public:
+    Rasterizer(uint32_t threads, const std::string& name) : m_pool(threads, name) {}
+
+    uint32_t threads() const { return m_pool.threads(); }
+
+    // Executes one draw. `countSamples` is whether the zpass counter is on (stats.samplesPassed
+    // is filled either way). Returns false with `error` for what the RSX cannot execute (memory
+    // outside the simulated memory, an unregistered program, an unsupported format).
+    bool draw(const DrawState& s, RsxMemory& memory, const ProgramRegistry& programs, DrawStats& stats,
+              std::string* error);
+    // CLEAR_SURFACE: colour channels, depth and stencil by mask, inside clip ∩ scissor.
+    bool clear(const DrawState& s, RsxMemory& memory, DrawStats& stats, std::string* error);
+
+private:
+    TilePool m_pool;
+};
+
+}  // namespace cf::gpu

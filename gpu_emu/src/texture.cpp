@@ -1,0 +1,591 @@
+#include "texture.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <type_traits>
+
+#include "cmdbuf/args.h"
+#include "cmdbuf/method.h"
+#include "common/check.h"
+#include "half.h"
+
+namespace cf::gpu {
+
+namespace {
+
+namespace gcm = cmdbuf::gcm;
+namespace args = cmdbuf::args;
+using cmdbuf::Method;
+
+uint32_t reg(const uint32_t* regs, Method m, uint32_t index) {
+    return regs[cmdbuf::methodInfo(m).address(index) / 4];
+}
+
+std::string hex(uint64_t v) {
+    char buf[24];
+    std::snprintf(buf, sizeof buf, "0x%llX", static_cast<unsigned long long>(v));
+    return buf;
+}
+
+std::string formatName(uint32_t format) {
+    const char* name = cmdbuf::enumName("TextureFormat", format);
+    return name ? std::string(name) : "format " + hex(format);
+}
+
+// Texels are read with memcpy: surfaces and textures are only 4-byte (FP32: 16-byte) aligned
+// by convention, and a byte offset from a command stream may be anything.
+inline uint32_t load32(const uint8_t* p) {
+    uint32_t v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+inline uint16_t load16(const uint8_t* p) {
+    uint16_t v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+
+// Coordinates beyond ±2^24 carry no fraction; clamping there keeps every later float → int
+// conversion defined. NaN becomes 0 so a broken shader cannot reach undefined behaviour.
+constexpr float kCoordLimit = 16777216.0f;
+inline float sanitize(float u) { return u >= -kCoordLimit ? (u <= kCoordLimit ? u : kCoordLimit) : (u < -kCoordLimit ? -kCoordLimit : 0.0f); }
+
+// floor() for |x| ≤ 2^24 + 1: a truncation and a fix-up (libm's floorf is a call without SSE4.1).
+inline int32_t floorToInt(float x) {
+    const auto i = static_cast<int32_t>(x);
+    return static_cast<float>(i) > x ? i - 1 : i;
+}
+inline float floorF(float x) { return static_cast<float>(floorToInt(x)); }
+
+// The per-format texel decoders. kChannels is what the filter interpolates; expand() widens the
+// filtered channels to {r, g, b, a} as texture.h documents for each format.
+struct Argb8 {
+    static constexpr int kChannels = 4;
+    static constexpr uint32_t kBytes = 4;
+    static void load(const uint8_t* p, float* c) {
+        constexpr float k = 1.0f / 255.0f;
+        const uint32_t w = load32(p);
+        c[0] = static_cast<float>((w >> 16) & 0xFFu) * k;
+        c[1] = static_cast<float>((w >> 8) & 0xFFu) * k;
+        c[2] = static_cast<float>(w & 0xFFu) * k;
+        c[3] = static_cast<float>(w >> 24) * k;
+    }
+    static void expand(const float* c, float* out) { std::copy_n(c, 4, out); }
+    using Key = float;
+    static Key key(const uint8_t* p) { return static_cast<float>((load32(p) >> 16) & 0xFFu) * (1.0f / 255.0f); }
+};
+
+struct Half4 {
+    static constexpr int kChannels = 4;
+    static constexpr uint32_t kBytes = 8;
+    static void load(const uint8_t* p, float* c) {
+        for (int i = 0; i < 4; ++i) c[i] = halfToFloat(load16(p + 2 * i));
+    }
+    static void expand(const float* c, float* out) { std::copy_n(c, 4, out); }
+    using Key = float;
+    static Key key(const uint8_t* p) { return halfToFloat(load16(p)); }
+};
+
+struct Float4 {
+    static constexpr int kChannels = 4;
+    static constexpr uint32_t kBytes = 16;
+    static void load(const uint8_t* p, float* c) { std::memcpy(c, p, 16); }
+    static void expand(const float* c, float* out) { std::copy_n(c, 4, out); }
+    using Key = float;
+    static Key key(const uint8_t* p) {
+        float r;
+        std::memcpy(&r, p, 4);
+        return r;
+    }
+};
+
+struct Float1 {
+    static constexpr int kChannels = 1;
+    static constexpr uint32_t kBytes = 4;
+    static void load(const uint8_t* p, float* c) { std::memcpy(c, p, 4); }
+    static void expand(const float* c, float* out) {
+        out[0] = c[0];
+        out[1] = out[2] = 0.0f;
+        out[3] = 1.0f;
+    }
+    using Key = float;
+    static Key key(const uint8_t* p) { return Float4::key(p); }
+};
+
+struct Depth24 {
+    static constexpr int kChannels = 1;
+    static constexpr uint32_t kBytes = 4;
+    static constexpr uint32_t kMax = (1u << 24) - 1;
+    using Key = uint32_t;
+    static Key key(const uint8_t* p) { return load32(p) >> 8; }  // stencil in bits 7:0
+    static void load(const uint8_t* p, float* c) { c[0] = static_cast<float>(key(p)) * (1.0f / kMax); }
+    static void expand(const float* c, float* out) { std::fill_n(out, 4, c[0]); }
+};
+
+struct Depth16 {
+    static constexpr int kChannels = 1;
+    static constexpr uint32_t kBytes = 2;
+    static constexpr uint32_t kMax = (1u << 16) - 1;
+    using Key = uint32_t;
+    static Key key(const uint8_t* p) { return load16(p); }
+    static void load(const uint8_t* p, float* c) { c[0] = static_cast<float>(key(p)) * (1.0f / kMax); }
+    static void expand(const float* c, float* out) { std::fill_n(out, 4, c[0]); }
+};
+
+// libgcm's zfunc values (like GL's 0x200..0x207) are a truth table: bit 0 passes when
+// ref < texel, bit 1 when equal, bit 2 when greater — so LEQUAL (3) passes for ref <= texel.
+// Depth formats compare fixed-point depths; colour formats (a program may compare against any
+// unit) compare the red channel as a float.
+template <typename Key>
+inline float zfuncPasses(uint32_t zfunc, Key ref, Key texel) {
+    const uint32_t outcome = (ref >= texel ? 1u : 0u) + (ref > texel ? 1u : 0u);
+    return static_cast<float>((zfunc >> outcome) & 1u);
+}
+
+}  // namespace
+
+// One axis of a lookup: texel indices and the weight of the second, after the wrap mode.
+struct AxisTaps {
+    int32_t i0 = 0, i1 = 0;
+    float frac = 0;  // weight of i1
+    bool border0 = false, border1 = false;
+};
+
+struct TextureSamplerOps {
+    using S = TextureSampler;
+    using Axis = S::Axis;
+
+    static float fold(const Axis& a, float u) {
+        u = sanitize(u);
+        switch (a.fold) {
+            case Axis::kRepeat: u -= floorF(u); break;
+            case Axis::kMirror: {  // period 2: [0, 1] forward, [1, 2] backward
+                const float t = u - 2.0f * floorF(u * 0.5f);
+                u = t > 1.0f ? 2.0f - t : t;
+                break;
+            }
+            case Axis::kMirrorOnce: u = std::fabs(u); break;
+            case Axis::kNoFold: break;
+        }
+        if (a.clamp01) u = u > 0.0f ? (u < 1.0f ? u : 1.0f) : 0.0f;
+        return u;
+    }
+
+    // Applies the edge rule to index i of an axis of n texels; false means the border colour.
+    static bool resolve(const Axis& a, int32_t& i, int32_t n) {
+        if (i >= 0 && i < n) return true;
+        switch (a.edge) {
+            case Axis::kWrapAround: i = i < 0 ? i + n : i - n; return true;  // folded: i ∈ [−1, n]
+            case Axis::kClampIndex: i = i < 0 ? 0 : n - 1; return true;
+            case Axis::kBorder: return false;
+        }
+        return false;
+    }
+
+    // x in texel units (texel i covers [i, i + 1)); clamped to [−1, n] so an index never leaves
+    // [−1, n + 1], which keeps BORDER taps outside and every conversion defined.
+    static float clampTexel(float x, float n) { return x >= -1.0f ? (x <= n ? x : n) : -1.0f; }
+
+    static bool nearestIndex(const Axis& a, float u, int32_t n, float fn, int32_t& i) {
+        i = floorToInt(clampTexel(fold(a, u) * fn, fn));
+        if (a.clamp01) {  // GL_CLAMP with a nearest filter never reaches the border
+            i = std::clamp(i, 0, n - 1);
+            return true;
+        }
+        return resolve(a, i, n);
+    }
+
+    static AxisTaps linearTaps(const Axis& a, float u, int32_t n, float fn) {
+        const float x = clampTexel(fold(a, u) * fn - 0.5f, fn);
+        AxisTaps t;
+        t.i0 = floorToInt(x);
+        t.frac = x - static_cast<float>(t.i0);
+        t.i1 = t.i0 + 1;
+        t.border0 = !resolve(a, t.i0, n);
+        t.border1 = !resolve(a, t.i1, n);
+        return t;
+    }
+
+    static bool decodeAxis(uint32_t wrap, Axis* a) {
+        switch (wrap) {
+            case gcm::TextureWrap::WRAP: *a = {Axis::kRepeat, false, Axis::kWrapAround}; return true;
+            case gcm::TextureWrap::MIRROR: *a = {Axis::kMirror, false, Axis::kClampIndex}; return true;
+            case gcm::TextureWrap::CLAMP_TO_EDGE: *a = {Axis::kNoFold, false, Axis::kClampIndex}; return true;
+            case gcm::TextureWrap::BORDER: *a = {Axis::kNoFold, false, Axis::kBorder}; return true;
+            // GL_CLAMP: the coordinate is clamped to [0, 1]; a bilinear footprint at the edge then
+            // reaches half a texel into the border. Nearest never leaves the texture (as clamp to edge).
+            case gcm::TextureWrap::CLAMP: *a = {Axis::kNoFold, true, Axis::kBorder}; return true;
+            case gcm::TextureWrap::MIRROR_ONCE_CLAMP_TO_EDGE: *a = {Axis::kMirrorOnce, false, Axis::kClampIndex}; return true;
+            case gcm::TextureWrap::MIRROR_ONCE_BORDER: *a = {Axis::kMirrorOnce, false, Axis::kBorder}; return true;
+            case gcm::TextureWrap::MIRROR_ONCE_CLAMP: *a = {Axis::kMirrorOnce, true, Axis::kBorder}; return true;
+            default: return false;
+        }
+    }
+
+    static float quadLod(const S& s, const float u[4], const float v[4]) {
+        // Base-level texel differences across the quad's row (x) and column (y).
+        const float dudx = (u[1] - u[0]) * s.m_lodScaleU, dvdx = (v[1] - v[0]) * s.m_lodScaleV;
+        const float dudy = (u[2] - u[0]) * s.m_lodScaleU, dvdy = (v[2] - v[0]) * s.m_lodScaleV;
+        const float lenX = dudx * dudx + dvdx * dvdx, lenY = dudy * dudy + dvdy * dvdy;
+        return 0.5f * std::log2(std::max(lenX, lenY));  // log2 of the longer footprint side
+    }
+
+    static S::LodPlan plan(const S& s, float lod) {
+        // GL's rule (the RSX follows it): bias, clamp to [minLod, maxLod]; λ ≤ 0 magnifies. A NaN
+        // LOD (degenerate derivatives) lands on minLod.
+        float l = lod + s.m_bias;
+        l = l >= s.m_minLod ? l : s.m_minLod;
+        l = l <= s.m_maxLod ? l : s.m_maxLod;
+        if (!(l > 0.0f)) return {0, 0, 0.0f, s.m_magLinear};
+        const uint32_t last = s.m_levelCount - 1;
+        switch (s.m_mip) {
+            case S::MipMode::kNone: return {0, 0, 0.0f, s.m_minLinear};
+            case S::MipMode::kNearest: {
+                // GL 4.6 §8.14.3: level 0 up to λ = ½, else ⌈λ + ½⌉ − 1 (rounds ties down).
+                const uint32_t d = l <= 0.5f ? 0u : static_cast<uint32_t>(std::ceil(l + 0.5f)) - 1u;
+                const uint32_t level = std::min(d, last);
+                return {level, level, 0.0f, s.m_minLinear};
+            }
+            case S::MipMode::kLinear: {
+                if (l >= static_cast<float>(last)) return {last, last, 0.0f, s.m_minLinear};
+                const auto d = static_cast<uint32_t>(l);
+                return {d, d + 1, l - static_cast<float>(d), s.m_minLinear};
+            }
+        }
+        return {0, 0, 0.0f, s.m_minLinear};
+    }
+
+    // The reference as the format's compare key. For depth formats it is converted to the
+    // texture's fixed-point depth, rounding to nearest (the conversion the ROP applies when it
+    // stores depth), so EQUAL matches a depth written from the same value; double keeps the
+    // 24-bit product exact.
+    template <typename F>
+    static typename F::Key refKey(const S& s, float ref) {
+        if constexpr (std::is_same_v<typename F::Key, uint32_t>) {
+            const double r = ref >= 0.0f ? (ref <= 1.0f ? ref : 1.0f) : 0.0f;  // NaN → 0
+            return static_cast<uint32_t>(r * s.m_depthMax + 0.5);
+        } else {
+            return ref;
+        }
+    }
+    template <typename F>
+    static typename F::Key borderKey(const S& s) {
+        if constexpr (std::is_same_v<typename F::Key, uint32_t>) return s.m_borderDepth;
+        else return s.m_border[0];
+    }
+
+    static uint64_t tapsOf(const S::LodPlan& p) { return (p.linear ? 4u : 1u) * (p.blend > 0.0f ? 2u : 1u); }
+
+    template <typename F>
+    static void fetch(const S& s, const S::Level& level, int32_t x, int32_t y, bool border, float* c) {
+        if (border) [[unlikely]] {
+            std::copy_n(s.m_border, F::kChannels, c);
+            return;
+        }
+        F::load(level.base + static_cast<size_t>(y) * s.m_pitch + static_cast<size_t>(x) * F::kBytes, c);
+    }
+
+    template <typename F>
+    static void nearest(const S& s, const S::Level& level, float u, float v, float* c) {
+        int32_t x, y;
+        const bool inS = nearestIndex(s.m_s, u, level.width, level.fWidth, x);
+        const bool inT = nearestIndex(s.m_t, v, level.height, level.fHeight, y);
+        fetch<F>(s, level, x, y, !(inS && inT), c);
+    }
+
+    template <typename F>
+    static void bilinear(const S& s, const S::Level& level, float u, float v, float* c) {
+        const AxisTaps ts = linearTaps(s.m_s, u, level.width, level.fWidth);
+        const AxisTaps tt = linearTaps(s.m_t, v, level.height, level.fHeight);
+        float c00[4], c10[4], c01[4], c11[4];
+        fetch<F>(s, level, ts.i0, tt.i0, ts.border0 || tt.border0, c00);
+        fetch<F>(s, level, ts.i1, tt.i0, ts.border1 || tt.border0, c10);
+        fetch<F>(s, level, ts.i0, tt.i1, ts.border0 || tt.border1, c01);
+        fetch<F>(s, level, ts.i1, tt.i1, ts.border1 || tt.border1, c11);
+        const float fx = ts.frac, fy = tt.frac;
+        for (int k = 0; k < F::kChannels; ++k) {
+            const float top = c00[k] + (c10[k] - c00[k]) * fx;
+            const float bottom = c01[k] + (c11[k] - c01[k]) * fx;
+            c[k] = top + (bottom - top) * fy;
+        }
+    }
+
+    template <typename F>
+    static void filterLevel(const S& s, const S::LodPlan& p, uint32_t level, float u, float v, float* c) {
+        if (p.linear) bilinear<F>(s, s.m_levels[level], u, v, c);
+        else nearest<F>(s, s.m_levels[level], u, v, c);
+    }
+
+    template <typename F>
+    static void samplePlanned(const S& s, const S::LodPlan& p, float u, float v, float out[4]) {
+        u *= s.m_uScale;
+        v *= s.m_vScale;
+        float c[4];
+        filterLevel<F>(s, p, p.level0, u, v, c);
+        if (p.blend > 0.0f) {
+            float c1[4];
+            filterLevel<F>(s, p, p.level1, u, v, c1);
+            for (int k = 0; k < F::kChannels; ++k) c[k] += (c1[k] - c[k]) * p.blend;
+        }
+        F::expand(c, out);
+    }
+
+    template <typename F>
+    static void sampleQuad(const S& s, const S::LodPlan& p, const float u[4], const float v[4], float out[4][4]) {
+        for (int i = 0; i < 4; ++i) samplePlanned<F>(s, p, u[i], v[i], out[i]);
+    }
+
+    template <typename F>
+    static typename F::Key texelKey(const S& s, const S::Level& level, int32_t x, int32_t y, bool border) {
+        if (border) [[unlikely]] return borderKey<F>(s);
+        return F::key(level.base + static_cast<size_t>(y) * s.m_pitch + static_cast<size_t>(x) * F::kBytes);
+    }
+
+    // Hardware PCF: the four texels of the bilinear footprint are compared first and the pass
+    // results filtered with the bilinear weights (NVIDIA's depth-texture compare, which the RSX
+    // inherits from the G70); a nearest filter compares one texel.
+    template <typename F>
+    static float compare(const S& s, bool linear, float u, float v, float ref) {
+        const S::Level& level = s.m_levels[0];
+        const uint32_t zf = s.m_desc.zfunc;
+        const typename F::Key r = refKey<F>(s, ref);
+        u *= s.m_uScale;
+        v *= s.m_vScale;
+        if (!linear) {
+            int32_t x, y;
+            const bool inS = nearestIndex(s.m_s, u, level.width, level.fWidth, x);
+            const bool inT = nearestIndex(s.m_t, v, level.height, level.fHeight, y);
+            return zfuncPasses(zf, r, texelKey<F>(s, level, x, y, !(inS && inT)));
+        }
+        const AxisTaps ts = linearTaps(s.m_s, u, level.width, level.fWidth);
+        const AxisTaps tt = linearTaps(s.m_t, v, level.height, level.fHeight);
+        const float p00 = zfuncPasses(zf, r, texelKey<F>(s, level, ts.i0, tt.i0, ts.border0 || tt.border0));
+        const float p10 = zfuncPasses(zf, r, texelKey<F>(s, level, ts.i1, tt.i0, ts.border1 || tt.border0));
+        const float p01 = zfuncPasses(zf, r, texelKey<F>(s, level, ts.i0, tt.i1, ts.border0 || tt.border1));
+        const float p11 = zfuncPasses(zf, r, texelKey<F>(s, level, ts.i1, tt.i1, ts.border1 || tt.border1));
+        const float top = p00 + (p10 - p00) * ts.frac;
+        const float bottom = p01 + (p11 - p01) * ts.frac;
+        return top + (bottom - top) * tt.frac;
+    }
+
+    template <typename F>
+    static void compareQuad(const S& s, bool linear, const float u[4], const float v[4], const float ref[4], float out[4]) {
+        for (int i = 0; i < 4; ++i) out[i] = compare<F>(s, linear, u[i], v[i], ref[i]);
+    }
+};
+
+TextureDesc TextureDesc::fromRegisters(const uint32_t* regs, uint32_t unit) {
+    CHECK_LT(unit, 16u);
+    TextureDesc d;
+    d.unit = unit;
+    d.offset = reg(regs, Method::NV4097_SET_TEXTURE_OFFSET, unit);
+
+    const auto format = args::NV4097_SET_TEXTURE_FORMAT::unpack(reg(regs, Method::NV4097_SET_TEXTURE_FORMAT, unit));
+    // The field is location + 1 (LocationPlus1). An invalid 0 or 3 is kept as a value outside
+    // the enum, which translate() rejects and bind() names.
+    d.location = static_cast<Location>(format.location - 1u);
+    d.cubemap = format.cubemap;
+    d.dimension = format.dimension;
+    d.format = format.format;
+    d.linear = format.linear;
+    d.unnormalized = format.unnormalized;
+    d.levels = format.mipmap;
+
+    const auto address = args::NV4097_SET_TEXTURE_ADDRESS::unpack(reg(regs, Method::NV4097_SET_TEXTURE_ADDRESS, unit));
+    d.wrapS = address.wrap_s;
+    d.wrapT = address.wrap_t;
+    d.zfunc = address.zfunc;
+
+    const auto control0 = args::NV4097_SET_TEXTURE_CONTROL0::unpack(reg(regs, Method::NV4097_SET_TEXTURE_CONTROL0, unit));
+    d.enabled = control0.enable;
+    d.minLod = static_cast<float>(control0.min_lod) / 256.0f;  // unsigned 4.8
+    d.maxLod = static_cast<float>(control0.max_lod) / 256.0f;
+
+    const auto filter = args::NV4097_SET_TEXTURE_FILTER::unpack(reg(regs, Method::NV4097_SET_TEXTURE_FILTER, unit));
+    d.minFilter = filter.min;
+    d.magFilter = filter.mag;
+    // Signed 5.8 in bits 12:0 (two's complement, sign bit 12): sign-extend from 13 bits.
+    const int32_t bias = static_cast<int32_t>(filter.bias << 19) >> 19;
+    d.lodBias = static_cast<float>(bias) / 256.0f;
+
+    const auto rect = args::NV4097_SET_TEXTURE_IMAGE_RECT::unpack(reg(regs, Method::NV4097_SET_TEXTURE_IMAGE_RECT, unit));
+    d.width = rect.width;
+    d.height = rect.height;
+    d.pitch = args::NV4097_SET_TEXTURE_CONTROL3::unpack(reg(regs, Method::NV4097_SET_TEXTURE_CONTROL3, unit)).pitch;
+    d.borderColor = reg(regs, Method::NV4097_SET_TEXTURE_BORDER_COLOR, unit);
+    return d;
+}
+
+bool TextureDesc::isShadowCompare() const {
+    const bool depth = format == gcm::TextureFormat::DEPTH24_D8 || format == gcm::TextureFormat::DEPTH24_D8_FLOAT ||
+                       format == gcm::TextureFormat::DEPTH16 || format == gcm::TextureFormat::DEPTH16_FLOAT;
+    return depth && zfunc > gcm::TextureZfunc::NEVER && zfunc < gcm::TextureZfunc::ALWAYS;
+}
+
+bool TextureSampler::bind(const TextureDesc& desc, const RsxMemory& memory, std::string* error) {
+    m_base = nullptr;
+    auto fail = [&](const std::string& why) {
+        if (error)
+            *error = "texture unit " + std::to_string(desc.unit) + " (" + formatName(desc.format) + ", " +
+                     std::to_string(desc.width) + "x" + std::to_string(desc.height) + "): " + why;
+        return false;
+    };
+
+    uint32_t bytesPerTexel = 0;
+    switch (desc.format) {
+        case gcm::TextureFormat::A8R8G8B8: m_kind = Kind::kArgb8; bytesPerTexel = 4; break;
+        case gcm::TextureFormat::W16_Z16_Y16_X16_FLOAT: m_kind = Kind::kHalf4; bytesPerTexel = 8; break;
+        case gcm::TextureFormat::W32_Z32_Y32_X32_FLOAT: m_kind = Kind::kFloat4; bytesPerTexel = 16; break;
+        case gcm::TextureFormat::X32_FLOAT: m_kind = Kind::kFloat1; bytesPerTexel = 4; break;
+        case gcm::TextureFormat::DEPTH24_D8: m_kind = Kind::kDepth24; bytesPerTexel = 4; break;
+        case gcm::TextureFormat::DEPTH16: m_kind = Kind::kDepth16; bytesPerTexel = 2; break;
+        default:
+            return fail("unsupported format (A8R8G8B8, W16_Z16_Y16_X16_FLOAT, W32_Z32_Y32_X32_FLOAT, X32_FLOAT, "
+                        "DEPTH24_D8 and DEPTH16 are)");
+    }
+    if (!desc.linear) return fail("swizzled layout is not supported: set the linear (LN) bit of TEXTURE_FORMAT");
+    if (desc.cubemap || (desc.dimension != 1 && desc.dimension != 2))
+        return fail(desc.cubemap ? std::string("cube maps are not supported")
+                                 : "dimension " + std::to_string(desc.dimension) + " is not supported (2D only)");
+    if (desc.location != Location::kLocal && desc.location != Location::kMain)
+        return fail("TEXTURE_FORMAT location " + std::to_string(static_cast<uint32_t>(desc.location) + 1u) +
+                    " is neither LOCAL (1) nor MAIN (2)");
+    if (desc.width == 0 || desc.height == 0 || desc.levels == 0)
+        return fail("zero size or mipmap count (" + std::to_string(desc.levels) + " levels)");
+    if (desc.pitch < uint64_t{desc.width} * bytesPerTexel)
+        return fail("pitch " + std::to_string(desc.pitch) + " is less than a row of " +
+                    std::to_string(uint64_t{desc.width} * bytesPerTexel) + " bytes");
+
+    switch (desc.minFilter) {
+        case gcm::TextureMinFilter::NEAREST: m_minLinear = false; m_mip = MipMode::kNone; break;
+        case gcm::TextureMinFilter::LINEAR: m_minLinear = true; m_mip = MipMode::kNone; break;
+        // libgcm names them TEXEL_MIP (GL_LINEAR_MIPMAP_NEAREST is LINEAR_NEAREST).
+        case gcm::TextureMinFilter::NEAREST_NEAREST: m_minLinear = false; m_mip = MipMode::kNearest; break;
+        case gcm::TextureMinFilter::LINEAR_NEAREST: m_minLinear = true; m_mip = MipMode::kNearest; break;
+        case gcm::TextureMinFilter::NEAREST_LINEAR: m_minLinear = false; m_mip = MipMode::kLinear; break;
+        case gcm::TextureMinFilter::LINEAR_LINEAR: m_minLinear = true; m_mip = MipMode::kLinear; break;
+        default: return fail("min filter " + std::to_string(desc.minFilter) + " is not supported (convolution or invalid)");
+    }
+    switch (desc.magFilter) {
+        case gcm::TextureMagFilter::NEAREST: m_magLinear = false; break;
+        case gcm::TextureMagFilter::LINEAR: m_magLinear = true; break;
+        default: return fail("mag filter " + std::to_string(desc.magFilter) + " is not supported (convolution or invalid)");
+    }
+    if (!TextureSamplerOps::decodeAxis(desc.wrapS, &m_s) || !TextureSamplerOps::decodeAxis(desc.wrapT, &m_t))
+        return fail("wrap mode " + std::to_string(desc.wrapS) + "/" + std::to_string(desc.wrapT) + " is not a TextureWrap");
+
+    // The mip chain stops at 1×1 even if TEXTURE_FORMAT asks for more levels.
+    uint32_t chain = 1;
+    while (chain < kMaxLevels && ((desc.width >> chain) | (desc.height >> chain)) != 0) ++chain;
+    m_levelCount = std::min(desc.levels, chain);
+
+    // Level i starts right after level i − 1 (texture.h); the last level needs only its last
+    // row's texels, so a tightly packed texture at the end of memory is accepted.
+    std::array<uint64_t, kMaxLevels> levelOffsets{};
+    uint64_t levelOffset = 0, end = 0;
+    for (uint32_t i = 0; i < m_levelCount; ++i) {
+        const uint32_t w = std::max(1u, desc.width >> i), h = std::max(1u, desc.height >> i);
+        levelOffsets[i] = levelOffset;
+        end = levelOffset + uint64_t{desc.pitch} * (h - 1) + uint64_t{w} * bytesPerTexel;
+        m_levels[i] = Level{nullptr, static_cast<int32_t>(w), static_cast<int32_t>(h), static_cast<float>(w), static_cast<float>(h)};
+        levelOffset += uint64_t{desc.pitch} * h;
+    }
+    const uint8_t* base = end <= SIZE_MAX ? memory.translate(desc.location, desc.offset, static_cast<size_t>(end)) : nullptr;
+    if (!base)
+        return fail(std::string(desc.location == Location::kLocal ? "local" : "main") + " memory [" + hex(desc.offset) +
+                    ", " + hex(desc.offset + end) + ") of " + std::to_string(m_levelCount) +
+                    " levels is outside the simulated memory");
+    for (uint32_t i = 0; i < m_levelCount; ++i) m_levels[i].base = base + levelOffsets[i];
+
+    m_desc = desc;
+    m_pitch = desc.pitch;
+    m_uScale = desc.unnormalized ? 1.0f / static_cast<float>(desc.width) : 1.0f;
+    m_vScale = desc.unnormalized ? 1.0f / static_cast<float>(desc.height) : 1.0f;
+    m_lodScaleU = static_cast<float>(desc.width) * m_uScale;
+    m_lodScaleV = static_cast<float>(desc.height) * m_vScale;
+    m_minLod = desc.minLod;
+    m_maxLod = desc.maxLod;
+    m_bias = desc.lodBias;
+
+    // The border colour is 0xAARRGGBB. Depth formats read it as a texel of their own layout
+    // (bits 31:8 for DEPTH24_D8, 31:16 for DEPTH16), so 0xFFFFFFFF is the far plane and a
+    // BORDER-wrapped shadow map with LEQUAL is lit outside its area.
+    const uint32_t bc = desc.borderColor;
+    m_depthMax = 0;
+    switch (m_kind) {
+        case Kind::kDepth24: m_depthMax = Depth24::kMax; m_borderDepth = bc >> 8; break;
+        case Kind::kDepth16: m_depthMax = Depth16::kMax; m_borderDepth = bc >> 16; break;
+        default: m_borderDepth = 0; break;
+    }
+    if (m_depthMax != 0) {
+        std::fill_n(m_border, 4, static_cast<float>(m_borderDepth) / static_cast<float>(m_depthMax));
+    } else {
+        // Formats with fewer channels take the border's leading ones (X32: red).
+        Argb8::load(reinterpret_cast<const uint8_t*>(&bc), m_border);
+    }
+    m_base = base;
+    return true;
+}
+
+void TextureSampler::sampleQuad(const float u[4], const float v[4], float out[4][4]) {
+    DCHECK(bound());
+    const LodPlan p = TextureSamplerOps::plan(*this, TextureSamplerOps::quadLod(*this, u, v));
+    m_taps += 4 * TextureSamplerOps::tapsOf(p);
+    // One format dispatch per quad; the kernels below are specialised per format.
+    switch (m_kind) {
+        case Kind::kArgb8: TextureSamplerOps::sampleQuad<Argb8>(*this, p, u, v, out); break;
+        case Kind::kHalf4: TextureSamplerOps::sampleQuad<Half4>(*this, p, u, v, out); break;
+        case Kind::kFloat4: TextureSamplerOps::sampleQuad<Float4>(*this, p, u, v, out); break;
+        case Kind::kFloat1: TextureSamplerOps::sampleQuad<Float1>(*this, p, u, v, out); break;
+        case Kind::kDepth24: TextureSamplerOps::sampleQuad<Depth24>(*this, p, u, v, out); break;
+        case Kind::kDepth16: TextureSamplerOps::sampleQuad<Depth16>(*this, p, u, v, out); break;
+    }
+}
+
+void TextureSampler::sample(float u, float v, float lod, float out[4]) {
+    DCHECK(bound());
+    const LodPlan p = TextureSamplerOps::plan(*this, lod);
+    m_taps += TextureSamplerOps::tapsOf(p);
+    switch (m_kind) {
+        case Kind::kArgb8: TextureSamplerOps::samplePlanned<Argb8>(*this, p, u, v, out); break;
+        case Kind::kHalf4: TextureSamplerOps::samplePlanned<Half4>(*this, p, u, v, out); break;
+        case Kind::kFloat4: TextureSamplerOps::samplePlanned<Float4>(*this, p, u, v, out); break;
+        case Kind::kFloat1: TextureSamplerOps::samplePlanned<Float1>(*this, p, u, v, out); break;
+        case Kind::kDepth24: TextureSamplerOps::samplePlanned<Depth24>(*this, p, u, v, out); break;
+        case Kind::kDepth16: TextureSamplerOps::samplePlanned<Depth16>(*this, p, u, v, out); break;
+    }
+}
+
+float TextureSampler::compare(float u, float v, float ref) {
+    DCHECK(bound());
+    m_taps += m_magLinear ? 4 : 1;
+    switch (m_kind) {
+        case Kind::kArgb8: return TextureSamplerOps::compare<Argb8>(*this, m_magLinear, u, v, ref);
+        case Kind::kHalf4: return TextureSamplerOps::compare<Half4>(*this, m_magLinear, u, v, ref);
+        case Kind::kFloat4: return TextureSamplerOps::compare<Float4>(*this, m_magLinear, u, v, ref);
+        case Kind::kFloat1: return TextureSamplerOps::compare<Float1>(*this, m_magLinear, u, v, ref);
+        case Kind::kDepth24: return TextureSamplerOps::compare<Depth24>(*this, m_magLinear, u, v, ref);
+        case Kind::kDepth16: return TextureSamplerOps::compare<Depth16>(*this, m_magLinear, u, v, ref);
+    }
+    return 0.0f;
+}
+
+void TextureSampler::sampleQuadCompare(const float u[4], const float v[4], const float ref[4], float out[4]) {
+    DCHECK(bound());
+    // The LOD picks the filter (min or mag, hence PCF or a single compare); the compare itself
+    // reads the base level — shadow maps carry no mip chain.
+    const bool linear = TextureSamplerOps::plan(*this, TextureSamplerOps::quadLod(*this, u, v)).linear;
+    m_taps += 4u * (linear ? 4u : 1u);
+    switch (m_kind) {
+        case Kind::kArgb8: TextureSamplerOps::compareQuad<Argb8>(*this, linear, u, v, ref, out); break;
+        case Kind::kHalf4: TextureSamplerOps::compareQuad<Half4>(*this, linear, u, v, ref, out); break;
+        case Kind::kFloat4: TextureSamplerOps::compareQuad<Float4>(*this, linear, u, v, ref, out); break;
+        case Kind::kFloat1: TextureSamplerOps::compareQuad<Float1>(*this, linear, u, v, ref, out); break;
+        case Kind::kDepth24: TextureSamplerOps::compareQuad<Depth24>(*this, linear, u, v, ref, out); break;
+        case Kind::kDepth16: TextureSamplerOps::compareQuad<Depth16>(*this, linear, u, v, ref, out); break;
+    }
+}
+
+}  // namespace cf::gpu

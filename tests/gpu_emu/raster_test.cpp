@@ -1,0 +1,570 @@
+// The rasterizer, driven only by commands: properties with explicit expectations (fill rule,
+// depth bounds on stored depth, stencil ops and funcs, blend equations, occlusion counts,
+// clipping, perspective-correct varyings, MSAA, thread-count independence).
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "harness.h"
+
+using namespace cf::gpu;
+using namespace cf::gpu::test;
+using cmdbuf::Method;
+
+namespace {
+
+// ---- programs ---------------------------------------------------------------------------------
+
+// attr0 = clip position, attr1 -> varying 0.
+void vpPassthrough(const VertexIn& in, const float*, VertexOut& out) {
+    std::memcpy(out.position, in.attr[0], sizeof out.position);
+    std::memcpy(out.varyings[0], in.attr[1], sizeof out.varyings[0]);
+}
+// colour = constant 0.
+void fpConstant(FragmentQuad& q) {
+    for (int c = 0; c < 4; ++c)
+        for (int p = 0; p < 4; ++p) q.color[0][c][p] = q.constants[c];
+}
+// colour = varying 0.
+void fpVarying(FragmentQuad& q) {
+    for (int c = 0; c < 4; ++c)
+        for (int p = 0; p < 4; ++p) q.color[0][c][p] = q.varyings[0][c][p];
+}
+// kill where varying0.x < 0.5, else constant 0.
+void fpKill(FragmentQuad& q) {
+    fpConstant(q);
+    for (int p = 0; p < 4; ++p)
+        if (q.varyings[0][0][p] < 0.5f) q.kill |= static_cast<uint8_t>(1u << p);
+}
+
+constexpr uint32_t kFpConstant = 1, kFpVarying = 2, kFpKill = 3;
+
+ProgramRegistry& programs() {
+    static ProgramRegistry r = [] {
+        ProgramRegistry p;
+        p.addVertex(0, {"passthrough", vpPassthrough, 1});
+        p.addFragment(kFpConstant, {"constant", fpConstant, 0, false});
+        p.addFragment(kFpVarying, {"varying", fpVarying, 1, false});
+        p.addFragment(kFpKill, {"kill", fpKill, 1, true});
+        return p;
+    }();
+    return r;
+}
+
+// ---- a render target in local memory -------------------------------------------------------------
+
+constexpr uint32_t kColorOffset = 0x000000, kZetaOffset = 0x400000, kVertexOffset = 0x800000,
+                   kProgramOffset = 0xC00000;
+
+struct Target {
+    uint32_t width, height, samples, format, bpp;
+    uint32_t pitch() const { return width * (samples >= 2 ? 2 : 1) * bpp; }
+    uint32_t zpitch() const { return width * (samples >= 2 ? 2 : 1) * 4; }
+};
+
+struct Raster : Fifo {
+    explicit Raster(uint32_t threads = 2) : Fifo(config(threads)) {}
+    static RsxConfig config(uint32_t threads) {
+        RsxConfig c = smallConfig();
+        c.programs = &programs();
+        c.rasterThreads = threads;
+        return c;
+    }
+
+    Target t{};
+    uint32_t vertexCursor = kVertexOffset;
+
+    void surface(uint32_t width, uint32_t height, uint32_t samples = 1,
+                 uint32_t format = gcm::SurfaceColorFormat::A8R8G8B8) {
+        t = {width, height, samples, format, format == gcm::SurfaceColorFormat::F_W32Z32Y32X32 ? 16u : 4u};
+        const uint32_t aa = samples == 4 ? gcm::SurfaceAntialias::SQUARE_CENTERED_4
+                          : samples == 2 ? gcm::SurfaceAntialias::DIAGONAL_CENTERED_2 : gcm::SurfaceAntialias::CENTER_1;
+        bool ok = w.put(a::NV4097_SET_SURFACE_FORMAT{.color = format, .depth = gcm::SurfaceDepthFormat::Z24S8,
+                                                     .type = gcm::SurfaceType::PITCH, .antialias = aa}) &&
+                  w.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::TARGET_0}) &&
+                  w.put(a::NV4097_SET_SURFACE_COLOR_AOFFSET{.offset = kColorOffset}) &&
+                  w.put(a::NV4097_SET_SURFACE_PITCH_A{.pitch = t.pitch()}) &&
+                  w.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = kZetaOffset}) &&
+                  w.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = t.zpitch()}) &&
+                  w.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = width}) &&
+                  w.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = height}) &&
+                  w.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = width}) &&
+                  w.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = height});
+        // NDC +y up maps to row 0 at the top; z in [-1, 1] maps to [0, 1].
+        const float scale[4] = {width / 2.0f, -(height / 2.0f), 0.5f, 0.0f};
+        const float offset[4] = {width / 2.0f, height / 2.0f, 0.5f, 0.0f};
+        uint32_t sw[4], ow[4];
+        for (int i = 0; i < 4; ++i) sw[i] = std::bit_cast<uint32_t>(scale[i]), ow[i] = std::bit_cast<uint32_t>(offset[i]);
+        ok = ok && w.putArray(Method::NV4097_SET_VIEWPORT_SCALE, 0, sw) && w.putArray(Method::NV4097_SET_VIEWPORT_OFFSET, 0, ow);
+        ASSERT_TRUE(ok);
+    }
+
+    void program(uint32_t id, std::initializer_list<float> constants = {}) {
+        std::vector<uint32_t> d = {id, static_cast<uint32_t>((constants.size() + 3) / 4)};
+        for (float f : constants) d.push_back(std::bit_cast<uint32_t>(f));
+        while ((d.size() - 2) % 4) d.push_back(0);
+        static uint32_t slot = 0;
+        const uint32_t at = kProgramOffset + (slot++ % 256) * 0x100;
+        ASSERT_TRUE(rsx.memory().writeLocal(at, std::as_bytes(std::span(d))));
+        ASSERT_TRUE(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::LOCAL, .offset = at}));
+    }
+
+    void clear(uint32_t color, float depth, uint32_t stencil, uint32_t mask = 0xF3) {
+        ASSERT_TRUE(w.put(a::NV4097_SET_COLOR_CLEAR_VALUE::unpack(color)) &&
+                    w.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = stencil,
+                                                             .depth = static_cast<uint32_t>(std::lround(depth * 0xFFFFFF))}) &&
+                    w.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) && w.putRaw(Method::NV4097_CLEAR_SURFACE, 0, mask));
+    }
+
+    // Vertices: {x, y, z, w, r, g, b, a} each; drawn as `primitive`.
+    void draw(const std::vector<std::array<float, 8>>& v, uint32_t primitive = gcm::Primitive::TRIANGLES,
+              const std::vector<uint32_t>& indices = {}) {
+        const uint32_t base = vertexCursor;
+        ASSERT_TRUE(rsx.memory().writeLocal(base, std::as_bytes(std::span(v))));
+        vertexCursor += static_cast<uint32_t>(v.size() * 32);
+        bool ok = w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = 32}, 0) &&
+                  w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = base}, 0) &&
+                  w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = 32}, 1) &&
+                  w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = base + 16}, 1) &&
+                  w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = 0}) &&
+                  w.put(a::NV4097_SET_BEGIN_END{.primitive = primitive});
+        if (indices.empty()) {
+            for (uint32_t first = 0; first < v.size(); first += 256)
+                ok = ok && w.put(a::NV4097_DRAW_ARRAYS{.first = first, .count = std::min<uint32_t>(256, static_cast<uint32_t>(v.size()) - first)});
+        } else {
+            const uint32_t ib = vertexCursor;
+            ASSERT_TRUE(rsx.memory().writeLocal(ib, std::as_bytes(std::span(indices))));
+            vertexCursor += static_cast<uint32_t>(indices.size() * 4 + 16) & ~15u;
+            ok = ok && w.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = ib}) &&
+                 w.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32});
+            for (uint32_t first = 0; first < indices.size(); first += 256)
+                ok = ok && w.put(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = std::min<uint32_t>(256, static_cast<uint32_t>(indices.size()) - first)});
+        }
+        ok = ok && w.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END});
+        ASSERT_TRUE(ok);
+    }
+
+    void stencilCount() {  // every sample a fragment reaches increments the stencil
+        ASSERT_TRUE(w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
+                    w.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::ALWAYS}) &&
+                    w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::INCR}) &&
+                    w.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}));
+    }
+
+    uint32_t zs(uint32_t x, uint32_t y, uint32_t s = 0) {
+        const uint32_t sx = t.samples >= 2 ? 2 : 1, sy = t.samples == 4 ? 2 : 1;
+        const uint32_t col = x * sx + s % sx, row = y * sy + (t.samples == 4 ? s / 2 : 0);
+        uint32_t v;
+        EXPECT_TRUE(rsx.memory().readLocal(kZetaOffset + row * t.zpitch() + col * 4, std::as_writable_bytes(std::span(&v, 1))));
+        return v;
+    }
+    uint32_t stencil(uint32_t x, uint32_t y, uint32_t s = 0) { return zs(x, y, s) & 0xFF; }
+    uint32_t color(uint32_t x, uint32_t y, uint32_t s = 0) {
+        const uint32_t sx = t.samples >= 2 ? 2 : 1, sy = t.samples == 4 ? 2 : 1;
+        const uint32_t col = x * sx + s % sx, row = y * sy + (t.samples == 4 ? s / 2 : 0);
+        uint32_t v;
+        EXPECT_TRUE(rsx.memory().readLocal(kColorOffset + row * t.pitch() + col * t.bpp, std::as_writable_bytes(std::span(&v, 1))));
+        return v;
+    }
+    std::vector<uint8_t> surfaceBytes() {
+        std::vector<uint8_t> b(size_t{t.pitch()} * t.height * (t.samples == 4 ? 2 : 1) + size_t{t.zpitch()} * t.height * (t.samples == 4 ? 2 : 1));
+        const size_t colorBytes = size_t{t.pitch()} * t.height * (t.samples == 4 ? 2 : 1);
+        EXPECT_TRUE(rsx.memory().readLocal(kColorOffset, std::as_writable_bytes(std::span(b.data(), colorBytes))));
+        EXPECT_TRUE(rsx.memory().readLocal(kZetaOffset, std::as_writable_bytes(std::span(b.data() + colorBytes, b.size() - colorBytes))));
+        return b;
+    }
+};
+
+std::array<float, 8> V(float x, float y, float z = 0.0f, float w = 1.0f, float r = 1, float g = 1, float b = 1, float al = 1) {
+    return {x, y, z, w, r, g, b, al};
+}
+
+// A jittered grid of triangles exactly covering NDC [-1, 1]^2, indexed, shared vertices.
+void grid(uint32_t cells, uint32_t seed, std::vector<std::array<float, 8>>& v, std::vector<uint32_t>& idx) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> jitter(-0.35f, 0.35f);
+    const float step = 2.0f / static_cast<float>(cells);
+    for (uint32_t j = 0; j <= cells; ++j) {
+        for (uint32_t i = 0; i <= cells; ++i) {
+            float x = -1 + step * static_cast<float>(i), y = -1 + step * static_cast<float>(j);
+            if (i > 0 && i < cells) x += jitter(rng) * step;
+            if (j > 0 && j < cells) y += jitter(rng) * step;
+            v.push_back(V(x, y));
+        }
+    }
+    for (uint32_t j = 0; j < cells; ++j) {
+        for (uint32_t i = 0; i < cells; ++i) {
+            const uint32_t a0 = j * (cells + 1) + i, a1 = a0 + 1, b0 = a0 + cells + 1, b1 = b0 + 1;
+            if ((i + j) % 2) idx.insert(idx.end(), {a0, a1, b1, a0, b1, b0});
+            else idx.insert(idx.end(), {a0, a1, b0, a1, b1, b0});
+        }
+    }
+}
+
+}  // namespace
+
+// Fill rule: a mesh of triangles tiling the screen covers every pixel and sample exactly once.
+TEST(FillRule, MeshTilingTheScreenCoversEverySampleExactlyOnce) {
+    for (uint32_t samples : {1u, 2u, 4u}) {
+        Raster r;
+        r.surface(97, 61, samples);  // odd sizes: partial quads and tiles
+        r.clear(0, 1.0f, 0);
+        r.stencilCount();
+        std::vector<std::array<float, 8>> v;
+        std::vector<uint32_t> idx;
+        grid(13, samples, v, idx);
+        r.draw(v, gcm::Primitive::TRIANGLES, idx);
+        r.run();
+        uint32_t wrong = 0;
+        for (uint32_t y = 0; y < r.t.height; ++y)
+            for (uint32_t x = 0; x < r.t.width; ++x)
+                for (uint32_t s = 0; s < samples; ++s)
+                    if (r.stencil(x, y, s) != 1) ++wrong;
+        EXPECT_EQ(wrong, 0u) << samples << "x: samples not covered exactly once";
+        EXPECT_EQ(r.rsx.counters().trianglesSetUp, idx.size() / 3);
+    }
+}
+
+TEST(Occlusion, ZpassCountEqualsSamplesDrawn) {
+    for (uint32_t samples : {1u, 4u}) {
+        Raster r;
+        r.surface(64, 64, samples);
+        r.clear(0, 1.0f, 0);
+        r.stencilCount();
+        ASSERT_TRUE(r.w.put(a::NV4097_CLEAR_REPORT_VALUE{.type = gcm::ReportType::ZPASS_PIXEL_CNT}) &&
+                    r.w.put(a::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE{.enable = true}));
+        r.draw({V(-0.9f, -0.8f), V(0.7f, -0.3f), V(-0.2f, 0.85f)});
+        ASSERT_TRUE(r.w.put(a::NV4097_GET_REPORT{.offset = 0x10, .type = gcm::ReportType::ZPASS_PIXEL_CNT}));
+        r.run();
+        uint32_t drawn = 0;
+        for (uint32_t y = 0; y < 64; ++y)
+            for (uint32_t x = 0; x < 64; ++x)
+                for (uint32_t s = 0; s < samples; ++s) drawn += r.stencil(x, y, s);
+        EXPECT_GT(drawn, 100u);
+        EXPECT_EQ(r.rsx.memory().readReport(0x10).value, drawn);
+    }
+}
+
+TEST(DepthBounds, TestsTheStoredDepthNotTheFragment) {
+    Raster r;
+    r.surface(32, 32);
+    r.clear(0, 0.3f, 0);  // stored depth 0.3
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+                r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::ALWAYS}) &&
+                r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+                r.w.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = true}) &&
+                r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = 0.2f}) && r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = 0.4f}));
+    r.stencilCount();
+    // Fragment depth 0.9 (z = 0.8 in NDC): outside the bounds, but the stored 0.3 is inside.
+    const auto quad = std::vector<std::array<float, 8>>{V(-1, -1, 0.8f), V(1, -1, 0.8f), V(1, 1, 0.8f),
+                                                        V(-1, -1, 0.8f), V(1, 1, 0.8f), V(-1, 1, 0.8f)};
+    r.draw(quad);
+    r.run();
+    EXPECT_EQ(r.stencil(5, 5), 1u);
+    EXPECT_EQ(r.rsx.counters().rejectedDepthBounds, 0u);
+    // Bounds [0.5, 1] contain the fragment's 0.9 but not the stored 0.3: everything is rejected.
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = 0.5f}) && r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = 1.0f}));
+    r.draw(quad);
+    r.run();
+    EXPECT_EQ(r.stencil(5, 5), 1u);
+    EXPECT_EQ(r.rsx.counters().rejectedDepthBounds, 32u * 32u);
+}
+
+TEST(Stencil, EveryOpOnZpass) {
+    struct Case {
+        uint32_t op, initial, expected;
+    };
+    namespace so = gcm::StencilOp;
+    const Case cases[] = {{so::KEEP, 5, 5},       {so::ZERO, 5, 0},        {so::REPLACE, 5, 3},     {so::INCR, 5, 6},
+                          {so::INCR, 255, 255},   {so::DECR, 5, 4},        {so::DECR, 0, 0},        {so::INVERT, 5, 250},
+                          {so::INCR_WRAP, 255, 0}, {so::DECR_WRAP, 0, 255}, {so::INCR_WRAP, 7, 8}, {so::DECR_WRAP, 7, 6}};
+    for (const Case& c : cases) {
+        Raster r;
+        r.surface(8, 8);
+        r.clear(0, 1.0f, c.initial);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::ALWAYS}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = 3}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = c.op}));
+        r.draw({V(-1, -1), V(3, -1), V(-1, 3)});
+        r.run();
+        EXPECT_EQ(r.stencil(4, 4), c.expected) << "op " << std::hex << c.op << " from " << std::dec << c.initial;
+    }
+}
+
+TEST(Stencil, FuncsMasksAndTwoSided) {
+    namespace cf_ = gcm::CompareFunc;
+    // stored 5, ref 3: (ref & mask) OP (stored & mask)
+    const std::pair<uint32_t, bool> funcs[] = {{cf_::NEVER, false}, {cf_::LESS, true},     {cf_::EQUAL, false}, {cf_::LEQUAL, true},
+                                               {cf_::GREATER, false}, {cf_::NOTEQUAL, true}, {cf_::GEQUAL, false}, {cf_::ALWAYS, true}};
+    for (auto [func, passes] : funcs) {
+        Raster r;
+        r.surface(8, 8);
+        r.clear(0, 1.0f, 5);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) && r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = func}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = 3}) && r.w.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = 0xFF}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::ZERO}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::INCR}));
+        r.draw({V(-1, -1), V(3, -1), V(-1, 3)});
+        r.run();
+        EXPECT_EQ(r.stencil(2, 2), passes ? 0u : 6u) << "func " << std::hex << func;
+    }
+    // Mask: ref 0x13 and stored 0x05 compare EQUAL under mask 0x07? 0x3 vs 0x5: no; under 0x10: 0x10 vs 0 no;
+    // under 0x08: 0 vs 0: yes.
+    Raster r;
+    r.surface(8, 8);
+    r.clear(0, 1.0f, 5);
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
+                r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::EQUAL}) &&
+                r.w.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = 0x13}) && r.w.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = 0x08}) &&
+                r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::REPLACE}) &&
+                r.w.put(a::NV4097_SET_STENCIL_MASK{.mask = 0x0F}) &&  // write mask: only the low nibble
+                r.w.put(a::NV4097_SET_TWO_SIDED_STENCIL_TEST_ENABLE{.enable = true}) &&
+                r.w.put(a::NV4097_SET_BACK_STENCIL_FUNC{.func = gcm::CompareFunc::NEVER}) &&
+                r.w.put(a::NV4097_SET_BACK_STENCIL_OP_FAIL{.op = gcm::StencilOp::ZERO}) &&
+                r.w.put(a::NV4097_SET_BACK_STENCIL_MASK{.mask = 0xFF}));
+    r.draw({V(-1, -1), V(0, -1), V(-1, 0)});  // counter-clockwise in NDC: front, bottom-left
+    r.draw({V(0, 0), V(0, 1), V(1, 0)});      // clockwise: back, top-right
+    r.run();
+    EXPECT_EQ(r.stencil(1, 6), 0x03u);  // front: REPLACE 0x13 through write mask 0x0F over 0x05
+    EXPECT_EQ(r.stencil(4, 2), 0x00u);  // back: NEVER -> fail -> ZERO
+    EXPECT_EQ(r.stencil(7, 7), 0x05u);  // untouched
+}
+
+TEST(Depth, FuncsAndWriteMask) {
+    Raster r;
+    r.surface(16, 16);
+    r.clear(0, 0.5f, 0);
+    r.program(kFpConstant, {1, 0, 0, 1});
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+                r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
+                r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = true}));
+    r.draw({V(-1, -1, 0.6f), V(3, -1, 0.6f), V(-1, 3, 0.6f)});   // depth 0.8: fails LESS 0.5
+    r.draw({V(-1, -1, -0.2f), V(3, -1, -0.2f), V(-1, 3, -0.2f)});  // depth 0.4: passes, writes
+    r.run();
+    EXPECT_EQ(r.zs(3, 3) >> 8, static_cast<uint32_t>(std::lround(0.4 * 0xFFFFFF)));
+    EXPECT_EQ(r.color(3, 3), 0xFFFF0000u);
+    EXPECT_EQ(r.rsx.counters().rejectedDepth, 256u);
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) && r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::ALWAYS}));
+    r.draw({V(-1, -1, 0.9f), V(3, -1, 0.9f), V(-1, 3, 0.9f)});
+    r.run();
+    EXPECT_EQ(r.zs(3, 3) >> 8, static_cast<uint32_t>(std::lround(0.4 * 0xFFFFFF)));  // mask off: unchanged
+}
+
+TEST(Blend, EquationsAgainstHandComputedValues) {
+    struct Case {
+        uint32_t eq, src, dst;
+        float expected[4];
+    };
+    // src (0.25, 0.5, 0.75, 0.5) over dst A8R8G8B8 0x80402010 = (0.2510, 0.1255, 0.0627, 0.5020)
+    const float s[4] = {0.25f, 0.5f, 0.75f, 0.5f};
+    const float d[4] = {0x40 / 255.f, 0x20 / 255.f, 0x10 / 255.f, 0x80 / 255.f};
+    namespace be = gcm::BlendEquation;
+    namespace bf = gcm::BlendFactor;
+    std::vector<Case> cases;
+    auto add = [&](uint32_t eq, uint32_t sf, uint32_t df, auto f) {
+        Case c{eq, sf, df, {}};
+        for (int i = 0; i < 4; ++i) c.expected[i] = std::clamp(f(s[i], d[i], s[3]), 0.0f, 1.0f);
+        cases.push_back(c);
+    };
+    add(be::FUNC_ADD, bf::ONE, bf::ONE, [](float a, float b, float) { return a + b; });
+    add(be::FUNC_ADD, bf::SRC_ALPHA, bf::ONE_MINUS_SRC_ALPHA, [](float a, float b, float al) { return a * al + b * (1 - al); });
+    add(be::FUNC_SUBTRACT, bf::ONE, bf::ONE, [](float a, float b, float) { return a - b; });
+    add(be::FUNC_REVERSE_SUBTRACT, bf::ONE, bf::ONE, [](float a, float b, float) { return b - a; });
+    add(be::MIN, bf::ONE, bf::ONE, [](float a, float b, float) { return std::min(a, b); });
+    add(be::MAX, bf::ONE, bf::ONE, [](float a, float b, float) { return std::max(a, b); });
+    add(be::FUNC_ADD, bf::DST_COLOR, bf::ZERO, [](float a, float b, float) { return a * b; });
+    for (const Case& c : cases) {
+        Raster r;
+        r.surface(8, 8);
+        r.clear(0x80402010, 1.0f, 0);
+        r.program(kFpConstant, {s[0], s[1], s[2], s[3]});
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = c.src, .alpha = c.src}) &&
+                    r.w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = c.dst, .alpha = c.dst}) &&
+                    r.w.put(a::NV4097_SET_BLEND_EQUATION{.rgb = c.eq, .alpha = c.eq}));
+        r.draw({V(-1, -1), V(3, -1), V(-1, 3)});
+        r.run();
+        const uint32_t px = r.color(2, 2);
+        const float got[4] = {((px >> 16) & 0xFF) / 255.f, ((px >> 8) & 0xFF) / 255.f, (px & 0xFF) / 255.f, (px >> 24) / 255.f};
+        for (int i = 0; i < 4; ++i) EXPECT_NEAR(got[i], c.expected[i], 0.6 / 255.0) << "eq " << std::hex << c.eq << " channel " << i;
+    }
+}
+
+TEST(Rop, ColorMasksAndFp32Targets) {
+    Raster r;
+    r.surface(8, 8, 1, gcm::SurfaceColorFormat::F_W32Z32Y32X32);
+    r.clear(0x00000000, 1.0f, 0);
+    r.program(kFpConstant, {2.5f, -1.0f, 0.125f, 7.0f});  // FP32 keeps values outside [0, 1]
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = false, .r = true, .a = true}));
+    r.draw({V(-1, -1), V(3, -1), V(-1, 3)});
+    r.run();
+    float px[4];
+    ASSERT_TRUE(r.rsx.memory().readLocal(kColorOffset + 2 * r.t.pitch() + 2 * 16, std::as_writable_bytes(std::span(px))));
+    EXPECT_EQ(px[0], 2.5f);
+    EXPECT_EQ(px[1], 0.0f);  // green masked
+    EXPECT_EQ(px[2], 0.125f);
+    EXPECT_EQ(px[3], 7.0f);
+}
+
+TEST(Kill, KilledPixelsWriteNothing) {
+    Raster r;
+    r.surface(16, 16);
+    r.clear(0, 1.0f, 0);
+    r.stencilCount();
+    r.program(kFpKill, {0, 1, 0, 1});
+    // varying0.x goes 0 -> 1 from left to right: the left half is killed.
+    r.draw({V(-1, -1, 0, 1, 0), V(1, -1, 0, 1, 1), V(1, 1, 0, 1, 1), V(-1, -1, 0, 1, 0), V(1, 1, 0, 1, 1), V(-1, 1, 0, 1, 0)});
+    r.run();
+    EXPECT_EQ(r.stencil(2, 8), 0u);
+    EXPECT_EQ(r.color(2, 8), 0u);
+    EXPECT_EQ(r.stencil(13, 8), 1u);
+    EXPECT_EQ(r.color(13, 8), 0xFF00FF00u);
+    EXPECT_EQ(r.rsx.counters().rejectedKill, 16u * 8u);
+}
+
+TEST(Varyings, ArePerspectiveCorrect) {
+    Raster r;
+    r.surface(64, 8);
+    r.clear(0, 1.0f, 0);
+    r.program(kFpVarying);
+    // Left edge at w = 1, right edge at w = 4: u (red) 0 -> 1 is linear in 1/w, not in screen x.
+    const float w1 = 1, w2 = 4;
+    r.draw({V(-w1, -w1, 0, w1, 0), V(w2, -w2, 0, w2, 1), V(w2, w2, 0, w2, 1), V(-w1, -w1, 0, w1, 0), V(w2, w2, 0, w2, 1),
+            V(-w1, w1, 0, w1, 0)});
+    r.run();
+    for (uint32_t x : {8u, 32u, 56u}) {
+        const float t = (x + 0.5f) / 64.0f;  // screen fraction
+        const float expected = (t / w2) / ((1 - t) / w1 + t / w2);
+        const float got = ((r.color(x, 4) >> 16) & 0xFF) / 255.0f;
+        EXPECT_NEAR(got, expected, 1.0 / 255.0) << "x " << x;
+    }
+}
+
+TEST(Clipping, TriangleCrossingTheNearPlane) {
+    Raster r;
+    r.surface(32, 32);
+    r.clear(0, 1.0f, 0);
+    r.stencilCount();
+    // The apex lies in front of the near plane's far side (z < -w): clipping at z = -w cuts the
+    // triangle at a third of the way, leaving the trapezoid y in [-1, -0.5] (NDC).
+    r.draw({V(-1, -1, 0, 1), V(1, -1, 0, 1), V(0, 0.5f, -3, 1)});
+    r.run();
+    EXPECT_GE(r.rsx.counters().trianglesClipped, 1u);
+    EXPECT_EQ(r.stencil(16, 30), 1u);
+    EXPECT_EQ(r.stencil(16, 20), 0u);  // above the cut: would be covered without clipping
+    uint32_t covered = 0;
+    for (uint32_t y = 0; y < 32; ++y)
+        for (uint32_t x = 0; x < 32; ++x) covered += r.stencil(x, y);
+    EXPECT_NEAR(static_cast<double>(covered), 213.3, 12.0);  // the trapezoid's area in pixels
+}
+
+TEST(Culling, FaceAndWinding) {
+    Raster r;
+    r.surface(16, 16);
+    r.clear(0, 1.0f, 0);
+    r.stencilCount();
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}) && r.w.put(a::NV4097_SET_CULL_FACE{.face = gcm::CullFace::BACK}) &&
+                r.w.put(a::NV4097_SET_FRONT_FACE{.face = gcm::FrontFace::CCW}));
+    r.draw({V(-1, -1), V(1, -1), V(-1, 1)});  // CCW in NDC: front, kept
+    r.draw({V(1, 1), V(1, -1), V(-1, 1)});    // CW: back, culled
+    r.run();
+    EXPECT_EQ(r.stencil(2, 13), 1u);
+    EXPECT_EQ(r.stencil(13, 2), 0u);
+    EXPECT_EQ(r.rsx.counters().trianglesCulled, 1u);
+}
+
+TEST(Msaa, ProgramRunsOncePerPixelDepthPerSample) {
+    Raster r;
+    r.surface(16, 16, 4);
+    r.clear(0, 1.0f, 0);
+    r.stencilCount();
+    r.program(kFpConstant, {1, 1, 1, 1});
+    r.draw({V(-1, -1), V(1, -1), V(-1, 1)});  // the diagonal cuts pixels: edge pixels are partly covered
+    r.run();
+    uint32_t partial = 0;
+    for (uint32_t y = 0; y < 16; ++y) {
+        for (uint32_t x = 0; x < 16; ++x) {
+            uint32_t n = 0;
+            for (uint32_t s = 0; s < 4; ++s) n += r.stencil(x, y, s);
+            if (n > 0 && n < 4) ++partial;
+            for (uint32_t s = 0; s < 4; ++s) EXPECT_EQ(r.color(x, y, s) == 0xFFFFFFFFu, r.stencil(x, y, s) == 1u);
+        }
+    }
+    EXPECT_GE(partial, 8u);
+    const RsxCounters k = r.rsx.counters();
+    EXPECT_EQ(k.fragmentsShaded % 4, 0u);     // whole quads
+    EXPECT_LT(k.fragmentsShaded, k.ropWrites);  // one program run per pixel, several samples written
+}
+
+TEST(Conditional, SkipsRealDraws) {
+    Raster r;
+    r.surface(8, 8);
+    r.clear(0, 1.0f, 0);
+    r.program(kFpConstant, {1, 1, 1, 1});
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = 0x80}));
+    r.draw({V(-1, -1), V(3, -1), V(-1, 3)});
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_COLOR_CLEAR_VALUE{.b = 9}) && r.w.put(a::NV4097_CLEAR_SURFACE{.b = true}));
+    r.run();
+    EXPECT_EQ(r.color(3, 3), 0u);  // report 0x80 is zero: neither the draw nor the clear ran
+    EXPECT_EQ(r.rsx.counters().drawsSkipped, 1u);
+    EXPECT_EQ(r.rsx.counters().clearsSkipped, 1u);
+}
+
+TEST(Clear, HonoursMasksAndScissor) {
+    Raster r;
+    r.surface(16, 16);
+    r.clear(0x11223344, 0.25f, 7);
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 4, .width = 4}) && r.w.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = 16}));
+    r.clear(0xAABBCCDD, 1.0f, 9, 0x10 | 0x80 | 0x2);  // R and A, stencil only
+    r.run();
+    EXPECT_EQ(r.color(1, 1), 0x11223344u);
+    EXPECT_EQ(r.color(5, 1), 0xAABB3344u);
+    EXPECT_EQ(r.stencil(5, 1), 9u);
+    EXPECT_EQ(r.zs(5, 1) >> 8, static_cast<uint32_t>(std::lround(0.25 * 0xFFFFFF)));
+    EXPECT_EQ(r.stencil(9, 1), 7u);
+}
+
+TEST(Threads, OneAndManyRasterThreadsGiveIdenticalBits) {
+    std::vector<uint8_t> reference;
+    for (uint32_t threads : {1u, 2u, 4u}) {
+        Raster r(threads);
+        r.surface(300, 200, 2);
+        r.clear(0x00000000, 1.0f, 0);
+        r.program(kFpVarying);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) &&
+                    r.w.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = gcm::BlendFactor::SRC_ALPHA, .alpha = gcm::BlendFactor::ONE}) &&
+                    r.w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = gcm::BlendFactor::ONE_MINUS_SRC_ALPHA, .alpha = gcm::BlendFactor::ONE}));
+        r.stencilCount();
+        std::mt19937 rng(7);
+        std::uniform_real_distribution<float> u(-1.2f, 1.2f), c(0, 1);
+        std::vector<std::array<float, 8>> v;
+        for (int i = 0; i < 600; ++i) v.push_back(V(u(rng), u(rng), u(rng) * 0.8f, 1, c(rng), c(rng), c(rng), c(rng)));
+        r.draw(v);
+        r.run();
+        const auto bytes = r.surfaceBytes();
+        if (reference.empty()) reference = bytes;
+        else EXPECT_TRUE(bytes == reference) << threads << " raster threads changed the image";
+    }
+}
+
+TEST(RasterFaults, UnregisteredProgramAndBadSurface) {
+    Raster r;
+    r.surface(8, 8);
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = 9}) && emitVertexArray(r.w) && emitDraw(r.w));
+    r.kick();
+    ASSERT_EQ(r.finish(), WaitResult::kFaulted);
+    EXPECT_NE(r.rsx.fault()->message.find("no vertex program is registered at slot 9"), std::string::npos);
+
+    Raster s;
+    s.surface(8, 8);
+    ASSERT_TRUE(s.w.put(a::NV4097_SET_SURFACE_COLOR_AOFFSET{.offset = (16u << 20) - 64}));
+    s.program(kFpConstant, {1, 1, 1, 1});
+    s.draw({V(-1, -1), V(3, -1), V(-1, 3)});
+    s.kick();
+    ASSERT_EQ(s.finish(), WaitResult::kFaulted);
+    EXPECT_NE(s.rsx.fault()->message.find("colour target 0"), std::string::npos) << s.rsx.fault()->message;
+}
