@@ -172,8 +172,8 @@ uint32_t stencilOp(uint32_t op, uint32_t s, uint32_t ref) {
 }
 
 float unorm8(uint32_t v) { return static_cast<float>(v & 0xFF) * (1.0f / 255.0f); }
-uint32_t toUnorm8(float f) {
-    f = std::clamp(f, 0.0f, 1.0f);
+inline uint32_t toUnorm8(float f) {
+    f = f > 0.0f ? (f < 1.0f ? f : 1.0f) : 0.0f;  // also maps NaN to 0
     return static_cast<uint32_t>(f * 255.0f + 0.5f);
 }
 
@@ -302,7 +302,7 @@ struct Triangle {
     int32_t minX, minY, maxX, maxY;  // pixel bounds, inclusive, clipped to the scissor
     bool front;
     Plane z, invW;
-    Plane var[kMaxVaryings][4];  // attribute / w
+    uint32_t planes;  // first of varyings × 4 planes (attribute / w) in the draw's plane arena
 };
 
 Plane makePlane(const float x[3], const float y[3], const float v[3]) {
@@ -338,6 +338,7 @@ struct SetupContext {
     int32_t clipMinX, clipMinY, clipMaxX, clipMaxY;  // inclusive pixel bounds: surface clip ∩ scissor
     float gbx, gby;                                   // guard band in clip space (× w)
     std::vector<Triangle>* out;
+    std::vector<Plane>* planes;
     DrawStats* stats;
 };
 
@@ -352,8 +353,8 @@ void setupTriangle(SetupContext& ctx, const ClipVertex* v) {
     }
     int64_t X[3], Y[3];
     for (int i = 0; i < 3; ++i) {
-        X[i] = std::llround(static_cast<double>(wx[i]) * kOne);
-        Y[i] = std::llround(static_cast<double>(wy[i]) * kOne);
+        X[i] = std::llrint(static_cast<double>(wx[i]) * kOne);  // round to nearest (even): cvtsd2si
+        Y[i] = std::llrint(static_cast<double>(wy[i]) * kOne);
     }
     const int64_t area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
     if (area == 0) {
@@ -399,10 +400,11 @@ void setupTriangle(SetupContext& ctx, const ClipVertex* v) {
     }
     t.z = makePlane(wx, wy, wz);
     t.invW = makePlane(wx, wy, iw);
+    t.planes = static_cast<uint32_t>(ctx.planes->size());
     for (uint32_t k = 0; k < ctx.varyings; ++k) {
         for (int c = 0; c < 4; ++c) {
             const float vv[3] = {v[0].var[k][c] * iw[0], v[1].var[k][c] * iw[1], v[2].var[k][c] * iw[2]};
-            t.var[k][c] = makePlane(wx, wy, vv);
+            ctx.planes->push_back(makePlane(wx, wy, vv));
         }
     }
     ++ctx.stats->trianglesSetUp;
@@ -480,6 +482,7 @@ struct RasterContext {
     uint32_t dbMin, dbMax;  // depth bounds as 24-bit integers
     float blendConstant[4];
     const std::vector<Triangle>* tris;
+    const Plane* planes;
 };
 
 inline uint32_t* zetaAt(const RasterContext& rc, uint32_t x, uint32_t y, uint32_t s) {
@@ -544,6 +547,11 @@ void writeColor(uint32_t format, uint8_t* p, const float in[4], uint32_t mask) {
             if (mask & 1u) std::memcpy(p, &in[0], 4);
             return;
         default: {
+            if (mask == 0xF) {  // the common case: one packed store
+                const uint32_t v = (toUnorm8(in[3]) << 24) | (toUnorm8(in[0]) << 16) | (toUnorm8(in[1]) << 8) | toUnorm8(in[2]);
+                std::memcpy(p, &v, 4);
+                return;
+            }
             uint32_t v;
             std::memcpy(&v, p, 4);
             const uint32_t shift[4] = {16, 8, 0, 24};
@@ -593,77 +601,142 @@ inline bool depthStencil(const RasterContext& rc, uint32_t* zs, uint32_t depth, 
     return true;
 }
 
+inline uint32_t packArgb8(const float c[4]) {
+    return (toUnorm8(c[3]) << 24) | (toUnorm8(c[0]) << 16) | (toUnorm8(c[1]) << 8) | toUnorm8(c[2]);
+}
+
+inline uint32_t depth24(double z) { return static_cast<uint32_t>(z * kDepthMax + 0.5); }
+
 void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint32_t tileX, uint32_t tileY,
                 QuadTextures& textures, DrawStats& st) {
     const DrawState& s = *rc.s;
     const SamplePattern& pat = *rc.pattern;
     const uint32_t S = pat.count;
+    const uint32_t sxCount = S >= 2 ? 2 : 1, syCount = S == 4 ? 2 : 1;
     const bool needZeta = s.depthTest || s.stencilTest || s.depthBounds;
+    // Only depth, LESS-style, no stencil or bounds: the common G-buffer case gets a short path.
+    const bool plainDepth = s.depthTest && !s.stencilTest && !s.depthBounds;
     const int32_t tx0 = static_cast<int32_t>(tileX * kTileSize), ty0 = static_cast<int32_t>(tileY * kTileSize);
     const int32_t tx1 = tx0 + static_cast<int32_t>(kTileSize) - 1, ty1 = ty0 + static_cast<int32_t>(kTileSize) - 1;
+
+    // Sample slots of a quad: position relative to the quad's origin (1/256 px) and its place in
+    // the super-sampled surfaces (row within the quad's sample rows, column in samples).
+    const uint32_t slots = 4 * S;
+    int64_t sdx[16], sdy[16];
+    uint32_t srow[16], scol[16];
+    for (uint32_t p = 0; p < 4; ++p) {
+        for (uint32_t si = 0; si < S; ++si) {
+            const uint32_t k = p * 4 + si;
+            sdx[k] = int64_t{p & 1} * kOne + pat.x[si];
+            sdy[k] = int64_t{p >> 1} * kOne + pat.y[si];
+            srow[k] = (p >> 1) * syCount + pat.sy[si];
+            scol[k] = (p & 1) * sxCount + pat.sx[si];
+        }
+    }
+    (void)slots;
+    const size_t zStride = rc.zetaPitch;
+
     FragmentQuad q;
     q.textures = &textures;
     q.constants = rc.fpConstants;
     q.constantCount = rc.fpConstantCount;
+    uint64_t tested = 0, passedCount = 0, ropWrites = 0;
 
     for (uint32_t ti : bin) {
         const Triangle& t = (*rc.tris)[ti];
         const int32_t x0 = std::max(t.minX, tx0) & ~1, y0 = std::max(t.minY, ty0) & ~1;
         const int32_t x1 = std::min(t.maxX, tx1), y1 = std::min(t.maxY, ty1);
+        if (x0 > x1 || y0 > y1) continue;
+        // Per triangle: each edge's value at every sample slot relative to the quad origin, and
+        // the depth plane's offsets.
+        int64_t o0[16], o1[16], o2[16];
+        double dz[16];
+        for (uint32_t p = 0; p < 4; ++p) {
+            for (uint32_t si = 0; si < S; ++si) {
+                const uint32_t k = p * 4 + si;
+                o0[k] = t.A[0] * sdx[k] + t.B[0] * sdy[k];
+                o1[k] = t.A[1] * sdx[k] + t.B[1] * sdy[k];
+                o2[k] = t.A[2] * sdx[k] + t.B[2] * sdy[k];
+                dz[k] = static_cast<double>(t.z.ax) * (sdx[k] / 256.0) + static_cast<double>(t.z.ay) * (sdy[k] / 256.0);
+            }
+        }
+        const int64_t stepX0 = t.A[0] * 2 * kOne, stepX1 = t.A[1] * 2 * kOne, stepX2 = t.A[2] * 2 * kOne;
+        const double zStepX = 2.0 * t.z.ax;
         for (int32_t qy = y0; qy <= y1; qy += 2) {
-            for (int32_t qx = x0; qx <= x1; qx += 2) {
-                // Coverage: bit (pixel * 4 + sample).
+            const int64_t ox = int64_t{x0} * kOne, oy = int64_t{qy} * kOne;
+            int64_t e0 = t.A[0] * ox + t.B[0] * oy + t.C[0];
+            int64_t e1 = t.A[1] * ox + t.B[1] * oy + t.C[1];
+            int64_t e2 = t.A[2] * ox + t.B[2] * oy + t.C[2];
+            double zq = static_cast<double>(t.z.a0) + static_cast<double>(t.z.ax) * x0 + static_cast<double>(t.z.ay) * qy;
+            const bool rowEdge = qy < t.minY || qy + 1 > t.maxY;
+            for (int32_t qx = x0; qx <= x1; qx += 2, e0 += stepX0, e1 += stepX1, e2 += stepX2, zq += zStepX) {
                 uint32_t cover = 0;
                 for (uint32_t p = 0; p < 4; ++p) {
-                    const int32_t px = qx + static_cast<int32_t>(p & 1), py = qy + static_cast<int32_t>(p >> 1);
-                    if (px < t.minX || px > t.maxX || py < t.minY || py > t.maxY) continue;
                     for (uint32_t si = 0; si < S; ++si) {
-                        const int64_t sx = int64_t{px} * kOne + pat.x[si], sy = int64_t{py} * kOne + pat.y[si];
-                        if (t.A[0] * sx + t.B[0] * sy + t.C[0] >= 0 && t.A[1] * sx + t.B[1] * sy + t.C[1] >= 0 &&
-                            t.A[2] * sx + t.B[2] * sy + t.C[2] >= 0)
-                            cover |= 1u << (p * 4 + si);
+                        const uint32_t k = p * 4 + si;
+                        if (((e0 + o0[k]) | (e1 + o1[k]) | (e2 + o2[k])) >= 0) cover |= 1u << k;
                     }
                 }
                 if (!cover) continue;
+                // Pixels outside the triangle's (scissored) bounds are not covered.
+                if (rowEdge || qx < t.minX || qx + 1 > t.maxX) {
+                    for (uint32_t p = 0; p < 4; ++p) {
+                        const int32_t px = qx + static_cast<int32_t>(p & 1), py = qy + static_cast<int32_t>(p >> 1);
+                        if (px < t.minX || px > t.maxX || py < t.minY || py > t.maxY) cover &= ~(0xFu << (p * 4));
+                    }
+                    if (!cover) continue;
+                }
+                uint8_t* zrow = needZeta ? rc.zeta + static_cast<size_t>(qy) * syCount * zStride + static_cast<size_t>(qx) * sxCount * 4 : nullptr;
+                auto zsAt = [&](uint32_t k) { return reinterpret_cast<uint32_t*>(zrow + srow[k] * zStride + scol[k] * 4); };
 
-                // Per-sample depth, and the early tests in hardware order.
-                uint32_t depth[16] = {};
+                // Per-sample depth and the early tests in hardware order.
+                uint32_t depth[16];
                 uint32_t live = 0;
                 for (uint32_t bit = cover; bit; bit &= bit - 1) {
-                    const uint32_t i = static_cast<uint32_t>(std::countr_zero(bit));
-                    const uint32_t p = i >> 2, si = i & 3;
-                    const float fx = static_cast<float>(qx + static_cast<int32_t>(p & 1)) + pat.x[si] / 256.0f;
-                    const float fy = static_cast<float>(qy + static_cast<int32_t>(p >> 1)) + pat.y[si] / 256.0f;
-                    const float z = t.z.at(fx, fy);
-                    ++st.samplesTested;
-                    if (!(z >= 0.0f && z <= 1.0f)) continue;  // outside [0, 1]: the far/near depth clip
-                    depth[i] = static_cast<uint32_t>(std::lround(static_cast<double>(z) * kDepthMax));
+                    const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
+                    ++tested;
+                    const double z = zq + dz[k];
+                    if (!(z >= 0.0 && z <= 1.0)) continue;  // outside [0, 1]: the depth clip
+                    depth[k] = depth24(z);
                     if (s.depthBounds) {
                         // Depth bounds reads the depth already stored at the sample, not the fragment's.
-                        const uint32_t stored = *zetaAt(rc, static_cast<uint32_t>(qx) + (p & 1), static_cast<uint32_t>(qy) + (p >> 1), si) >> 8;
+                        const uint32_t stored = *zsAt(k) >> 8;
                         if (stored < rc.dbMin || stored > rc.dbMax) {
                             ++st.rejectedDepthBounds;
                             continue;
                         }
                     }
-                    live |= 1u << i;
+                    live |= 1u << k;
                 }
                 if (!live) continue;
 
                 uint32_t pass = live;
                 if (rc.earlyZ && needZeta) {
                     pass = 0;
-                    for (uint32_t bit = live; bit; bit &= bit - 1) {
-                        const uint32_t i = static_cast<uint32_t>(std::countr_zero(bit));
-                        const uint32_t p = i >> 2;
-                        uint32_t* zs = zetaAt(rc, static_cast<uint32_t>(qx) + (p & 1), static_cast<uint32_t>(qy) + (p >> 1), i & 3);
-                        if (depthStencil(rc, zs, depth[i], t.front, st)) pass |= 1u << i;
+                    if (plainDepth) {
+                        for (uint32_t bit = live; bit; bit &= bit - 1) {
+                            const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
+                            uint32_t* zs = zsAt(k);
+                            const uint32_t stored = *zs;
+                            if (compareFunc(s.depthFunc, depth[k], stored >> 8)) {
+                                if (s.depthWrite) *zs = (depth[k] << 8) | (stored & 0xFF), ++st.depthWrites;
+                                pass |= 1u << k;
+                            } else {
+                                ++st.rejectedDepth;
+                            }
+                        }
+                    } else {
+                        for (uint32_t bit = live; bit; bit &= bit - 1) {
+                            const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
+                            if (depthStencil(rc, zsAt(k), depth[k], t.front, st)) pass |= 1u << k;
+                        }
                     }
                     if (!pass) continue;
                 }
 
                 if (rc.program) {
                     q.covered = 0;
+                    const Plane* pl = rc.planes + t.planes;
                     for (uint32_t p = 0; p < 4; ++p) {
                         if ((pass >> (p * 4)) & 0xF) q.covered |= static_cast<uint8_t>(1u << p);
                         const float fx = static_cast<float>(qx + static_cast<int32_t>(p & 1)) + 0.5f;
@@ -673,7 +746,7 @@ void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint3
                         q.z[p] = t.z.at(fx, fy);
                         const float w = 1.0f / t.invW.at(fx, fy);
                         for (uint32_t k = 0; k < rc.varyings; ++k)
-                            for (int c = 0; c < 4; ++c) q.varyings[k][c][p] = t.var[k][c].at(fx, fy) * w;
+                            for (int c = 0; c < 4; ++c) q.varyings[k][c][p] = pl[k * 4 + c].at(fx, fy) * w;
                     }
                     q.frontFacing = t.front;
                     q.kill = 0;
@@ -682,7 +755,7 @@ void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint3
                     if (q.kill) {
                         for (uint32_t p = 0; p < 4; ++p) {
                             if (!(q.kill & (1u << p))) continue;
-                            st.rejectedKill += static_cast<uint64_t>(std::popcount((pass >> (p * 4)) & 0xFu));
+                            for (uint32_t b = (pass >> (p * 4)) & 0xFu; b; b &= b - 1) ++st.rejectedKill;
                             pass &= ~(0xFu << (p * 4));
                         }
                     }
@@ -692,30 +765,45 @@ void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint3
                     const uint32_t before = pass;
                     pass = 0;
                     for (uint32_t bit = before; bit; bit &= bit - 1) {
-                        const uint32_t i = static_cast<uint32_t>(std::countr_zero(bit));
-                        const uint32_t p = i >> 2;
-                        uint32_t* zs = zetaAt(rc, static_cast<uint32_t>(qx) + (p & 1), static_cast<uint32_t>(qy) + (p >> 1), i & 3);
-                        if (depthStencil(rc, zs, depth[i], t.front, st)) pass |= 1u << i;
+                        const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
+                        if (depthStencil(rc, zsAt(k), depth[k], t.front, st)) pass |= 1u << k;
                     }
                 }
                 if (!pass) continue;
-                st.samplesPassed += static_cast<uint64_t>(std::popcount(pass));
+                for (uint32_t b = pass; b; b &= b - 1) ++passedCount;
 
                 if (!rc.program) continue;  // the null program writes no colour
-                for (uint32_t ti2 = 0; ti2 < 4; ++ti2) {
-                    const Target& tg = rc.targets[ti2];
+                for (uint32_t tgi = 0; tgi < 4; ++tgi) {
+                    const Target& tg = rc.targets[tgi];
                     if (!tg.enabled || !tg.mask) continue;
+                    uint8_t* crow = tg.base + static_cast<size_t>(qy) * syCount * tg.pitch + static_cast<size_t>(qx) * sxCount * rc.colorBytes;
+                    const bool fast = !tg.blend && tg.mask == 0xF && rc.colorBytes == 4 &&
+                                      (rc.colorFormat == g::SurfaceColorFormat::A8R8G8B8 ||
+                                       rc.colorFormat == g::SurfaceColorFormat::X8R8G8B8_Z8R8G8B8 ||
+                                       rc.colorFormat == g::SurfaceColorFormat::X8R8G8B8_O8R8G8B8);
+                    uint32_t packed[4];
+                    if (fast) {
+                        for (uint32_t p = 0; p < 4; ++p) {
+                            if (!((pass >> (p * 4)) & 0xF)) continue;
+                            const float c[4] = {q.color[tgi][0][p], q.color[tgi][1][p], q.color[tgi][2][p], q.color[tgi][3][p]};
+                            packed[p] = packArgb8(c);
+                        }
+                    }
                     for (uint32_t bit = pass; bit; bit &= bit - 1) {
-                        const uint32_t i = static_cast<uint32_t>(std::countr_zero(bit));
-                        const uint32_t p = i >> 2;
-                        uint8_t* dst = colorAt(rc, tg, static_cast<uint32_t>(qx) + (p & 1), static_cast<uint32_t>(qy) + (p >> 1), i & 3);
-                        float src[4] = {q.color[ti2][0][p], q.color[ti2][1][p], q.color[ti2][2][p], q.color[ti2][3][p]};
+                        const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
+                        const uint32_t p = k >> 2;
+                        uint8_t* dst = crow + srow[k] * tg.pitch + scol[k] * rc.colorBytes;
+                        ++ropWrites;
+                        if (fast) {
+                            std::memcpy(dst, &packed[p], 4);
+                            continue;
+                        }
+                        float src[4] = {q.color[tgi][0][p], q.color[tgi][1][p], q.color[tgi][2][p], q.color[tgi][3][p]};
                         if (tg.blend) {
-                            float d[4], sf[4], df[4], r[4];
+                            float d[4], sf[4], df[4], sfa[4], dfa[4], r[4];
                             readColor(rc.colorFormat, dst, d);
                             blendFactor(s.blendSrcRgb, src, d, rc.blendConstant, sf);
                             blendFactor(s.blendDstRgb, src, d, rc.blendConstant, df);
-                            float sfa[4], dfa[4];
                             blendFactor(s.blendSrcA, src, d, rc.blendConstant, sfa);
                             blendFactor(s.blendDstA, src, d, rc.blendConstant, dfa);
                             for (int c = 0; c < 3; ++c) r[c] = blendEquation(s.blendEqRgb, src[c], sf[c], d[c], df[c]);
@@ -724,12 +812,14 @@ void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint3
                         } else {
                             writeColor(rc.colorFormat, dst, src, tg.mask);
                         }
-                        ++st.ropWrites;
                     }
                 }
             }
         }
     }
+    st.samplesTested += tested;
+    st.samplesPassed += passedCount;
+    st.ropWrites += ropWrites;
 }
 
 uint32_t rgbaMaskFromColorMask(uint32_t m) {  // SET_COLOR_MASK: B bit 0, G 8, R 16, A 24
@@ -949,6 +1039,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
 
     // Setup.
     std::vector<Triangle> tris;
+    std::vector<Plane> planes;
     SetupContext sc;
     sc.s = &s;
     sc.varyings = std::max(vp->varyings, fp ? fp->varyings : 0u);
@@ -957,6 +1048,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     sc.gbx = 1.0f + kGuardBand / std::max(std::fabs(s.viewportScale[0]), 1.0f);
     sc.gby = 1.0f + kGuardBand / std::max(std::fabs(s.viewportScale[1]), 1.0f);
     sc.out = &tris;
+    sc.planes = &planes;
     sc.stats = &stats;
     if (sc.clipMinX > sc.clipMaxX || sc.clipMinY > sc.clipMaxY) return true;
 
@@ -1041,6 +1133,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     rc.blendConstant[2] = unorm8(s.blendColor);
     rc.blendConstant[3] = unorm8(s.blendColor >> 24);
     rc.tris = &tris;
+    rc.planes = planes.data();
 
     // Textures: validated once here, then copied per raster thread (each keeps its own tap count).
     QuadTextures bound;
