@@ -4,8 +4,10 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <set>
 #include <vector>
 
+#include "../support/png.h"
 #include "harness.h"
 
 using namespace cf::gpu;
@@ -567,4 +569,207 @@ TEST(RasterFaults, UnregisteredProgramAndBadSurface) {
     s.kick();
     ASSERT_EQ(s.finish(), WaitResult::kFaulted);
     EXPECT_NE(s.rsx.fault()->message.find("colour target 0"), std::string::npos) << s.rsx.fault()->message;
+}
+
+// ---- textures through the pipeline, render to texture, golden images ---------------------------
+
+namespace {
+
+constexpr uint32_t kTextureOffset = 0xD00000, kResolveOffset = 0xE00000;
+
+// Cube: attr0 position, attr1 normal, attr2 uv; constants 0..3 MVP rows, 4..6 model rotation rows.
+void vpCube(const VertexIn& in, const float* c, VertexOut& out) {
+    const float* p = in.attr[0];
+    for (int r = 0; r < 4; ++r) out.position[r] = c[r * 4] * p[0] + c[r * 4 + 1] * p[1] + c[r * 4 + 2] * p[2] + c[r * 4 + 3];
+    for (int r = 0; r < 3; ++r)
+        out.varyings[0][r] = c[16 + r * 4] * in.attr[1][0] + c[16 + r * 4 + 1] * in.attr[1][1] + c[16 + r * 4 + 2] * in.attr[1][2];
+    out.varyings[0][3] = 0;
+    std::memcpy(out.varyings[1], in.attr[2], sizeof out.varyings[1]);
+}
+// texture(uv) · (0.25 + 0.75 · max(0, n·l))
+void fpLitTextured(FragmentQuad& q) {
+    float tex[4][4];
+    quadSample(q, 0, q.varyings[1][0], q.varyings[1][1], tex);
+    const float l[3] = {0.4f, 0.6f, 0.69f};
+    for (int p = 0; p < 4; ++p) {
+        const float nl = q.varyings[0][0][p] * l[0] + q.varyings[0][1][p] * l[1] + q.varyings[0][2][p] * l[2];
+        const float k = 0.25f + 0.75f * std::max(0.0f, nl);
+        for (int c = 0; c < 3; ++c) q.color[0][c][p] = tex[p][c] * k;
+        q.color[0][3][p] = 1;
+    }
+}
+// texture(varying 0) unchanged.
+void fpTextured(FragmentQuad& q) {
+    float tex[4][4];
+    quadSample(q, 0, q.varyings[0][0], q.varyings[0][1], tex);
+    for (int p = 0; p < 4; ++p)
+        for (int c = 0; c < 4; ++c) q.color[0][c][p] = tex[p][c];
+}
+
+void registerTexturePrograms() {
+    static bool done = [] {
+        programs().addVertex(1, {"cube", vpCube, 2});
+        programs().addFragment(10, {"lit textured", fpLitTextured, 2, false});
+        programs().addFragment(11, {"textured", fpTextured, 1, false});
+        return true;
+    }();
+    (void)done;
+}
+
+void bindTexture(Raster& r, uint32_t offset, uint32_t w, uint32_t h, bool linear) {
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_TEXTURE_OFFSET{.offset = offset}, 0) &&
+                r.w.put(a::NV4097_SET_TEXTURE_FORMAT{.location = gcm::LocationPlus1::LOCAL, .dimension = 2,
+                                                     .format = gcm::TextureFormat::A8R8G8B8, .linear = true,
+                                                     .format_bit7 = true, .mipmap = 1}, 0) &&
+                r.w.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = gcm::TextureWrap::WRAP, .wrap_t = gcm::TextureWrap::WRAP,
+                                                      .wrap_r = gcm::TextureWrap::WRAP}, 0) &&
+                r.w.put(a::NV4097_SET_TEXTURE_CONTROL0{.max_lod = 12 * 256, .enable = true}, 0) &&
+                r.w.put(a::NV4097_SET_TEXTURE_FILTER{.min = linear ? gcm::TextureMinFilter::LINEAR : gcm::TextureMinFilter::NEAREST,
+                                                     .mag = linear ? gcm::TextureMagFilter::LINEAR : gcm::TextureMagFilter::NEAREST}, 0) &&
+                r.w.put(a::NV4097_SET_TEXTURE_IMAGE_RECT{.height = h, .width = w}, 0) &&
+                r.w.put(a::NV4097_SET_TEXTURE_CONTROL3{.pitch = w * 4, .depth = 1}, 0));
+}
+
+cf::test::Rgba8Image readArgb(Raster& r, uint32_t offset, uint32_t w, uint32_t h, uint32_t pitch) {
+    cf::test::Rgba8Image img;
+    img.width = w;
+    img.height = h;
+    img.rgba.resize(size_t{w} * h * 4);
+    for (uint32_t y = 0; y < h; ++y) {
+        for (uint32_t x = 0; x < w; ++x) {
+            uint32_t v;
+            EXPECT_TRUE(r.rsx.memory().readLocal(offset + y * pitch + x * 4, std::as_writable_bytes(std::span(&v, 1))));
+            uint8_t* o = &img.rgba[(size_t{y} * w + x) * 4];
+            o[0] = static_cast<uint8_t>(v >> 16), o[1] = static_cast<uint8_t>(v >> 8), o[2] = static_cast<uint8_t>(v), o[3] = static_cast<uint8_t>(v >> 24);
+        }
+    }
+    return img;
+}
+
+}  // namespace
+
+TEST(RenderToTexture, ASurfaceIsSampledByTheNextDraw) {
+    registerTexturePrograms();
+    Raster r;
+    // Pass 1: a 16×16 target at kTextureOffset, left half red, right half blue.
+    r.surface(16, 16);
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_SURFACE_COLOR_AOFFSET{.offset = kTextureOffset}));
+    r.clear(0xFF0000FF, 1.0f, 0);  // blue
+    r.program(kFpConstant, {1, 0, 0, 1});
+    r.draw({V(-1, -1), V(0, -1), V(0, 1), V(-1, -1), V(0, 1), V(-1, 1)});
+    // Pass 2: sample it (nearest) into the main target, uv from varying 0.
+    r.surface(16, 16);
+    r.clear(0, 1.0f, 0);
+    bindTexture(r, kTextureOffset, 16, 16, false);
+    r.program(11);
+    r.draw({V(-1, -1, 0, 1, 0, 1), V(1, -1, 0, 1, 1, 1), V(1, 1, 0, 1, 1, 0), V(-1, -1, 0, 1, 0, 1), V(1, 1, 0, 1, 1, 0),
+            V(-1, 1, 0, 1, 0, 0)});
+    r.run();
+    EXPECT_EQ(r.color(3, 8), 0xFFFF0000u);
+    EXPECT_EQ(r.color(12, 8), 0xFF0000FFu);
+    EXPECT_GT(r.rsx.counters().textureTaps, 0u);
+}
+
+TEST(Golden, LitTexturedCube) {
+    registerTexturePrograms();
+    Raster r;
+    constexpr uint32_t kSize = 96;
+    r.surface(kSize, kSize);
+    r.clear(0xFF202830, 1.0f, 0);
+    // A 32×32 checker texture.
+    std::vector<uint32_t> tex(32 * 32);
+    for (uint32_t y = 0; y < 32; ++y)
+        for (uint32_t x = 0; x < 32; ++x) tex[y * 32 + x] = ((x / 4 + y / 4) & 1) ? 0xFFE0C040u : 0xFF3060C0u;
+    ASSERT_TRUE(r.rsx.memory().writeLocal(kTextureOffset, std::as_bytes(std::span(tex))));
+    bindTexture(r, kTextureOffset, 32, 32, true);
+    // Cube: 6 faces × 4 vertices {pos3, normal3, uv2}.
+    std::vector<float> v;
+    const float faces[6][3][3] = {{{1, 0, 0}, {0, 1, 0}, {0, 0, -1}}, {{-1, 0, 0}, {0, 1, 0}, {0, 0, 1}},
+                                  {{0, 1, 0}, {0, 0, 1}, {1, 0, 0}},  {{0, -1, 0}, {0, 0, -1}, {1, 0, 0}},
+                                  {{0, 0, 1}, {0, 1, 0}, {1, 0, 0}},  {{0, 0, -1}, {0, 1, 0}, {-1, 0, 0}}};
+    std::vector<uint32_t> idx;
+    for (uint32_t f = 0; f < 6; ++f) {
+        const auto& n = faces[f][0];
+        const auto& up = faces[f][1];
+        const auto& right = faces[f][2];
+        for (int k = 0; k < 4; ++k) {
+            const float su = (k == 1 || k == 2) ? 1.f : -1.f, sv = (k >= 2) ? 1.f : -1.f;
+            for (int c = 0; c < 3; ++c) v.push_back(n[c] + su * right[c] + sv * up[c]);
+            for (int c = 0; c < 3; ++c) v.push_back(n[c]);
+            v.push_back(su * 0.5f + 0.5f);
+            v.push_back(0.5f - sv * 0.5f);
+        }
+        idx.insert(idx.end(), {f * 4, f * 4 + 1, f * 4 + 2, f * 4, f * 4 + 2, f * 4 + 3});
+    }
+    const uint32_t vb = kVertexOffset, ib = kVertexOffset + 0x10000;
+    ASSERT_TRUE(r.rsx.memory().writeLocal(vb, std::as_bytes(std::span(v))));
+    ASSERT_TRUE(r.rsx.memory().writeLocal(ib, std::as_bytes(std::span(idx))));
+    // MVP = perspective(60°, 1, 1, 10) · translate(0, 0, -4) · rotateY(35°) · rotateX(25°).
+    const float ay = 35 * 3.14159265f / 180, ax = 25 * 3.14159265f / 180;
+    const float Ry[9] = {std::cos(ay), 0, std::sin(ay), 0, 1, 0, -std::sin(ay), 0, std::cos(ay)};
+    const float Rx[9] = {1, 0, 0, 0, std::cos(ax), -std::sin(ax), 0, std::sin(ax), std::cos(ax)};
+    float R[9];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) R[i * 3 + j] = Ry[i * 3] * Rx[j] + Ry[i * 3 + 1] * Rx[3 + j] + Ry[i * 3 + 2] * Rx[6 + j];
+    const float f = 1 / std::tan(30 * 3.14159265f / 180), n = 1, fa = 10;
+    const float P[16] = {f, 0, 0, 0, 0, f, 0, 0, 0, 0, (fa + n) / (n - fa), 2 * fa * n / (n - fa), 0, 0, -1, 0};
+    const float M[16] = {R[0], R[1], R[2], 0, R[3], R[4], R[5], 0, R[6], R[7], R[8], -4, 0, 0, 0, 1};
+    float c[28] = {};
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+            for (int k = 0; k < 4; ++k) c[i * 4 + j] += P[i * 4 + k] * M[k * 4 + j];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) c[16 + i * 4 + j] = R[i * 3 + j];
+    uint32_t cw[28];
+    for (int i = 0; i < 28; ++i) cw[i] = std::bit_cast<uint32_t>(c[i]);
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_TRANSFORM_CONSTANT_LOAD{.slot = 0}) && r.w.putArray(Method::NV4097_SET_TRANSFORM_CONSTANT, 0, cw) &&
+                r.w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = 1}) &&
+                r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && r.w.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}));
+    const uint32_t sizes[3] = {3, 3, 2}, offs[3] = {0, 12, 24};
+    for (uint32_t i = 0; i < 3; ++i)
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = sizes[i], .stride = 32}, i) &&
+                    r.w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + offs[i]}, i));
+    r.program(10);
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = ib}) &&
+                r.w.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
+                r.w.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}) &&
+                r.w.put(a::NV4097_DRAW_INDEX_ARRAY{.first = 0, .count = 36}) &&
+                r.w.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END}));
+    r.run();
+    EXPECT_EQ(r.rsx.counters().trianglesCulled, 6u);  // the three faces turned away
+    const std::string why = cf::test::checkGolden("lit_cube", readArgb(r, kColorOffset, kSize, kSize, r.t.pitch()), 2);
+    EXPECT_TRUE(why.empty()) << why;
+}
+
+TEST(Golden, MsaaEdgeResolvedByTheBlit) {
+    Raster r;
+    r.surface(32, 32, 4);
+    r.clear(0xFF000000, 1.0f, 0);
+    r.program(kFpConstant, {1, 1, 1, 1});
+    r.draw({V(-0.9f, -1), V(1, -0.6f), V(-0.2f, 0.95f)});
+    // NV3089: 2:1 bilinear in both axes over the 2×2 super-sampled layout = the 4-sample average.
+    ASSERT_TRUE(r.w.put(a::NV3089_SET_CONTEXT_DMA_IMAGE{.handle = gcm::ContextDma::MEMORY_FRAME_BUFFER}) &&
+                r.w.put(a::NV3089_SET_CONTEXT_SURFACE{.handle = gcm::ContextSurface::SURFACE2D}) &&
+                r.w.put(a::NV3062_SET_CONTEXT_DMA_IMAGE_DESTIN{.handle = gcm::ContextDma::MEMORY_FRAME_BUFFER}) &&
+                r.w.put(a::NV3062_SET_COLOR_FORMAT{.format = gcm::Surface2dFormat::A8R8G8B8}) &&
+                r.w.put(a::NV3062_SET_PITCH{.source = 64 * 4, .destin = 32 * 4}) &&
+                r.w.put(a::NV3062_SET_OFFSET_DESTIN{.offset = kResolveOffset}) &&
+                r.w.put(a::NV3089_SET_COLOR_FORMAT{.format = gcm::TransferScaleFormat::A8R8G8B8}) &&
+                r.w.put(a::NV3089_SET_OPERATION{.operation = gcm::TransferOperation::SRCCOPY}) &&
+                r.w.put(a::NV3089_CLIP_POINT{.x = 0, .y = 0}) && r.w.put(a::NV3089_CLIP_SIZE{.width = 32, .height = 32}) &&
+                r.w.put(a::NV3089_IMAGE_OUT_POINT{.x = 0, .y = 0}) && r.w.put(a::NV3089_IMAGE_OUT_SIZE{.width = 32, .height = 32}) &&
+                r.w.put(a::NV3089_DS_DX{.ratio = 2u << 20}) && r.w.put(a::NV3089_DT_DY{.ratio = 2u << 20}) &&
+                r.w.put(a::NV3089_IMAGE_IN_SIZE{.width = 64, .height = 64}) &&
+                r.w.put(a::NV3089_IMAGE_IN_FORMAT{.pitch = 64 * 4, .origin = gcm::TransferOrigin::CORNER,
+                                                  .interpolator = gcm::TransferInterpolator::FOH}) &&
+                r.w.put(a::NV3089_IMAGE_IN_OFFSET{.offset = kColorOffset}) && r.w.put(a::NV3089_IMAGE_IN{.x = 0, .y = 0}));
+    r.run();
+    EXPECT_EQ(r.rsx.counters().blits, 1u);
+    const auto img = readArgb(r, kResolveOffset, 32, 32, 32 * 4);
+    // Edge pixels hold intermediate coverage values (0, 1/4, 1/2, 3/4, 1 of white).
+    std::set<uint8_t> levels;
+    for (size_t p = 0; p < img.rgba.size(); p += 4) levels.insert(img.rgba[p]);
+    EXPECT_GE(levels.size(), 4u);
+    const std::string why = cf::test::checkGolden("msaa_edge", img, 2);
+    EXPECT_TRUE(why.empty()) << why;
 }
