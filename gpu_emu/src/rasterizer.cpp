@@ -945,7 +945,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
         b.offset = uint64_t{va.offset} + s.baseOffset;
         enabledMask |= 1u << i;
     }
-    auto fetch = [&](uint32_t index, VertexIn& in) -> bool {
+    auto fetch = [&](uint32_t index, VertexIn& in, std::string* fetchError) -> bool {
         for (uint32_t i = 0; i < kVertexAttributes; ++i) {
             if (!(enabledMask & (1u << i))) {
                 in.attr[i][0] = in.attr[i][1] = in.attr[i][2] = 0;
@@ -956,7 +956,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
             const uint64_t addr = b.offset + uint64_t{index} * b.stride;
             const uint8_t* p = addr <= UINT32_MAX ? mem.translate(b.location, static_cast<uint32_t>(addr), b.element) : nullptr;
             if (!p) {
-                *error = "vertex " + std::to_string(index) + " of attribute " + std::to_string(i) + " is outside memory";
+                *fetchError = "vertex " + std::to_string(index) + " of attribute " + std::to_string(i) + " is outside memory";
                 return false;
             }
             decodeAttribute(b, p, in.attr[i]);
@@ -1008,28 +1008,46 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
             zeros.assign(kTransformConstants * 4, 0.0f);
             constants = zeros.data();
         }
-        VertexIn in;
+        // (vertex index, output slot) pairs, transformed in parallel chunks.
+        std::vector<std::pair<uint32_t, uint32_t>> jobs;
+        jobs.reserve(elements.size());
         if (dense) {
             outs.resize(hi - lo + 1);
             std::vector<uint8_t> used(hi - lo + 1, 0);
             for (uint32_t e : elements)
                 if (e != ~0u) used[e - lo] = 1;
-            for (uint32_t v = lo; v <= hi; ++v) {
-                if (!used[v - lo]) continue;
-                if (!fetch(v, in)) return false;
-                vp->fn(in, constants, outs[v - lo]);
-                ++stats.vertices;
-            }
+            for (uint32_t v = lo; v <= hi; ++v)
+                if (used[v - lo]) jobs.emplace_back(v, v - lo);
             for (size_t i = 0; i < elements.size(); ++i) slot[i] = elements[i] == ~0u ? ~0u : elements[i] - lo;
         } else {
             for (size_t i = 0; i < elements.size(); ++i) {
                 slot[i] = elements[i] == ~0u ? ~0u : static_cast<uint32_t>(i);
-                if (elements[i] == ~0u) continue;
-                if (!fetch(elements[i], in)) return false;
-                vp->fn(in, constants, outs[i]);
-                ++stats.vertices;
+                if (elements[i] != ~0u) jobs.emplace_back(elements[i], static_cast<uint32_t>(i));
             }
         }
+        constexpr size_t kVertexChunk = 4096;
+        const size_t chunks = (jobs.size() + kVertexChunk - 1) / kVertexChunk;
+        std::vector<std::string> chunkErrors(chunks);
+        auto transform = [&](uint32_t c, uint32_t) {
+            VertexIn in;
+            const size_t a0 = c * kVertexChunk, a1 = std::min(jobs.size(), a0 + kVertexChunk);
+            for (size_t i = a0; i < a1; ++i) {
+                if (!fetch(jobs[i].first, in, &chunkErrors[c])) return;
+                vp->fn(in, constants, outs[jobs[i].second]);
+            }
+        };
+        if (chunks <= 1) {
+            for (uint32_t c = 0; c < chunks; ++c) transform(c, 0);
+        } else {
+            m_pool.run(static_cast<uint32_t>(chunks), transform);
+        }
+        for (const std::string& e : chunkErrors) {
+            if (!e.empty()) {
+                *error = e;  // the first failing chunk in vertex order
+                return false;
+            }
+        }
+        stats.vertices += jobs.size();
     }
 
     // Surfaces.
@@ -1052,9 +1070,12 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     sc.stats = &stats;
     if (sc.clipMinX > sc.clipMaxX || sc.clipMinY > sc.clipMaxY) return true;
 
+    // Primitive assembly into vertex triples, then setup in parallel chunks whose results are
+    // joined in chunk order (so the triangle order — and the image — does not depend on threads).
+    std::vector<std::array<uint32_t, 3>> triples;
     auto tri = [&](uint32_t a, uint32_t b, uint32_t c) {
         if (a == ~0u || b == ~0u || c == ~0u) return;
-        processTriangle(sc, outs[a], outs[b], outs[c]);
+        triples.push_back({a, b, c});
     };
     // Primitive assembly, restarting at ~0u.
     size_t start = 0;
@@ -1092,6 +1113,38 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
             default: break;  // points and lines are not rasterized
         }
         start = end + 1;
+    }
+    constexpr size_t kSetupChunk = 2048;
+    const size_t chunks = (triples.size() + kSetupChunk - 1) / kSetupChunk;
+    if (chunks <= 1) {
+        for (const auto& t3 : triples) processTriangle(sc, outs[t3[0]], outs[t3[1]], outs[t3[2]]);
+    } else {
+        std::vector<std::vector<Triangle>> chunkTris(chunks);
+        std::vector<std::vector<Plane>> chunkPlanes(chunks);
+        std::vector<DrawStats> chunkStats(chunks);
+        m_pool.run(static_cast<uint32_t>(chunks), [&](uint32_t c, uint32_t) {
+            SetupContext local = sc;
+            local.out = &chunkTris[c];
+            local.planes = &chunkPlanes[c];
+            local.stats = &chunkStats[c];
+            const size_t lo = c * kSetupChunk, hi = std::min(triples.size(), lo + kSetupChunk);
+            local.out->reserve(hi - lo);
+            local.planes->reserve((hi - lo) * sc.varyings * 4);
+            for (size_t i = lo; i < hi; ++i) processTriangle(local, outs[triples[i][0]], outs[triples[i][1]], outs[triples[i][2]]);
+        });
+        size_t total = 0, totalPlanes = 0;
+        for (size_t c = 0; c < chunks; ++c) total += chunkTris[c].size(), totalPlanes += chunkPlanes[c].size();
+        tris.reserve(total);
+        planes.reserve(totalPlanes);
+        for (size_t c = 0; c < chunks; ++c) {
+            const uint32_t base = static_cast<uint32_t>(planes.size());
+            for (Triangle& t : chunkTris[c]) {
+                t.planes += base;
+                tris.push_back(t);
+            }
+            planes.insert(planes.end(), chunkPlanes[c].begin(), chunkPlanes[c].end());
+            stats.add(chunkStats[c]);
+        }
     }
     if (tris.empty()) return true;
 
