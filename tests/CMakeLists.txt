@@ -34,15 +34,28 @@ cellframe_test(gpu_emu_test
   DEPS cellframe::gpu_emu
   LABELS "gpu_emu;concurrency")
 
+# PNG support for golden images: stb's implementation is Debian's libstb.
+find_library(STB_LIBRARY stb REQUIRED)
+add_library(cellframe_test_support STATIC support/png.cpp)
+target_include_directories(cellframe_test_support PUBLIC ${STB_INCLUDE_DIR})
+target_compile_definitions(cellframe_test_support PRIVATE CELLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(cellframe_test_support PUBLIC ${STB_LIBRARY})
+
 cellframe_test(gpu_emu_raster_test
   SOURCES gpu_emu/raster_test.cpp
-  DEPS cellframe::gpu_emu
+  DEPS cellframe::gpu_emu cellframe_test_support
   LABELS "gpu_emu;concurrency;memory")
 
 cellframe_test(gpu_emu_random_test
   SOURCES gpu_emu/random_stream_test.cpp
   DEPS cellframe::gpu_emu
   LABELS "gpu_emu;memory")
+
+cellframe_test(gpu_emu_texture_test
+  SOURCES gpu_emu/texture_test.cpp gpu_emu/blit_test.cpp
+  DEPS cellframe::gpu_emu
+  LABELS "gpu_emu;memory")
+target_include_directories(gpu_emu_texture_test PRIVATE ${PROJECT_SOURCE_DIR}/gpu_emu/src)
 
 cellframe_test(app_test
   SOURCES app/disasm_command_test.cpp app/replay_command_test.cpp

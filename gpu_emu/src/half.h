@@ -13,13 +13,16 @@
 namespace cf::gpu {
 
 inline float halfToFloat(uint16_t h) {
+    // FP16 texels are decoded per tap, so this is branch-free. Exponent and mantissa are moved
+    // into a float's low exponent bits and rebiased by one exact multiply by 2^(127 − 15); half
+    // denormals are float denormals there and come out normalised by the same multiply (this
+    // relies on denormal inputs not being flushed to zero, the default floating-point mode).
     const uint32_t sign = static_cast<uint32_t>(h & 0x8000u) << 16;
-    const uint32_t exponent = (h >> 10) & 0x1Fu;
-    const uint32_t mantissa = h & 0x3FFu;
-    if (exponent == 0x1Fu) return std::bit_cast<float>(sign | 0x7F800000u | (mantissa << 13));
-    if (exponent != 0) return std::bit_cast<float>(sign | ((exponent + (127 - 15)) << 23) | (mantissa << 13));
-    // Zero or denormal: mantissa · 2^-24, exact in a float (10 significant bits at most).
-    return std::bit_cast<float>(sign | std::bit_cast<uint32_t>(static_cast<float>(mantissa) * 0x1p-24f));
+    const uint32_t magnitude = h & 0x7FFFu;
+    uint32_t bits = std::bit_cast<uint32_t>(std::bit_cast<float>(magnitude << 13) * 0x1p112f);
+    // Exponent 31 (infinity, NaN) must become 255; the mantissa (NaN payload) is already in place.
+    bits |= magnitude >= 0x7C00u ? 0x7F800000u : 0u;
+    return std::bit_cast<float>(sign | bits);
 }
 
 inline uint16_t floatToHalf(float f) {

@@ -1193,10 +1193,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     if (fp) {
         for (uint32_t u = 0; u < 16; ++u) {
             if (!s.textures[u].enabled) continue;
-            if (!bound.units[u].bind(s.textures[u], mem, error)) {
-                *error = "texture unit " + std::to_string(u) + ": " + *error;
-                return false;
-            }
+            if (!bound.units[u].bind(s.textures[u], mem, error)) return false;  // the error names the unit
         }
     }
     const uint32_t workers = m_pool.threads();

@@ -58,6 +58,8 @@ inline int32_t floorToInt(float x) {
     return static_cast<float>(i) > x ? i - 1 : i;
 }
 inline float floorF(float x) { return static_cast<float>(floorToInt(x)); }
+// floor() for x ≥ −1 (texel coordinates after clampTexel): a truncation of a non-negative value.
+inline int32_t floorFromMinus1(float x) { return static_cast<int32_t>(x + 1.0f) - 1; }
 
 // The per-format texel decoders. kChannels is what the filter interpolates; expand() widens the
 // filtered channels to {r, g, b, a} as texture.h documents for each format.
@@ -81,7 +83,9 @@ struct Half4 {
     static constexpr int kChannels = 4;
     static constexpr uint32_t kBytes = 8;
     static void load(const uint8_t* p, float* c) {
-        for (int i = 0; i < 4; ++i) c[i] = halfToFloat(load16(p + 2 * i));
+        uint16_t h[4];
+        std::memcpy(h, p, sizeof h);
+        for (int i = 0; i < 4; ++i) c[i] = halfToFloat(h[i]);
     }
     static void expand(const float* c, float* out) { std::copy_n(c, 4, out); }
     using Key = float;
@@ -157,7 +161,7 @@ struct TextureSamplerOps {
     using S = TextureSampler;
     using Axis = S::Axis;
 
-    static float fold(const Axis& a, float u) {
+    [[gnu::always_inline]] static float fold(const Axis& a, float u) {
         u = sanitize(u);
         switch (a.fold) {
             case Axis::kRepeat: u -= floorF(u); break;
@@ -174,7 +178,7 @@ struct TextureSamplerOps {
     }
 
     // Applies the edge rule to index i of an axis of n texels; false means the border colour.
-    static bool resolve(const Axis& a, int32_t& i, int32_t n) {
+    [[gnu::always_inline]] static bool resolve(const Axis& a, int32_t& i, int32_t n) {
         if (i >= 0 && i < n) return true;
         switch (a.edge) {
             case Axis::kWrapAround: i = i < 0 ? i + n : i - n; return true;  // folded: i ∈ [−1, n]
@@ -186,10 +190,10 @@ struct TextureSamplerOps {
 
     // x in texel units (texel i covers [i, i + 1)); clamped to [−1, n] so an index never leaves
     // [−1, n + 1], which keeps BORDER taps outside and every conversion defined.
-    static float clampTexel(float x, float n) { return x >= -1.0f ? (x <= n ? x : n) : -1.0f; }
+    [[gnu::always_inline]] static float clampTexel(float x, float n) { return x >= -1.0f ? (x <= n ? x : n) : -1.0f; }
 
-    static bool nearestIndex(const Axis& a, float u, int32_t n, float fn, int32_t& i) {
-        i = floorToInt(clampTexel(fold(a, u) * fn, fn));
+    [[gnu::always_inline]] static bool nearestIndex(const Axis& a, float u, int32_t n, float fn, int32_t& i) {
+        i = floorFromMinus1(clampTexel(fold(a, u) * fn, fn));
         if (a.clamp01) {  // GL_CLAMP with a nearest filter never reaches the border
             i = std::clamp(i, 0, n - 1);
             return true;
@@ -197,10 +201,10 @@ struct TextureSamplerOps {
         return resolve(a, i, n);
     }
 
-    static AxisTaps linearTaps(const Axis& a, float u, int32_t n, float fn) {
+    [[gnu::always_inline]] static AxisTaps linearTaps(const Axis& a, float u, int32_t n, float fn) {
         const float x = clampTexel(fold(a, u) * fn - 0.5f, fn);
         AxisTaps t;
-        t.i0 = floorToInt(x);
+        t.i0 = floorFromMinus1(x);
         t.frac = x - static_cast<float>(t.i0);
         t.i1 = t.i0 + 1;
         t.border0 = !resolve(a, t.i0, n);
@@ -233,8 +237,8 @@ struct TextureSamplerOps {
     }
 
     static S::LodPlan plan(const S& s, float lod) {
-        // GL's rule (the RSX follows it): bias, clamp to [minLod, maxLod]; λ ≤ 0 magnifies. A NaN
-        // LOD (degenerate derivatives) lands on minLod.
+        // The GL rule, whose filter names libgcm's mirror: bias, clamp to [minLod, maxLod]; λ ≤ 0
+        // magnifies. A NaN LOD (degenerate derivatives) lands on minLod.
         float l = lod + s.m_bias;
         l = l >= s.m_minLod ? l : s.m_minLod;
         l = l <= s.m_maxLod ? l : s.m_maxLod;
@@ -243,7 +247,7 @@ struct TextureSamplerOps {
         switch (s.m_mip) {
             case S::MipMode::kNone: return {0, 0, 0.0f, s.m_minLinear};
             case S::MipMode::kNearest: {
-                // GL 4.6 §8.14.3: level 0 up to λ = ½, else ⌈λ + ½⌉ − 1 (rounds ties down).
+                // GL's MIPMAP_NEAREST: level 0 up to λ = ½, else ⌈λ + ½⌉ − 1 (rounds ties down).
                 const uint32_t d = l <= 0.5f ? 0u : static_cast<uint32_t>(std::ceil(l + 0.5f)) - 1u;
                 const uint32_t level = std::min(d, last);
                 return {level, level, 0.0f, s.m_minLinear};
@@ -279,7 +283,7 @@ struct TextureSamplerOps {
     static uint64_t tapsOf(const S::LodPlan& p) { return (p.linear ? 4u : 1u) * (p.blend > 0.0f ? 2u : 1u); }
 
     template <typename F>
-    static void fetch(const S& s, const S::Level& level, int32_t x, int32_t y, bool border, float* c) {
+    [[gnu::always_inline]] static void fetch(const S& s, const S::Level& level, int32_t x, int32_t y, bool border, float* c) {
         if (border) [[unlikely]] {
             std::copy_n(s.m_border, F::kChannels, c);
             return;
@@ -288,7 +292,7 @@ struct TextureSamplerOps {
     }
 
     template <typename F>
-    static void nearest(const S& s, const S::Level& level, float u, float v, float* c) {
+    [[gnu::always_inline]] static void nearest(const S& s, const S::Level& level, float u, float v, float* c) {
         int32_t x, y;
         const bool inS = nearestIndex(s.m_s, u, level.width, level.fWidth, x);
         const bool inT = nearestIndex(s.m_t, v, level.height, level.fHeight, y);
@@ -296,14 +300,26 @@ struct TextureSamplerOps {
     }
 
     template <typename F>
-    static void bilinear(const S& s, const S::Level& level, float u, float v, float* c) {
+    [[gnu::always_inline]] static void bilinear(const S& s, const S::Level& level, float u, float v, float* c) {
         const AxisTaps ts = linearTaps(s.m_s, u, level.width, level.fWidth);
         const AxisTaps tt = linearTaps(s.m_t, v, level.height, level.fHeight);
-        float c00[4], c10[4], c01[4], c11[4];
-        fetch<F>(s, level, ts.i0, tt.i0, ts.border0 || tt.border0, c00);
-        fetch<F>(s, level, ts.i1, tt.i0, ts.border1 || tt.border0, c10);
-        fetch<F>(s, level, ts.i0, tt.i1, ts.border0 || tt.border1, c01);
-        fetch<F>(s, level, ts.i1, tt.i1, ts.border1 || tt.border1, c11);
+        // Zeroed because GCC cannot see that every path below fills them (-Wmaybe-uninitialized
+        // under the sanitizer builds); the stores are cheap.
+        float c00[4] = {}, c10[4] = {}, c01[4] = {}, c11[4] = {};
+        if (!(ts.border0 | ts.border1 | tt.border0 | tt.border1)) [[likely]] {
+            const uint8_t* row0 = level.base + static_cast<size_t>(tt.i0) * s.m_pitch;
+            const uint8_t* row1 = level.base + static_cast<size_t>(tt.i1) * s.m_pitch;
+            const size_t x0 = static_cast<size_t>(ts.i0) * F::kBytes, x1 = static_cast<size_t>(ts.i1) * F::kBytes;
+            F::load(row0 + x0, c00);
+            F::load(row0 + x1, c10);
+            F::load(row1 + x0, c01);
+            F::load(row1 + x1, c11);
+        } else {
+            fetch<F>(s, level, ts.i0, tt.i0, ts.border0 || tt.border0, c00);
+            fetch<F>(s, level, ts.i1, tt.i0, ts.border1 || tt.border0, c10);
+            fetch<F>(s, level, ts.i0, tt.i1, ts.border0 || tt.border1, c01);
+            fetch<F>(s, level, ts.i1, tt.i1, ts.border1 || tt.border1, c11);
+        }
         const float fx = ts.frac, fy = tt.frac;
         for (int k = 0; k < F::kChannels; ++k) {
             const float top = c00[k] + (c10[k] - c00[k]) * fx;
@@ -313,7 +329,7 @@ struct TextureSamplerOps {
     }
 
     template <typename F>
-    static void filterLevel(const S& s, const S::LodPlan& p, uint32_t level, float u, float v, float* c) {
+    [[gnu::always_inline]] static void filterLevel(const S& s, const S::LodPlan& p, uint32_t level, float u, float v, float* c) {
         if (p.linear) bilinear<F>(s, s.m_levels[level], u, v, c);
         else nearest<F>(s, s.m_levels[level], u, v, c);
     }
@@ -338,7 +354,7 @@ struct TextureSamplerOps {
     }
 
     template <typename F>
-    static typename F::Key texelKey(const S& s, const S::Level& level, int32_t x, int32_t y, bool border) {
+    [[gnu::always_inline]] static typename F::Key texelKey(const S& s, const S::Level& level, int32_t x, int32_t y, bool border) {
         if (border) [[unlikely]] return borderKey<F>(s);
         return F::key(level.base + static_cast<size_t>(y) * s.m_pitch + static_cast<size_t>(x) * F::kBytes);
     }
@@ -461,7 +477,7 @@ bool TextureSampler::bind(const TextureDesc& desc, const RsxMemory& memory, std:
     switch (desc.minFilter) {
         case gcm::TextureMinFilter::NEAREST: m_minLinear = false; m_mip = MipMode::kNone; break;
         case gcm::TextureMinFilter::LINEAR: m_minLinear = true; m_mip = MipMode::kNone; break;
-        // libgcm names them TEXEL_MIP (GL_LINEAR_MIPMAP_NEAREST is LINEAR_NEAREST).
+        // libgcm names the texel filter, then the mip filter: LINEAR_NEAREST is GL_LINEAR_MIPMAP_NEAREST.
         case gcm::TextureMinFilter::NEAREST_NEAREST: m_minLinear = false; m_mip = MipMode::kNearest; break;
         case gcm::TextureMinFilter::LINEAR_NEAREST: m_minLinear = true; m_mip = MipMode::kNearest; break;
         case gcm::TextureMinFilter::NEAREST_LINEAR: m_minLinear = false; m_mip = MipMode::kLinear; break;

@@ -12,6 +12,8 @@
 // Only linear (pitch) layout is supported: the `linear` bit of TEXTURE_FORMAT must be set, pitch
 // comes from TEXTURE_CONTROL3. Mip level i (0 = base) starts right after level i − 1, with the
 // same pitch and height max(1, h >> i).
+// Wrap CLAMP is GL_CLAMP: the coordinate is clamped to [0, 1], so a bilinear footprint at the
+// edge is half border colour, while a nearest lookup behaves as CLAMP_TO_EDGE.
 #pragma once
 
 #include <array>
@@ -73,7 +75,9 @@ public:
     void sample(float u, float v, float lod, float out[4]);
     float compare(float u, float v, float ref);
 
-    uint64_t taps() const { return m_taps; }  // texel fetches so far
+    // Texel fetches so far: nearest 1, bilinear 4, trilinear 8 (4 when the LOD lands exactly on
+    // a level or past the last one), PCF 4 (1 with a nearest filter).
+    uint64_t taps() const { return m_taps; }
     void resetTaps() { m_taps = 0; }
 
 private:
