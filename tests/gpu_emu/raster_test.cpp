@@ -178,6 +178,13 @@ struct Raster : Fifo {
     }
 };
 
+float halfBits(uint16_t h) {  // test-side half decode (normal numbers and zero are enough here)
+    if ((h & 0x7FFF) == 0) return 0.0f;
+    const int e = (h >> 10) & 0x1F;
+    const float m = 1.0f + static_cast<float>(h & 0x3FF) / 1024.0f;
+    return (h & 0x8000 ? -1.0f : 1.0f) * std::ldexp(m, e - 15);
+}
+
 std::array<float, 8> V(float x, float y, float z = 0.0f, float w = 1.0f, float r = 1, float g = 1, float b = 1, float al = 1) {
     return {x, y, z, w, r, g, b, al};
 }
@@ -772,4 +779,114 @@ TEST(Golden, MsaaEdgeResolvedByTheBlit) {
     EXPECT_GE(levels.size(), 4u);
     const std::string why = cf::test::checkGolden("msaa_edge", img, 2);
     EXPECT_TRUE(why.empty()) << why;
+}
+
+TEST(Depth, EveryFunc) {
+    namespace cfn = gcm::CompareFunc;
+    // stored 0.5, fragment 0.25 / 0.5 / 0.75: which pass?
+    const std::pair<uint32_t, std::array<bool, 3>> funcs[] = {
+        {cfn::NEVER, {false, false, false}}, {cfn::LESS, {true, false, false}},    {cfn::EQUAL, {false, true, false}},
+        {cfn::LEQUAL, {true, true, false}},  {cfn::GREATER, {false, false, true}}, {cfn::NOTEQUAL, {true, false, true}},
+        {cfn::GEQUAL, {false, true, true}},  {cfn::ALWAYS, {true, true, true}}};
+    const float ndc[3] = {-0.5f, 0.0f, 0.5f};  // window depth 0.25, 0.5, 0.75
+    for (const auto& [func, expect] : funcs) {
+        for (int i = 0; i < 3; ++i) {
+            Raster r;
+            r.surface(8, 8);
+            r.clear(0, 0.5f, 0);
+            r.stencilCount();
+            ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = func}) &&
+                        r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = false}));
+            r.draw({V(-1, -1, ndc[i]), V(3, -1, ndc[i]), V(-1, 3, ndc[i])});
+            r.run();
+            EXPECT_EQ(r.stencil(3, 3), expect[i] ? 1u : 0u) << "func " << std::hex << func << " fragment " << std::dec << i;
+        }
+    }
+}
+
+TEST(Rop, FourTargetsWithPerTargetMasksAndFp16) {
+    // The MRT program writes target t = (t+1)/4 in every channel.
+    static const bool registered = [] {
+        programs().addFragment(12, {"mrt", [](FragmentQuad& q) {
+                                        for (int t = 0; t < 4; ++t)
+                                            for (int c = 0; c < 4; ++c)
+                                                for (int p = 0; p < 4; ++p) q.color[t][c][p] = static_cast<float>(t + 1) / 4.0f;
+                                    }, 0, false});
+        return true;
+    }();
+    (void)registered;
+    Raster r;
+    r.surface(8, 8, 1, gcm::SurfaceColorFormat::F_W16Z16Y16X16);
+    r.t.bpp = 8;
+    const uint32_t pitch = 8 * 8, base[4] = {kColorOffset, kColorOffset + 0x1000, kColorOffset + 0x2000, kColorOffset + 0x3000};
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::TARGET_MRT3}) &&
+                r.w.put(a::NV4097_SET_SURFACE_PITCH_A{.pitch = pitch}) &&
+                r.w.put(a::NV4097_SET_SURFACE_COLOR_BOFFSET{.offset = base[1]}) && r.w.put(a::NV4097_SET_SURFACE_PITCH_B{.pitch = pitch}) &&
+                r.w.put(a::NV4097_SET_SURFACE_COLOR_COFFSET{.offset = base[2]}) && r.w.put(a::NV4097_SET_SURFACE_PITCH_C{.pitch = pitch}) &&
+                r.w.put(a::NV4097_SET_SURFACE_COLOR_DOFFSET{.offset = base[3]}) && r.w.put(a::NV4097_SET_SURFACE_PITCH_D{.pitch = pitch}));
+    r.clear(0, 1.0f, 0);
+    // Target 1 writes only R, target 2 only A, target 3 nothing.
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_COLOR_MASK_MRT{.mrt1_r = true, .mrt2_a = true}));
+    r.program(12);
+    r.draw({V(-1, -1), V(3, -1), V(-1, 3)});
+    r.run();
+    auto rgba = [&](uint32_t t) {
+        uint16_t h[4];
+        EXPECT_TRUE(r.rsx.memory().readLocal(base[t] + 2 * pitch + 2 * 8, std::as_writable_bytes(std::span(h))));
+        return std::array<float, 4>{halfBits(h[0]), halfBits(h[1]), halfBits(h[2]), halfBits(h[3])};
+    };
+    EXPECT_EQ(rgba(0), (std::array<float, 4>{0.25f, 0.25f, 0.25f, 0.25f}));
+    EXPECT_EQ(rgba(1), (std::array<float, 4>{0.5f, 0, 0, 0}));
+    EXPECT_EQ(rgba(2), (std::array<float, 4>{0, 0, 0, 0.75f}));
+    EXPECT_EQ(rgba(3), (std::array<float, 4>{0, 0, 0, 0}));
+}
+
+TEST(Scissor, LimitsDraws) {
+    Raster r;
+    r.surface(16, 16);
+    r.clear(0, 1.0f, 0);
+    r.stencilCount();
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 3, .width = 5}) && r.w.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 2, .height = 4}));
+    r.draw({V(-1, -1), V(3, -1), V(-1, 3)});
+    r.run();
+    uint32_t covered = 0;
+    for (uint32_t y = 0; y < 16; ++y)
+        for (uint32_t x = 0; x < 16; ++x) covered += r.stencil(x, y);
+    EXPECT_EQ(covered, 20u);
+    EXPECT_EQ(r.stencil(3, 2), 1u);
+    EXPECT_EQ(r.stencil(8, 2), 0u);
+}
+
+TEST(FillRule, StripsAndFansCoverExactlyOnce) {
+    for (uint32_t prim : {gcm::Primitive::TRIANGLE_STRIP, gcm::Primitive::TRIANGLE_FAN, gcm::Primitive::QUADS}) {
+        Raster r;
+        r.surface(40, 24, 2);
+        r.clear(0, 1.0f, 0);
+        r.stencilCount();
+        std::vector<std::array<float, 8>> v;
+        if (prim == gcm::Primitive::TRIANGLE_STRIP) {
+            for (int i = 0; i <= 8; ++i) {
+                const float x = -1 + 0.25f * static_cast<float>(i) + (i % 8 ? 0.03f * static_cast<float>(i % 3) : 0.0f);
+                v.push_back(V(x, -1));
+                v.push_back(V(x, 1));
+            }
+        } else if (prim == gcm::Primitive::TRIANGLE_FAN) {
+            v.push_back(V(0.1f, -0.2f));
+            const float ring[][2] = {{-1, -1}, {0, -1}, {1, -1}, {1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}};
+            for (const auto& p : ring) v.push_back(V(p[0], p[1]));
+        } else {
+            for (int j = 0; j < 2; ++j)
+                for (int i = 0; i < 2; ++i) {
+                    const float x0 = -1 + static_cast<float>(i), y0 = -1 + static_cast<float>(j);
+                    v.insert(v.end(), {V(x0, y0), V(x0 + 1, y0), V(x0 + 1, y0 + 1), V(x0, y0 + 1)});
+                }
+        }
+        r.draw(v, prim);
+        r.run();
+        uint32_t wrong = 0;
+        for (uint32_t y = 0; y < 24; ++y)
+            for (uint32_t x = 0; x < 40; ++x)
+                for (uint32_t s = 0; s < 2; ++s) wrong += r.stencil(x, y, s) != 1;
+        EXPECT_EQ(wrong, 0u) << "primitive " << prim;
+    }
 }
