@@ -8,4 +8,5 @@ target_link_libraries(cellframe_rsx_bench PRIVATE cellframe::gpu_emu benchmark::
 # `cellframe bench raster`: the rasterizer on llvmpipe's workloads (docs/PERF.md "Rasterizer").
 add_library(cellframe_bench_raster STATIC raster_bench.cpp)
 target_include_directories(cellframe_bench_raster PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(cellframe_bench_raster PUBLIC cellframe::gpu_emu PRIVATE glm::glm cellframe_warnings)
+target_link_libraries(cellframe_bench_raster PUBLIC cellframe::gpu_emu cellframe::common PRIVATE glm::glm nlohmann_json::nlohmann_json cellframe_warnings)
+

@@ -1,6 +1,7 @@
 #include "bench/raster_bench.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -599,6 +600,61 @@ std::vector<RasterResult> runRasterBench(const RasterBenchOptions& o) {
         }
     }
     return results;
+}
+
+}  // namespace cf::bench
+
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace cf::bench {
+
+cf::Status runRasterBenchCommand(const RasterBenchCommand& cmd, std::ostream& out) {
+    if (!cmd.options.only.empty()) {
+        bool known = false;
+        for (const RasterCase& c : kRasterCases) known |= cmd.options.only == c.name;
+        if (!known) return cf::Error{"unknown case", "--case " + cmd.options.only, "see `cellframe bench raster --help`", cf::ExitCode::kUsage};
+    }
+    for (uint32_t t : cmd.options.threads)
+        if (t == 0 || t > 64) return cf::Error{"invalid option", "--threads", "thread counts are 1..64", cf::ExitCode::kUsage};
+    std::ofstream csv;
+    if (!cmd.csvPath.empty()) {
+        csv.open(cmd.csvPath);
+        if (!csv) return cf::Error{"cannot write", cmd.csvPath, std::strerror(errno)};
+        csv << "name,threads,ms_median,ms_min,llvmpipe_ms,ratio,triangles,fragments_shaded,est_rsx_ms\n";
+    }
+    const std::vector<RasterResult> results = runRasterBench(cmd.options);
+    if (!cmd.json) {
+        char line[200];
+        std::snprintf(line, sizeof line, "%-20s %7s %10s %10s %12s %7s %10s\n", "case", "threads", "median ms", "min ms",
+                      "llvmpipe ms", "ratio", "est RSX ms");
+        out << line;
+    }
+    for (const RasterResult& r : results) {
+        const double ratio = r.llvmpipeMs > 0 ? r.msMedian / r.llvmpipeMs : 0;
+        if (cmd.json) {
+            out << nlohmann::json{{"name", r.name}, {"threads", r.threads}, {"ms_median", r.msMedian}, {"ms_min", r.msMin},
+                                  {"llvmpipe_ms", r.llvmpipeMs}, {"ratio", ratio}, {"triangles", r.triangles},
+                                  {"fragments_shaded", r.fragmentsShaded}, {"samples_tested", r.samplesTested},
+                                  {"est_rsx_ms", r.estRsxMs}}
+                       .dump()
+                << '\n';
+        } else {
+            char line[200];
+            std::snprintf(line, sizeof line, "%-20s %7u %10.1f %10.1f %12.1f %7.2f %10.2f\n", r.name.c_str(), r.threads, r.msMedian,
+                          r.msMin, r.llvmpipeMs, ratio, r.estRsxMs);
+            out << line;
+        }
+        if (csv)
+            csv << r.name << ',' << r.threads << ',' << r.msMedian << ',' << r.msMin << ',' << r.llvmpipeMs << ',' << ratio << ','
+                << r.triangles << ',' << r.fragmentsShaded << ',' << r.estRsxMs << '\n';
+    }
+    if (!cmd.json)
+        out << "ratio = median / llvmpipe's median on the same work (Mesa 22.3.6, 2 threads, this machine); "
+               "est RSX ms = the timing model's estimate for the real RSX\n";
+    return {};
 }
 
 }  // namespace cf::bench

@@ -52,3 +52,21 @@ struct RasterResult {
 std::vector<RasterResult> runRasterBench(const RasterBenchOptions& options);
 
 }  // namespace cf::bench
+
+#include <ostream>
+
+#include "common/error.h"
+
+namespace cf::bench {
+
+// `cellframe bench raster [--json] [--csv FILE] [--reps N] [--threads 1,2] [--case NAME]`.
+struct RasterBenchCommand {
+    RasterBenchOptions options;
+    bool json = false;
+    std::string csvPath;
+};
+// Human output is a table with the llvmpipe column and the ratio; --json prints one object per
+// case per line: "name", "threads", "ms_median", "ms_min", "llvmpipe_ms", "ratio", …
+cf::Status runRasterBenchCommand(const RasterBenchCommand& command, std::ostream& out);
+
+}  // namespace cf::bench
