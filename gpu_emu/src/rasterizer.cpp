@@ -467,8 +467,11 @@ struct Target {
     uint32_t mask = 0;  // bit 0 R, 1 G, 2 B, 3 A
 };
 
+enum class BlendMode : uint8_t { kGeneric, kAdditive, kAlpha };
+
 struct RasterContext {
     const DrawState* s;
+    BlendMode blendMode = BlendMode::kGeneric;
     const SamplePattern* pattern;
     const FragmentProgram* program;  // null: the null program
     const float* fpConstants;
@@ -799,7 +802,20 @@ void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint3
                             continue;
                         }
                         float src[4] = {q.color[tgi][0][p], q.color[tgi][1][p], q.color[tgi][2][p], q.color[tgi][3][p]};
-                        if (tg.blend) {
+                        if (tg.blend && rc.blendMode != BlendMode::kGeneric && rc.colorBytes == 4 && rc.colorFormat != g::SurfaceColorFormat::F_X32) {
+                            // Additive light accumulation and alpha blending on 8-bit targets: the frame's common cases.
+                            uint32_t dv;
+                            std::memcpy(&dv, dst, 4);
+                            const float d[4] = {unorm8(dv >> 16), unorm8(dv >> 8), unorm8(dv), unorm8(dv >> 24)};
+                            float r[4];
+                            if (rc.blendMode == BlendMode::kAdditive) {
+                                for (int c = 0; c < 4; ++c) r[c] = src[c] + d[c];
+                            } else {
+                                const float al = src[3];
+                                for (int c = 0; c < 4; ++c) r[c] = src[c] * al + d[c] * (1 - al);
+                            }
+                            writeColor(rc.colorFormat, dst, r, tg.mask);
+                        } else if (tg.blend) {
                             float d[4], sf[4], df[4], sfa[4], dfa[4], r[4];
                             readColor(rc.colorFormat, dst, d);
                             blendFactor(s.blendSrcRgb, src, d, rc.blendConstant, sf);
@@ -1181,6 +1197,15 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     rc.earlyZ = !(fp && fp->mayKill);
     rc.dbMin = static_cast<uint32_t>(std::lround(std::clamp(s.depthBoundsMin, 0.0f, 1.0f) * kDepthMax));
     rc.dbMax = static_cast<uint32_t>(std::lround(std::clamp(s.depthBoundsMax, 0.0f, 1.0f) * kDepthMax));
+    {
+        namespace bf = g::BlendFactor;
+        const bool add = s.blendEqRgb == g::BlendEquation::FUNC_ADD && s.blendEqA == g::BlendEquation::FUNC_ADD;
+        if (add && s.blendSrcRgb == bf::ONE && s.blendDstRgb == bf::ONE && s.blendSrcA == bf::ONE && s.blendDstA == bf::ONE)
+            rc.blendMode = BlendMode::kAdditive;
+        else if (add && s.blendSrcRgb == bf::SRC_ALPHA && s.blendDstRgb == bf::ONE_MINUS_SRC_ALPHA && s.blendSrcA == bf::SRC_ALPHA &&
+                 s.blendDstA == bf::ONE_MINUS_SRC_ALPHA)
+            rc.blendMode = BlendMode::kAlpha;
+    }
     rc.blendConstant[0] = unorm8(s.blendColor >> 16);
     rc.blendConstant[1] = unorm8(s.blendColor >> 8);
     rc.blendConstant[2] = unorm8(s.blendColor);
