@@ -1,0 +1,75 @@
+// `cellframe bench jobs`: the SPU pool against oneTBB on the same workloads, in one invocation.
+//
+// Cases (each for SPU counts 1..6):
+//   empty          N empty jobs submitted one by one from the calling (PPU) thread, then one
+//                  wait; every strategy.
+//   forkjoin64     64 empty jobs submitted, then waited for; repeated, latency per fork/join;
+//                  every strategy.
+//   parallel_for   N jobs of ~5 µs of arithmetic each (calibrated once per invocation); every
+//                  strategy.
+//   dma_strict     N jobs with a DMA input list of 4 × 4 KB and a 4 KB output (XOR of the inputs),
+//   dma_direct     in strict and in direct mode; work stealing. The strict case reports the
+//                  overhead of the local-store copies relative to direct.
+// oneTBB runs each workload in a tbb::task_arena of the same thread count (the submitting thread
+// is one of them, as TBB intends) with a tbb::task_group, under a global_control allowing that
+// many threads. Figures are medians of the repetitions; each side gets one untimed warm-up.
+#pragma once
+
+#include <cstdint>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "common/error.h"
+
+namespace cf::bench {
+
+struct JobsBenchOptions {
+    bool quick = false;             // smaller N and 3 repetitions: a smoke run of a few seconds
+    int repetitions = 0;            // 0 = 5 (3 when quick)
+    std::vector<int> spus{1, 2, 3, 4, 5, 6};
+    std::vector<std::string> cases;  // empty = all
+};
+
+struct JobsBenchResult {
+    std::string name;      // case name
+    int spus = 0;
+    std::string strategy;  // "fifo", "stealing", "priority"
+    std::string mode;      // "strict" or "direct"
+    uint64_t jobs = 0;     // jobs per repetition
+    int repetitions = 0;
+    double jobsPerS = 0;
+    double tbbJobsPerS = 0;
+    double ratio = 0;        // jobsPerS / tbbJobsPerS
+    double latencyUs = 0;    // forkjoin64: median time of one fork/join
+    double tbbLatencyUs = 0;
+    uint64_t dmaBytesPerJob = 0;  // dma cases: bytes moved per job in strict mode
+    double overheadPct = 0;       // dma_strict: time per job over dma_direct's, in percent
+};
+
+// The case names, in run order.
+const std::vector<std::string>& jobsBenchCaseNames();
+
+// Runs the cases. Prints nothing.
+std::vector<JobsBenchResult> runJobsBench(const JobsBenchOptions& options);
+
+// One JSON object (one line) per result, with the keys "name", "spus", "strategy", "mode",
+// "jobs", "reps", "jobs_per_s", "tbb_jobs_per_s", "ratio", and per case "latency_us",
+// "tbb_latency_us", "dma_bytes_per_job", "overhead_pct".
+std::string formatJobsJsonLines(const std::vector<JobsBenchResult>& results);
+// A short aligned table for people.
+std::string formatJobsTable(const std::vector<JobsBenchResult>& results);
+// The same columns as CSV with a header row.
+std::string formatJobsCsv(const std::vector<JobsBenchResult>& results);
+
+struct JobsBenchCommand {
+    JobsBenchOptions options;
+    bool json = false;    // JSON lines on `out` instead of the table
+    std::string csvPath;  // also write CSV here
+};
+
+// The whole subcommand: validates the options (an unknown case or an SPU count outside 1..6 is
+// a usage error), runs, prints, writes the CSV.
+cf::Status runJobsBenchCommand(const JobsBenchCommand& command, std::ostream& out);
+
+}  // namespace cf::bench
