@@ -10,3 +10,17 @@ add_library(cellframe_bench_raster STATIC raster_bench.cpp)
 target_include_directories(cellframe_bench_raster PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cellframe_bench_raster PUBLIC cellframe::gpu_emu cellframe::common PRIVATE glm::glm nlohmann_json::nlohmann_json cellframe_warnings)
 
+# `cellframe bench jobs`: the SPU pool against oneTBB on the same workloads (docs/PERF.md "jobs").
+# oneTBB is linked here only, never by the modules.
+add_library(cellframe_bench_jobs STATIC jobs_bench.cpp)
+target_include_directories(cellframe_bench_jobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cellframe_bench_jobs PUBLIC cellframe::common
+                      PRIVATE cellframe::jobs TBB::tbb nlohmann_json::nlohmann_json cellframe_warnings)
+
+# `cellframe bench alloc`: the allocator's strategies on the frame driver's synthetic workload
+# (docs/PERF.md "Allocator"). The driver is app glue, so this links cellframe::app.
+add_library(cellframe_bench_alloc STATIC alloc_bench.cpp)
+target_include_directories(cellframe_bench_alloc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(cellframe_bench_alloc PRIVATE CELLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(cellframe_bench_alloc PUBLIC cellframe::common
+                      PRIVATE cellframe::app cellframe::allocator nlohmann_json::nlohmann_json cellframe_warnings)

@@ -57,6 +57,17 @@ cellframe_test(gpu_emu_texture_test
   LABELS "gpu_emu;memory")
 target_include_directories(gpu_emu_texture_test PRIVATE ${PROJECT_SOURCE_DIR}/gpu_emu/src)
 
+cellframe_test(jobs_test
+  SOURCES jobs/pool_test.cpp jobs/counter_test.cpp jobs/chain_test.cpp jobs/local_store_test.cpp jobs/trace_test.cpp
+          jobs/watchdog.cpp
+  DEPS cellframe::jobs nlohmann_json::nlohmann_json
+  LABELS "jobs;concurrency")
+
+cellframe_test(jobs_stress_test
+  SOURCES jobs/stress_test.cpp jobs/watchdog.cpp
+  DEPS cellframe::jobs
+  LABELS "jobs;concurrency")
+
 cellframe_test(app_test
   SOURCES app/disasm_command_test.cpp app/replay_command_test.cpp
   DEPS cellframe::app
@@ -91,5 +102,46 @@ cellframe_cli_test(replay_fault ARGS "replay;--raw;bad_jump.bin" EXIT 4
 cellframe_cli_test(replay_fault_json ARGS "replay;--raw;--json;bad_jump.bin" EXIT 4 MATCH "\"kind\": \"bad_jump_target\"")
 cellframe_cli_test(replay_empty ARGS "replay;--raw;empty.bin" EXIT 3 MATCH "file is empty")
 cellframe_cli_test(replay_bad_watchdog ARGS "replay;--raw;--watchdog-ms;0;empty.bin" EXIT 2 MATCH "watchdog")
+cellframe_cli_test(bench_raster_quick ARGS "bench;raster;--json;--reps;1;--threads;2;--case;sun" EXIT 0
+                   MATCH "\"ms_median\":[0-9.]+.*\"name\":\"sun\"")
+cellframe_cli_test(bench_raster_unknown_case ARGS "bench;raster;--case;nope" EXIT 2 MATCH "unknown case")
 cellframe_cli_test(disasm_example ARGS "disasm;--raw;${PROJECT_BINARY_DIR}/examples/light_volume.rsx" EXIT 0
                    MATCH "NV4097_SET_RENDER_ENABLE conditional report=0x")
+
+# `cellframe bench jobs`: the quick run's JSON carries the benchmark's keys (not under the
+# sanitizers: it measures), and bad options are usage errors.
+add_test(NAME cli.bench_jobs_json
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -P ${CMAKE_CURRENT_SOURCE_DIR}/jobs/bench_json_smoke.cmake)
+set_tests_properties(cli.bench_jobs_json PROPERTIES LABELS "app;cli;bench" TIMEOUT 120)
+cellframe_cli_test(bench_needs_case ARGS "bench" EXIT 2 MATCH "subcommand")
+cellframe_cli_test(bench_jobs_bad_spus ARGS "bench;jobs;--spus;0,7" EXIT 2 MATCH "--spus: bad SPU count: 0 is outside 1..6")
+cellframe_cli_test(bench_jobs_bad_case ARGS "bench;jobs;--case;lifo" EXIT 2 MATCH "unknown case: 'lifo'")
+cellframe_cli_test(bench_jobs_bad_csv ARGS "bench;jobs;--quick;--csv;no-such-dir/out.csv" EXIT 3 MATCH "cannot write CSV")
+
+# The allocator: strategies and checker on their own, then the whole protocol with SPU jobs and
+# the emulated RSX (determinism, reuse under pressure, the three injections caught). Brief runs,
+# so the ThreadSanitizer pass stays short.
+cellframe_test(allocator_test
+  SOURCES allocator/allocator_test.cpp
+  DEPS cellframe::allocator
+  LABELS "allocator;concurrency;memory")
+cellframe_test(allocator_frame_test
+  SOURCES allocator/frame_test.cpp
+  DEPS cellframe::app
+  LABELS "allocator;concurrency")
+cellframe_cli_test(stress_none ARGS "stress;--seconds;0.5;--blocks;8;--json" EXIT 0 MATCH "\"violations\": 0")
+cellframe_cli_test(stress_early_free ARGS "stress;--seconds;0.5;--blocks;8;--inject;early-free" EXIT 5 MATCH "violations")
+cellframe_cli_test(stress_skip_fence ARGS "stress;--seconds;0.5;--blocks;8;--inject;skip-fence" EXIT 5 MATCH "violations")
+cellframe_cli_test(stress_reuse_unfenced ARGS "stress;--seconds;0.5;--blocks;8;--inject;reuse-unfenced" EXIT 5 MATCH "violations")
+cellframe_cli_test(stress_bad_inject ARGS "stress;--inject;sometimes" EXIT 2 MATCH "unknown injection 'sometimes'")
+cellframe_cli_test(stress_bad_spus ARGS "stress;--spus;0" EXIT 2 MATCH "--spus")
+
+# `cellframe bench alloc`: the quick run's JSON carries the benchmark's keys (not under the
+# sanitizers: it measures), and bad options are usage errors naming the option.
+add_test(NAME cli.bench_alloc_json
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -P ${CMAKE_CURRENT_SOURCE_DIR}/allocator/bench_alloc_smoke.cmake)
+set_tests_properties(cli.bench_alloc_json PROPERTIES LABELS "app;cli;bench" TIMEOUT 60)
+cellframe_cli_test(bench_alloc_bad_spus ARGS "bench;alloc;--spus;7" EXIT 2 MATCH "--spus: bad SPU count: 7 is outside 1..6")
+cellframe_cli_test(bench_alloc_bad_strategy ARGS "bench;alloc;--strategy;heap" EXIT 2 MATCH "--strategy: unknown strategy: 'heap'")
+cellframe_cli_test(bench_alloc_bad_block_size ARGS "bench;alloc;--block-size;100" EXIT 2 MATCH "--block-size: bad block size")
+cellframe_cli_test(bench_alloc_bad_gpu ARGS "bench;alloc;--gpu;slow" EXIT 2 MATCH "--gpu: unknown GPU mode")

@@ -1,0 +1,214 @@
+// Command-memory strategies behind one interface, and the writer SPU jobs use to fill sub-lists.
+//
+// Three strategies (docs/ALLOCATOR.md compares them):
+//   fenced blocks  Killzone 2's allocator (seed notes, "SPU memory allocation"): a fixed number of
+//                  same-size blocks, each with its own fence label. A claim walks the blocks and
+//                  takes one whose fence says free with a compare-and-swap; a writer that fills
+//                  block A takes B, ends A with a JUMP to B and writes as B's first command a
+//                  back-end label write that frees A; the last block is freed by a fence the main
+//                  list executes after the CALL of the sub-list returns.
+//   ring           memory written in order from a head, freed by a per-frame fence; out-of-order
+//                  writers take turns in slot order (the cost the ring imposes on them).
+//   double buffer  frame N+1 is written into one half while the RSX consumes frame N from the
+//                  other; a half is reused once the fence of the frame that used it passed.
+//
+// Memory is one host region the allocator owns; the glue maps it into RSX IO space at ioBase()
+// (a multiple of 1 MiB, cellGcmMapMainMemory's granularity). Writers never store plain words into
+// it: SubListWriter stages a chunk (the SPU's local store) and publishes it with relaxed atomic
+// stores (the DMA put), because the RSX prefetches ahead with atomic loads and may read words of a
+// neighbouring chunk it will then discard.
+//
+// Threads: acquire()/finishList() from any SPU thread; beginFrame() and the statistics from the
+// PPU thread. Construction and the region accessors before the RSX runs.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "allocator/fence.h"
+#include "cmdbuf/writer.h"
+#include "common/error.h"
+
+namespace cf::alloc {
+
+enum class StrategyKind : uint8_t { kFencedBlocks, kRing, kDoubleBuffer };
+std::string_view strategyName(StrategyKind k);  // "blocks", "ring", "double"
+std::optional<StrategyKind> parseStrategy(std::string_view name);
+
+// Deliberate bugs for the stress test; each must be caught by the checker (docs/ALLOCATOR.md).
+enum class Injection : uint8_t {
+    kNone,
+    kEarlyFree,      // a block's freeing fence is written one fence early: as its own first command
+    kSkipFence,      // the claim omits its fence write (the reset to busy), so the block still reads free
+    kReuseUnfenced,  // the claim takes the next block in turn without looking at its fence
+};
+std::string_view injectionName(Injection i);  // "none", "early-free", "skip-fence", "reuse-unfenced"
+std::optional<Injection> parseInjection(std::string_view name);
+
+// Who claims: the display-list job, in stream terms (the claimer of a violation report).
+struct WriterId {
+    uint64_t frame = 0;
+    uint32_t slot = 0;       // slot index in the frame's main list
+    uint64_t sequence = 0;   // slot number over the whole run (frame * slots + slot)
+    bool lastInFrame = false;
+    int spu = -1;
+};
+
+struct ClaimInfo {
+    WriterId writer;
+    uint32_t chain = 0;      // 0 = the sub-list's first block, 1 = the next, …
+    uint64_t claimNumber = 0;
+};
+
+// Sees every claim (the checker). Called on the claiming thread right after the claim.
+class ClaimListener {
+public:
+    virtual ~ClaimListener() = default;
+    virtual void onClaim(uint32_t block, const ClaimInfo& info) = 0;
+};
+
+struct AllocatorConfig {
+    StrategyKind kind = StrategyKind::kFencedBlocks;
+    uint32_t blockBytes = 4096;     // fenced: block size; ring/double: size of a writer's chunk
+    uint32_t blockCount = 32;       // fenced only
+    uint32_t firstLabel = 72;       // fenced: block i uses label firstLabel + i
+    uint32_t frameLabel = 70;       // ring and double buffer: the frame fence
+    size_t regionBytes = 0;         // ring / double buffer memory (0 = blockBytes * blockCount)
+    uint32_t ioBase = 0;            // where the glue maps the region (1 MiB aligned)
+    bool failWhenFull = false;      // false: a claimer waits (stall time); true: it fails at once
+    std::chrono::milliseconds watchdog{2000};  // the longest wait before a claim fails
+    bool poison = false;            // fill a block with invalid words when it is claimed
+    bool measureClaims = false;     // record the cost of every claim (median, p99)
+    Injection inject = Injection::kNone;
+    uint32_t injectEvery = 4;       // apply the injection to one claim in this many
+    ClaimListener* listener = nullptr;
+};
+
+// The word poisoned memory holds: neither a method header nor a flow word, so the RSX faults
+// (kInvalidCommand) if it ever executes memory that was handed out again.
+inline constexpr uint32_t kPoisonWord = 0xDEADBEEFu;
+static_assert(cmdbuf::classifyWord(kPoisonWord) == cmdbuf::WordType::kInvalid);
+
+// A piece of command memory handed to one writer.
+struct Chunk {
+    uint32_t* host = nullptr;
+    uint32_t io = 0;
+    uint32_t words = 0;
+    int32_t block = -1;  // fenced blocks: the block index
+    uint32_t chain = 0;
+    bool earlyFree = false;  // Injection::kEarlyFree chose this claim
+};
+
+struct AllocatorStats {
+    uint64_t claims = 0;
+    uint64_t reuses = 0;          // claims of a block that had been claimed before
+    uint64_t failures = 0;        // claims that failed (full and failWhenFull, or the watchdog)
+    uint64_t stallNs = 0;         // claimers waiting for memory, all threads
+    uint64_t maxStallNs = 0;      // the longest single wait
+    uint64_t frameWaitNs = 0;     // beginFrame() waiting for a frame fence (PPU)
+    size_t peakBytes = 0;         // the most memory the strategy needed at once
+    std::vector<uint32_t> claimNs;  // with measureClaims: one sample per uncontended claim
+};
+
+class CommandAllocator {
+public:
+    virtual ~CommandAllocator() = default;
+    static std::unique_ptr<CommandAllocator> create(const AllocatorConfig& config, FenceLabels& labels);
+
+    virtual StrategyKind kind() const = 0;
+    const AllocatorConfig& config() const { return m_config; }
+    uint32_t ioBase() const { return m_config.ioBase; }
+    size_t regionBytes() const { return m_regionBytes; }  // a multiple of 1 MiB
+    void* regionHost() { return m_region.get(); }
+
+    // Sets every fence the strategy uses to its initial value. Before the RSX runs.
+    virtual void initLabels() = 0;
+    // PPU, before frame `frame`'s jobs are submitted (double buffer: waits for frame − 2's fence).
+    virtual Status beginFrame(uint64_t frame) = 0;
+    // A chunk for `writer`; `previous` is the chunk it fills now (nullptr for the first).
+    // minWords: the chunk must hold at least this many words.
+    virtual Result<Chunk> acquire(const WriterId& writer, const Chunk* previous, uint32_t minWords) = 0;
+    // The writer is done; `last` is its last chunk, `usedWords` of which it wrote.
+    virtual void finishList(const WriterId& writer, const Chunk& last, uint32_t usedWords) = 0;
+
+    // Commands a strategy adds to the stream (each at most kSyncWords words, NOPs when none):
+    //   chain prologue  first words of a chunk (fenced: frees `previous`, null for the first)
+    //   list epilogue   in the main list after the CALL returns (fenced: frees the last block)
+    //   frame end       at the end of the frame's main list (ring, double: the frame fence)
+    static constexpr uint32_t kSyncWords = 4;
+    virtual void writeChainPrologue(cmdbuf::CommandWriter& w, const Chunk* previous, const Chunk& next) = 0;
+    virtual void writeListEpilogue(cmdbuf::CommandWriter& w, const Chunk& last) = 0;
+    virtual void writeFrameEnd(cmdbuf::CommandWriter& w, uint64_t frame) = 0;
+
+    // Bytes held now (claimed and not yet seen free) — approximate while writers run.
+    virtual size_t bytesInUse() const = 0;
+    AllocatorStats stats() const;
+
+    // Copies staged words into memory the RSX may be prefetching (relaxed atomic stores, the DMA
+    // put); a later release store (slot patch, put) publishes them.
+    static void publish(uint32_t* dst, std::span<const uint32_t> words);
+
+protected:
+    CommandAllocator(const AllocatorConfig& config, FenceLabels& labels, size_t regionBytes);
+    void recordStall(uint64_t ns);
+    void recordClaimCost(uint64_t ns);
+    void notePeak(size_t bytes);
+    static void writeBackEndLabel(cmdbuf::CommandWriter& w, uint32_t label, uint32_t value);
+    static void padToSyncWords(cmdbuf::CommandWriter& w, size_t startSize);
+
+    AllocatorConfig m_config;
+    FenceLabels& m_labels;
+    size_t m_regionBytes;
+    struct FreeDeleter { void operator()(void* p) const; };
+    std::unique_ptr<uint32_t, FreeDeleter> m_region;
+
+    std::atomic<uint64_t> m_claims{0}, m_reuses{0}, m_failures{0};
+    std::atomic<uint64_t> m_stallNs{0}, m_maxStallNs{0}, m_frameWaitNs{0};
+    std::atomic<size_t> m_peak{0};
+    static constexpr size_t kMaxClaimSamples = size_t{1} << 20;
+    std::unique_ptr<std::atomic<uint32_t>[]> m_claimSamples;
+    std::atomic<size_t> m_claimSampleCount{0};
+};
+
+// Writes one sub-list through a CommandWriter, chaining chunks when one fills (DESIGN.md
+// "Threads of a frame"). Words are staged locally and published to the chunk with atomic stores
+// when the chunk is closed: the chunk's memory is complete before the slot patch that makes the
+// RSX go there (the caller patches with a release store after finish()).
+class SubListWriter {
+public:
+    SubListWriter(CommandAllocator& allocator, WriterId writer);
+    // Takes the first chunk.
+    Status begin();
+    // Makes sure `words` more words fit in the current chunk (chaining a new one when not).
+    // A single command larger than a chunk is a programmer error (CHECK).
+    Status ensure(uint32_t words);
+    cmdbuf::CommandWriter& writer() { return *m_writer; }
+    // Ends the sub-list with RETURN and publishes the last chunk.
+    Status finish();
+
+    uint32_t startOffset() const { return m_start; }  // IO offset of the sub-list (the CALL target)
+    const Chunk& lastChunk() const { return m_chunk; }
+    uint32_t chunks() const { return m_chunk.chain + 1; }
+    uint64_t wordsWritten() const { return m_totalWords; }
+
+private:
+    void openStaging();
+    void closeChunk();
+
+    CommandAllocator& m_alloc;
+    WriterId m_id;
+    Chunk m_chunk;
+    std::vector<uint32_t> m_staging;
+    std::optional<cmdbuf::CommandWriter> m_writer;
+    uint32_t m_start = 0;
+    uint64_t m_totalWords = 0;
+};
+
+}  // namespace cf::alloc

@@ -1,0 +1,179 @@
+#include "allocator/allocator.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+
+#include "cmdbuf/args.h"
+#include "common/check.h"
+#include "strategies.h"
+
+namespace cf::alloc {
+
+namespace {
+constexpr size_t kIoMapGranularity = size_t{1} << 20;  // cellGcmMapMainMemory maps 1 MiB pages
+}
+
+std::string_view strategyName(StrategyKind k) {
+    switch (k) {
+        case StrategyKind::kFencedBlocks: return "blocks";
+        case StrategyKind::kRing: return "ring";
+        case StrategyKind::kDoubleBuffer: return "double";
+    }
+    return "?";
+}
+
+std::optional<StrategyKind> parseStrategy(std::string_view name) {
+    for (StrategyKind k : {StrategyKind::kFencedBlocks, StrategyKind::kRing, StrategyKind::kDoubleBuffer})
+        if (strategyName(k) == name) return k;
+    return std::nullopt;
+}
+
+std::string_view injectionName(Injection i) {
+    switch (i) {
+        case Injection::kNone: return "none";
+        case Injection::kEarlyFree: return "early-free";
+        case Injection::kSkipFence: return "skip-fence";
+        case Injection::kReuseUnfenced: return "reuse-unfenced";
+    }
+    return "?";
+}
+
+std::optional<Injection> parseInjection(std::string_view name) {
+    for (Injection i : {Injection::kNone, Injection::kEarlyFree, Injection::kSkipFence, Injection::kReuseUnfenced})
+        if (injectionName(i) == name) return i;
+    return std::nullopt;
+}
+
+void CommandAllocator::FreeDeleter::operator()(void* p) const { std::free(p); }
+
+CommandAllocator::CommandAllocator(const AllocatorConfig& config, FenceLabels& labels, size_t regionBytes)
+    : m_config(config), m_labels(labels) {
+    CHECK_EQ(config.ioBase % kIoMapGranularity, 0u);
+    CHECK_GT(regionBytes, 0u);
+    m_regionBytes = (regionBytes + kIoMapGranularity - 1) / kIoMapGranularity * kIoMapGranularity;
+    void* p = std::aligned_alloc(4096, m_regionBytes);
+    CHECK(p);
+    std::memset(p, 0, m_regionBytes);
+    m_region.reset(static_cast<uint32_t*>(p));
+    if (config.measureClaims) m_claimSamples = std::make_unique<std::atomic<uint32_t>[]>(kMaxClaimSamples);
+}
+
+std::unique_ptr<CommandAllocator> CommandAllocator::create(const AllocatorConfig& config, FenceLabels& labels) {
+    switch (config.kind) {
+        case StrategyKind::kFencedBlocks: return detail::makeFencedBlocks(config, labels);
+        case StrategyKind::kRing: return detail::makeRing(config, labels);
+        case StrategyKind::kDoubleBuffer: return detail::makeDoubleBuffer(config, labels);
+    }
+    CHECK_MSG(false, "unknown allocator strategy");
+    return nullptr;
+}
+
+AllocatorStats CommandAllocator::stats() const {
+    AllocatorStats s;
+    s.claims = m_claims.load();
+    s.reuses = m_reuses.load();
+    s.failures = m_failures.load();
+    s.stallNs = m_stallNs.load();
+    s.maxStallNs = m_maxStallNs.load();
+    s.frameWaitNs = m_frameWaitNs.load();
+    s.peakBytes = m_peak.load();
+    if (m_claimSamples) {
+        const size_t n = std::min(m_claimSampleCount.load(), kMaxClaimSamples);
+        s.claimNs.reserve(n);
+        for (size_t i = 0; i < n; ++i) s.claimNs.push_back(m_claimSamples[i].load(std::memory_order_relaxed));
+    }
+    return s;
+}
+
+void CommandAllocator::recordStall(uint64_t ns) {
+    m_stallNs.fetch_add(ns, std::memory_order_relaxed);
+    uint64_t cur = m_maxStallNs.load(std::memory_order_relaxed);
+    while (ns > cur && !m_maxStallNs.compare_exchange_weak(cur, ns, std::memory_order_relaxed)) {
+    }
+}
+
+void CommandAllocator::recordClaimCost(uint64_t ns) {
+    if (!m_claimSamples) return;
+    const size_t i = m_claimSampleCount.fetch_add(1, std::memory_order_relaxed);
+    if (i < kMaxClaimSamples) m_claimSamples[i].store(static_cast<uint32_t>(std::min<uint64_t>(ns, UINT32_MAX)), std::memory_order_relaxed);
+}
+
+void CommandAllocator::notePeak(size_t bytes) {
+    size_t cur = m_peak.load(std::memory_order_relaxed);
+    while (bytes > cur && !m_peak.compare_exchange_weak(cur, bytes, std::memory_order_relaxed)) {
+    }
+}
+
+void CommandAllocator::publish(uint32_t* dst, std::span<const uint32_t> words) {
+    // The DMA put of a staged chunk. Relaxed is enough: the release store of the slot patch (or
+    // of put) orders these before the RSX's acquire of that word.
+    for (size_t i = 0; i < words.size(); ++i) std::atomic_ref<uint32_t>(dst[i]).store(words[i], std::memory_order_relaxed);
+}
+
+void CommandAllocator::writeBackEndLabel(cmdbuf::CommandWriter& w, uint32_t label, uint32_t value) {
+    CHECK(w.put(cmdbuf::args::NV4097_SET_SEMAPHORE_OFFSET{label * kLabelStride}));
+    CHECK(w.put(cmdbuf::args::NV4097_BACK_END_WRITE_SEMAPHORE_RELEASE{backEndArgument(value)}));
+}
+
+void CommandAllocator::padToSyncWords(cmdbuf::CommandWriter& w, size_t startSize) {
+    const size_t used = w.size() - startSize;
+    CHECK_LE(used, size_t{kSyncWords});
+    CHECK(w.nop(kSyncWords - used));
+}
+
+// --- SubListWriter ------------------------------------------------------------------------------
+
+SubListWriter::SubListWriter(CommandAllocator& allocator, WriterId writer) : m_alloc(allocator), m_id(writer) {}
+
+void SubListWriter::openStaging() {
+    m_staging.assign(m_chunk.words, 0);
+    m_writer.emplace(std::span<uint32_t>(m_staging), m_chunk.io);
+}
+
+void SubListWriter::closeChunk() {
+    const auto words = m_writer->written();
+    m_totalWords += words.size();
+    CommandAllocator::publish(m_chunk.host, words);
+}
+
+Status SubListWriter::begin() {
+    CHECK(!m_writer);
+    auto c = m_alloc.acquire(m_id, nullptr, 2 * CommandAllocator::kSyncWords + 2);
+    if (!c) return c.error();
+    m_chunk = *c;
+    m_start = m_chunk.io;
+    openStaging();
+    m_alloc.writeChainPrologue(*m_writer, nullptr, m_chunk);
+    return {};
+}
+
+Status SubListWriter::ensure(uint32_t words) {
+    CHECK(m_writer);
+    // One word is always kept for the chunk's last word: the JUMP to the next chunk or RETURN.
+    if (m_writer->fits(size_t{words} + 1)) return {};
+    const uint32_t need = words + 1 + 2 * CommandAllocator::kSyncWords;
+    CHECK_MSG(need <= m_alloc.config().blockBytes / 4, "a single command is larger than a chunk");
+    auto next = m_alloc.acquire(m_id, &m_chunk, need);
+    if (!next) return next.error();
+    Chunk n = *next;
+    n.chain = m_chunk.chain + 1;
+    if (n.io != m_writer->offset()) CHECK(m_writer->jump(n.io));  // adjacent ring chunks run on
+    closeChunk();
+    const Chunk previous = m_chunk;
+    m_chunk = n;
+    openStaging();
+    m_alloc.writeChainPrologue(*m_writer, &previous, m_chunk);
+    return {};
+}
+
+Status SubListWriter::finish() {
+    CHECK(m_writer);
+    CHECK(m_writer->ret());
+    const uint32_t used = static_cast<uint32_t>(m_writer->size());
+    closeChunk();
+    m_alloc.finishList(m_id, m_chunk, used);
+    return {};
+}
+
+}  // namespace cf::alloc

@@ -1,0 +1,176 @@
+// Killzone 2's render-memory allocator (seed notes, "SPU memory allocation"; DESIGN.md
+// "Fence-guarded blocks"): same-size blocks, each with its own fence label.
+#include <algorithm>
+#include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/check.h"
+#include "strategies.h"
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
+namespace cf::alloc::detail {
+
+uint64_t nowNs() {
+    return static_cast<uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+}
+
+void WaitBackoff::pause() {
+    if (m_n < 64) {
+#if defined(__x86_64__) || defined(__i386__)
+        _mm_pause();
+#endif
+    } else {
+        std::this_thread::yield();
+    }
+    ++m_n;
+}
+
+namespace {
+
+class FencedBlocks final : public CommandAllocator {
+public:
+    FencedBlocks(const AllocatorConfig& c, FenceLabels& labels)
+        : CommandAllocator(c, labels, size_t{c.blockBytes} * c.blockCount),
+          m_blockWords(c.blockBytes / 4),
+          m_everClaimed(c.blockCount) {
+        CHECK_GE(c.blockBytes, 64u);
+        CHECK_EQ(c.blockBytes % 16, 0u);
+        CHECK_GE(c.blockCount, 1u);
+        CHECK_GE(c.firstLabel, kFirstUserLabel);
+        CHECK_LE(c.firstLabel + c.blockCount, kLabelCount);
+    }
+
+    StrategyKind kind() const override { return StrategyKind::kFencedBlocks; }
+
+    void initLabels() override {
+        for (uint32_t i = 0; i < m_config.blockCount; ++i) m_labels.store(label(i), kFenceFree);
+    }
+
+    Status beginFrame(uint64_t /*frame*/) override { return {}; }
+
+    Result<Chunk> acquire(const WriterId& writer, const Chunk* previous, uint32_t minWords) override {
+        CHECK_LE(minWords, m_blockWords);
+        const uint64_t ticket = m_tickets.fetch_add(1, std::memory_order_relaxed);
+        const bool injected = m_config.inject != Injection::kNone && ticket % std::max(1u, m_config.injectEvery) == 0;
+        const uint64_t t0 = nowNs();
+        uint64_t stallStart = 0;
+        WaitBackoff backoff;
+        int32_t block = -1;
+        while ((block = tryClaim(injected)) < 0) {
+            if (m_config.failWhenFull) {
+                m_failures.fetch_add(1, std::memory_order_relaxed);
+                return Error{"no free block", where(writer), "all " + std::to_string(m_config.blockCount) +
+                                                                 " blocks are in use and the allocator fails when full",
+                             ExitCode::kCheckFailed};
+            }
+            const uint64_t now = nowNs();
+            if (stallStart == 0) stallStart = now;
+            if (now - stallStart > static_cast<uint64_t>(m_config.watchdog.count()) * 1'000'000) {
+                recordStall(now - stallStart);
+                m_failures.fetch_add(1, std::memory_order_relaxed);
+                return Error{"no free block", where(writer),
+                             "waited " + std::to_string(m_config.watchdog.count()) + " ms (watchdog) for one of " +
+                                 std::to_string(m_config.blockCount) + " blocks",
+                             ExitCode::kCheckFailed};
+            }
+            backoff.pause();
+        }
+        const uint64_t t1 = nowNs();
+        if (stallStart) recordStall(t1 - stallStart);
+        else recordClaimCost(t1 - t0);
+
+        m_claims.fetch_add(1, std::memory_order_relaxed);
+        if (m_everClaimed[static_cast<size_t>(block)].exchange(true, std::memory_order_relaxed))
+            m_reuses.fetch_add(1, std::memory_order_relaxed);
+        // First fit: the highest block ever needed is the memory the pool must provide.
+        notePeak(size_t{static_cast<uint32_t>(block) + 1} * m_config.blockBytes);
+
+        Chunk c;
+        c.block = block;
+        c.words = m_blockWords;
+        c.host = static_cast<uint32_t*>(regionHost()) + size_t{static_cast<uint32_t>(block)} * m_blockWords;
+        c.io = m_config.ioBase + static_cast<uint32_t>(block) * m_config.blockBytes;
+        c.chain = previous ? previous->chain + 1 : 0;
+        c.earlyFree = injected && m_config.inject == Injection::kEarlyFree;
+        if (m_config.poison) {
+            // A block handed out again must never be executed as what it held: whatever the RSX
+            // might still fetch from it now is invalid words (the second line of defence).
+            for (uint32_t i = 0; i < m_blockWords; ++i)
+                std::atomic_ref<uint32_t>(c.host[i]).store(kPoisonWord, std::memory_order_relaxed);
+        }
+        if (m_config.listener)
+            m_config.listener->onClaim(static_cast<uint32_t>(block), ClaimInfo{writer, c.chain, ticket});
+        return c;
+    }
+
+    void finishList(const WriterId&, const Chunk&, uint32_t) override {}
+
+    void writeChainPrologue(cmdbuf::CommandWriter& w, const Chunk* previous, const Chunk& next) override {
+        // B's first command frees A: the back end writes it only once everything before it —
+        // all of A — has been consumed and rendered.
+        if (previous) writeBackEndLabel(w, label(static_cast<uint32_t>(previous->block)), kFenceFree);
+        // The injected bug: the block frees itself one fence early, while the RSX is still in it.
+        if (next.earlyFree) writeBackEndLabel(w, label(static_cast<uint32_t>(next.block)), kFenceFree);
+    }
+
+    void writeListEpilogue(cmdbuf::CommandWriter& w, const Chunk& last) override {
+        const size_t start = w.size();
+        writeBackEndLabel(w, label(static_cast<uint32_t>(last.block)), kFenceFree);
+        padToSyncWords(w, start);
+    }
+
+    void writeFrameEnd(cmdbuf::CommandWriter& w, uint64_t) override {
+        const size_t start = w.size();
+        padToSyncWords(w, start);
+    }
+
+    size_t bytesInUse() const override {
+        size_t n = 0;
+        for (uint32_t i = 0; i < m_config.blockCount; ++i) n += m_labels.load(label(i)) != kFenceFree;
+        return n * m_config.blockBytes;
+    }
+
+private:
+    uint32_t label(uint32_t block) const { return m_config.firstLabel + block; }
+
+    static std::string where(const WriterId& w) {
+        return "frame " + std::to_string(w.frame) + " slot " + std::to_string(w.slot);
+    }
+
+    // The walk over every block (seed notes): a block whose fence says free is taken by a CAS
+    // from free to busy, so two SPUs never get the same block. No lock.
+    int32_t tryClaim(bool injected) {
+        const uint32_t n = m_config.blockCount;
+        if (injected && m_config.inject == Injection::kReuseUnfenced) {
+            const uint32_t b = static_cast<uint32_t>(m_roundRobin.fetch_add(1, std::memory_order_relaxed) % n);
+            m_labels.store(label(b), kFenceBusy);
+            return static_cast<int32_t>(b);
+        }
+        for (uint32_t i = 0; i < n; ++i) {
+            if (m_labels.load(label(i)) != kFenceFree) continue;
+            if (injected && m_config.inject == Injection::kSkipFence) return static_cast<int32_t>(i);
+            uint32_t expected = kFenceFree;
+            if (m_labels.compareExchange(label(i), expected, kFenceBusy)) return static_cast<int32_t>(i);
+        }
+        return -1;
+    }
+
+    const uint32_t m_blockWords;
+    std::vector<std::atomic<bool>> m_everClaimed;
+    alignas(64) std::atomic<uint64_t> m_tickets{0};
+    alignas(64) std::atomic<uint64_t> m_roundRobin{0};
+};
+
+}  // namespace
+
+std::unique_ptr<CommandAllocator> makeFencedBlocks(const AllocatorConfig& config, FenceLabels& labels) {
+    return std::make_unique<FencedBlocks>(config, labels);
+}
+
+}  // namespace cf::alloc::detail
