@@ -1045,7 +1045,28 @@ private:
         bump(m_counters.fragmentsShaded, st.fragmentsShaded);
         bump(m_counters.textureTaps, st.textureTaps);
         bump(m_counters.ropWrites, st.ropWrites);
-        addCycles(timing::drawCycles(st));
+        const uint64_t cycles = timing::drawCycles(st);
+        addCycles(cycles);
+        if (m_cfg.observer) {
+            DrawCounters d;
+            d.sequence = op.draw.sequence;
+            d.primitive = op.draw.primitive;
+            d.vertices = st.vertices;
+            d.trianglesSetUp = st.trianglesSetUp;
+            d.trianglesCulled = st.trianglesCulled;
+            d.trianglesClipped = st.trianglesClipped;
+            d.samplesTested = st.samplesTested;
+            d.rejectedDepthBounds = st.rejectedDepthBounds;
+            d.rejectedStencil = st.rejectedStencil;
+            d.rejectedDepth = st.rejectedDepth;
+            d.rejectedKill = st.rejectedKill;
+            d.samplesPassed = st.samplesPassed;
+            d.fragmentsShaded = st.fragmentsShaded;
+            d.textureTaps = st.textureTaps;
+            d.ropWrites = st.ropWrites;
+            d.gpuCycles = cycles;
+            m_cfg.observer->onDraw(d);
+        }
     }
 
     struct OpenDraw {

@@ -66,11 +66,12 @@ struct Target {
 };
 
 struct Raster : Fifo {
-    explicit Raster(uint32_t threads = 2) : Fifo(config(threads)) {}
-    static RsxConfig config(uint32_t threads) {
+    explicit Raster(uint32_t threads = 2, RsxObserver* observer = nullptr) : Fifo(config(threads, observer)) {}
+    static RsxConfig config(uint32_t threads, RsxObserver* observer = nullptr) {
         RsxConfig c = smallConfig();
         c.programs = &programs();
         c.rasterThreads = threads;
+        c.observer = observer;
         return c;
     }
 
@@ -889,4 +890,28 @@ TEST(FillRule, StripsAndFansCoverExactlyOnce) {
                 for (uint32_t s = 0; s < 2; ++s) wrong += r.stencil(x, y, s) != 1;
         EXPECT_EQ(wrong, 0u) << "primitive " << prim;
     }
+}
+
+TEST(Counters, PerDrawCountersSumToTheTotals) {
+    struct PerDraw : RsxObserver {
+        std::vector<DrawCounters> draws;
+        void onDraw(const DrawCounters& d) override { draws.push_back(d); }
+    } log;
+    Raster r(2, &log);
+    r.surface(32, 32);
+    r.clear(0, 1.0f, 0);
+    r.program(kFpConstant, {1, 1, 1, 1});
+    ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}));
+    r.draw({V(-1, -1, 0.5f), V(1, -1, 0.5f), V(-1, 1, 0.5f)});
+    r.draw({V(-1, -1, 0.0f), V(3, -1, 0.0f), V(-1, 3, 0.0f)});
+    r.run();
+    ASSERT_EQ(log.draws.size(), 2u);
+    EXPECT_EQ(log.draws[0].sequence, 0u);
+    EXPECT_EQ(log.draws[1].sequence, 1u);
+    const RsxCounters k = r.rsx.counters();
+    EXPECT_EQ(log.draws[0].samplesPassed + log.draws[1].samplesPassed, k.samplesPassed);
+    EXPECT_EQ(log.draws[0].ropWrites + log.draws[1].ropWrites, k.ropWrites);
+    EXPECT_EQ(log.draws[1].samplesTested, 32u * 32u);
+    EXPECT_EQ(log.draws[1].samplesPassed, 32u * 32u);  // nearer than the first everywhere
+    EXPECT_GT(log.draws[0].gpuCycles, 0u);
 }

@@ -66,6 +66,17 @@ using SampleCounter = std::function<uint64_t(const DrawInfo&)>;
 
 enum class LabelWriter : uint8_t { kCommand, kBackEnd, kTextureRead };
 
+// What one rasterized draw did (RsxObserver::onDraw); a pass's figures are sums of these or the
+// difference of two RsxCounters snapshots.
+struct DrawCounters {
+    uint64_t sequence = 0;  // DrawInfo::sequence
+    uint32_t primitive = 0;
+    uint64_t vertices = 0, trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
+    uint64_t samplesTested = 0, rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
+    uint64_t samplesPassed = 0, fragmentsShaded = 0, textureTaps = 0, ropWrites = 0;
+    uint64_t gpuCycles = 0;  // the timing model's cost of the draw
+};
+
 // Sees what the RSX reads and when labels land, for checkers that must not trust the fences
 // (the allocator's block-reuse checker). Calls come from the RSX's threads, in each thread's
 // program order; an observer synchronises itself. Keep them cheap: they run on the hot path.
@@ -78,6 +89,9 @@ public:
     virtual void onRead(Location /*location*/, uint32_t /*offset*/, uint32_t /*bytes*/) {}
     // A label was written (after the write is visible to other threads).
     virtual void onLabelWrite(uint32_t /*index*/, uint32_t /*value*/, LabelWriter /*writer*/) {}
+    // A draw finished rasterizing (back-end thread; not called for skipped draws or in the
+    // modelled-GPU mode).
+    virtual void onDraw(const DrawCounters& /*counters*/) {}
 };
 
 // How SET_RENDER_ENABLE's condition is evaluated (docs/GPU_EMU.md "Conditional rendering").
