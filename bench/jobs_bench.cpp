@@ -77,6 +77,29 @@ uint64_t calibrate(double us) {
     return std::max<uint64_t>(1, static_cast<uint64_t>(us * 1e-6 / (best / kProbe)));
 }
 
+// One busy thread per hardware thread against one alone, each doing ~20 ms of work.
+double parallelSpeedup(int threads) {
+    const uint64_t iterations = calibrate(20'000.0);
+    std::vector<double> one, all;
+    for (int rep = 0; rep < 3; ++rep) {
+        auto t0 = Clock::now();
+        volatile uint64_t sink = busyWork(iterations, 1);
+        (void)sink;
+        one.push_back(secondsSince(t0));
+        std::vector<std::thread> pool;
+        t0 = Clock::now();
+        for (int t = 0; t < threads; ++t)
+            pool.emplace_back([iterations, t] {
+                volatile uint64_t s2 = busyWork(iterations, static_cast<uint64_t>(t) + 2);
+                (void)s2;
+            });
+        for (std::thread& t : pool) t.join();
+        all.push_back(secondsSince(t0));
+    }
+    const double a = median(std::move(all));
+    return a > 0 ? threads * median(std::move(one)) / a : 0;
+}
+
 // oneTBB with exactly `threads` threads: an arena of that concurrency, and a global limit so the
 // market grants it that many even on a smaller machine.
 class TbbSide {
@@ -266,9 +289,12 @@ const std::vector<std::string>& jobsBenchCaseNames() {
     return kNames;
 }
 
-std::vector<JobsBenchResult> runJobsBench(const JobsBenchOptions& options) {
+JobsBenchReport runJobsBench(const JobsBenchOptions& options) {
     const Sizes sz = sizesFor(options);
-    std::vector<JobsBenchResult> out;
+    JobsBenchReport report;
+    report.host.hardwareThreads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    report.host.speedupBefore = parallelSpeedup(report.host.hardwareThreads);
+    std::vector<JobsBenchResult>& out = report.results;
     auto result = [&](const std::string& name, int spus, Strategy s, ExecMode mode, uint64_t jobs) -> JobsBenchResult& {
         JobsBenchResult r;
         r.name = name;
@@ -354,12 +380,14 @@ std::vector<JobsBenchResult> runJobsBench(const JobsBenchOptions& options) {
             }
         }
     }
-    return out;
+    report.host.speedupAfter = parallelSpeedup(report.host.hardwareThreads);
+    return report;
 }
 
-std::string formatJobsJsonLines(const std::vector<JobsBenchResult>& results) {
+std::string formatJobsJsonLines(const JobsBenchReport& report) {
     std::string s;
-    for (const JobsBenchResult& r : results) {
+    const double host = std::min(report.host.speedupBefore, report.host.speedupAfter);
+    for (const JobsBenchResult& r : report.results) {
         nlohmann::json j = {{"name", r.name},
                             {"spus", r.spus},
                             {"strategy", r.strategy},
@@ -368,7 +396,8 @@ std::string formatJobsJsonLines(const std::vector<JobsBenchResult>& results) {
                             {"reps", r.repetitions},
                             {"jobs_per_s", r.jobsPerS},
                             {"tbb_jobs_per_s", r.tbbJobsPerS},
-                            {"ratio", r.ratio}};
+                            {"ratio", r.ratio},
+                            {"host_speedup", host}};
         if (r.name == "forkjoin64") {
             j["latency_us"] = r.latencyUs;
             j["tbb_latency_us"] = r.tbbLatencyUs;
@@ -382,13 +411,17 @@ std::string formatJobsJsonLines(const std::vector<JobsBenchResult>& results) {
     return s;
 }
 
-std::string formatJobsTable(const std::vector<JobsBenchResult>& results) {
+std::string formatJobsTable(const JobsBenchReport& report) {
     std::ostringstream o;
     char line[256];
+    std::snprintf(line, sizeof line, "host: %d hardware threads; %d busy threads ran %.2fx as fast as one before the run, "
+                  "%.2fx after\n", report.host.hardwareThreads, report.host.hardwareThreads, report.host.speedupBefore,
+                  report.host.speedupAfter);
+    o << line;
     std::snprintf(line, sizeof line, "%-13s %4s %-9s %-6s %10s %10s %6s  %s\n", "case", "spus", "strategy", "mode",
                   "jobs/s", "tbb jobs/s", "ratio", "notes");
     o << line;
-    for (const JobsBenchResult& r : results) {
+    for (const JobsBenchResult& r : report.results) {
         std::string notes;
         char buf[96];
         if (r.name == "forkjoin64") {
@@ -407,14 +440,15 @@ std::string formatJobsTable(const std::vector<JobsBenchResult>& results) {
     return o.str();
 }
 
-std::string formatJobsCsv(const std::vector<JobsBenchResult>& results) {
+std::string formatJobsCsv(const JobsBenchReport& report) {
     std::ostringstream o;
+    const double host = std::min(report.host.speedupBefore, report.host.speedupAfter);
     o << "name,spus,strategy,mode,jobs,reps,jobs_per_s,tbb_jobs_per_s,ratio,latency_us,tbb_latency_us,dma_bytes_per_job,"
-         "overhead_pct\n";
-    for (const JobsBenchResult& r : results)
+         "overhead_pct,host_speedup\n";
+    for (const JobsBenchResult& r : report.results)
         o << r.name << ',' << r.spus << ',' << r.strategy << ',' << r.mode << ',' << r.jobs << ',' << r.repetitions << ','
           << r.jobsPerS << ',' << r.tbbJobsPerS << ',' << r.ratio << ',' << r.latencyUs << ',' << r.tbbLatencyUs << ','
-          << r.dmaBytesPerJob << ',' << r.overheadPct << '\n';
+          << r.dmaBytesPerJob << ',' << r.overheadPct << ',' << host << '\n';
     return o.str();
 }
 
@@ -439,10 +473,10 @@ cf::Status runJobsBenchCommand(const JobsBenchCommand& command, std::ostream& ou
         csv.open(command.csvPath, std::ios::binary | std::ios::trunc);
         if (!csv) return cf::Error{"cannot write CSV", command.csvPath, std::strerror(errno)};
     }
-    const std::vector<JobsBenchResult> results = runJobsBench(o);
-    out << (command.json ? formatJobsJsonLines(results) : formatJobsTable(results));
+    const JobsBenchReport report = runJobsBench(o);
+    out << (command.json ? formatJobsJsonLines(report) : formatJobsTable(report));
     if (csv.is_open()) {
-        csv << formatJobsCsv(results);
+        csv << formatJobsCsv(report);
         if (!csv.flush()) return cf::Error{"cannot write CSV", command.csvPath, std::strerror(errno)};
     }
     return {};

@@ -2,6 +2,8 @@
 
 #include <linux/futex.h>
 #include <pthread.h>
+#include <sched.h>
+#include <sys/prctl.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
@@ -44,6 +46,10 @@ struct alignas(64) SpuState {
     // Completions not yet published: `pendingCount` signals owed to `pendingSignal`.
     DependencyCounter* pendingSignal = nullptr;
     uint32_t pendingCount = 0;
+    // Spinning next to another thread on one core (see spinForWork).
+    uint64_t nextMoveNs = 0;
+    cpu_set_t affinity{};  // the CPUs the thread may run on, as given when it started
+    bool haveAffinity = false;
     Counters stats;
 };
 static_assert(alignof(SpuState) == 64 && sizeof(SpuState) % 64 == 0,
@@ -131,8 +137,25 @@ constexpr int kPollPauses = 16;
 // Rounds of looking between two yields of a spinner (about 4 µs).
 constexpr uint32_t kYieldRounds = 8;
 
-// How often the watch (see sleepUntilWork) checks that the awake SPUs make progress.
-constexpr uint64_t kWatchNs = 1'000'000;
+// A spinner's yield that takes longer than this ran another thread on its core; the spinner
+// then moves to another core, at most once per interval (see spinForWork).
+constexpr uint64_t kSharedCoreNs = 3'000;
+constexpr uint64_t kMoveIntervalNs = 1'000'000;
+
+// Asks the kernel to run the calling thread on another of the CPUs it may use: excludes the
+// current one from its affinity for a moment (the kernel migrates it at once), then restores it.
+void moveOffThisCore(detail::SpuState& me) {
+    if (!me.haveAffinity) return;
+    const int cpu = sched_getcpu();
+    if (cpu < 0 || !CPU_ISSET(cpu, &me.affinity) || CPU_COUNT(&me.affinity) < 2) return;
+    cpu_set_t others = me.affinity;
+    CPU_CLR(cpu, &others);
+    if (pthread_setaffinity_np(pthread_self(), sizeof others, &others) == 0)
+        pthread_setaffinity_np(pthread_self(), sizeof me.affinity, &me.affinity);
+}
+
+// How often the watch (see sleepUntilWork) looks at the awake SPUs.
+constexpr uint64_t kWatchNs = 500'000;
 
 uint64_t nowNs() {
     return static_cast<uint64_t>(
@@ -190,10 +213,11 @@ SpuPool::SpuPool(PoolOptions options)
       m_defaultMode(options.defaultMode == ExecMode::kPoolDefault ? ExecMode::kStrict : options.defaultMode),
       m_trace(options.trace),
       m_spinNs(options.spinNs),
-      // More SPUs awake than cores only take turns on them: the submitting thread's share of a
-      // core shrinks and nothing runs sooner. One spinner per core catches a burst without a
-      // wake-up (fewer cost a futex wake per fork/join).
-      m_maxAwake(std::max(1, std::min(options.spus, static_cast<int>(std::thread::hardware_concurrency())))),
+      // More SPUs awake than cores only take turns on them, and one that shares a core with a
+      // thread that is submitting halves that thread's rate: while work keeps arriving from
+      // outside, a core is left to the submitter; once it stops, the watch brings the rest in.
+      m_awakeWhileFed(std::max(1, std::min(options.spus, static_cast<int>(std::thread::hardware_concurrency()) - 1))),
+      m_awakeMax(std::max(1, std::min(options.spus, static_cast<int>(std::thread::hardware_concurrency())))),
       m_hooks(std::move(options.hooks)) {
     CHECK_MSG(m_spuCount >= 1 && m_spuCount <= kMaxSpus, "an SpuPool has 1 to 6 SPUs, not " << m_spuCount);
     m_scheduler = detail::makeScheduler(m_strategy, m_spuCount);
@@ -211,6 +235,7 @@ void SpuPool::submit(JobDesc job, Deps deps) {
     const int spu = t_pool == this ? t_spu : -1;
     CHECK_MSG(spu >= 0 || !m_idle.stopping.load(std::memory_order_relaxed),
               "submit() from outside the pool after shutdown() began");
+    if (spu < 0) m_externalSubmits.fetch_add(1, std::memory_order_relaxed);
 
     JobRecord* r = m_records->allocate(spu);
     r->entry = std::move(job.entry);
@@ -272,7 +297,7 @@ void SpuPool::notifyWork() {
     if (m_idle.spinning.load(std::memory_order_seq_cst) != 0) return;
     const int sleepers = m_idle.sleepers.load(std::memory_order_seq_cst);
     if (sleepers == 0) return;
-    if (m_spuCount - sleepers >= m_maxAwake && m_idle.watchArmed.load(std::memory_order_seq_cst)) return;
+    if (m_spuCount - sleepers >= m_awakeWhileFed && m_idle.watchArmed.load(std::memory_order_seq_cst)) return;
     if (m_idle.wakePending.load(std::memory_order_seq_cst) ||
         m_idle.wakePending.exchange(true, std::memory_order_seq_cst))
         return;
@@ -315,24 +340,42 @@ JobRecord* SpuPool::spinForWork(int spu) {
         if (JobRecord* r = findWork(spu)) return r;
         if (m_idle.stopping.load(std::memory_order_relaxed)) return nullptr;
         if (round % kYieldRounds == 0) {
-            if (nowNs() - start >= m_spinNs) return nullptr;
+            const uint64_t before = nowNs();
+            if (before - start >= m_spinNs) return nullptr;
             // Let a preempted submitter (or the job holder) run on an oversubscribed machine.
             std::this_thread::yield();
+            // A yield that took long means another thread ran on this core: most likely the one
+            // feeding us, which then waits for our yields. The scheduler keeps two spinning threads
+            // where they are, even next to an idle core, so move off this core (at most once a
+            // millisecond, and only where the thread may run elsewhere).
+            const uint64_t after = nowNs();
+            detail::SpuState& me = *m_spus[static_cast<size_t>(spu)];
+            if (after - before > kSharedCoreNs && after >= me.nextMoveNs) {
+                me.nextMoveNs = after + kMoveIntervalNs;
+                moveOffThisCore(me);
+            }
         }
     }
 }
 
 // An SPU that goes to sleep while others are awake becomes the watch if there is none: it
-// sleeps with a timeout and, each time it expires, joins in if work is queued and no SPU made
-// progress since the last look. It stands down once every SPU is asleep.
-void SpuPool::sleepUntilWork(int spu) {
+// sleeps with a timeout and, each time it expires, joins in if work is queued and either no SPU
+// made progress since the last look (the awake ones are blocked or busy with long jobs), or
+// nothing was submitted from outside meanwhile and fewer SPUs than cores are awake (the
+// submitter is done, so its core is free). It stands down once every SPU is asleep.
+//
+// `asWatch`: the SPU was woken while as many as allowed are already awake; rather than compete
+// with them it goes back to sleep as the watch, without the first look at the queues (the awake
+// SPUs are on them; the watch looks on its first timeout).
+void SpuPool::sleepUntilWork(int spu, bool asWatch) {
     detail::bump(m_spus[static_cast<size_t>(spu)]->stats.sleeps);
     const int sleepers = m_idle.sleepers.fetch_add(1, std::memory_order_seq_cst) + 1;
     m_idle.wakePending.store(false, std::memory_order_seq_cst);
     bool watch = sleepers < m_spuCount && !m_idle.watchArmed.load(std::memory_order_seq_cst) &&
                  !m_idle.watchArmed.exchange(true, std::memory_order_seq_cst);
     uint64_t seen = watch ? progress() : 0;
-    bool look = true;  // look at the queues before sleeping (the handshake's second half)
+    uint64_t seenSubmits = m_externalSubmits.load(std::memory_order_relaxed);
+    bool look = !(asWatch && watch);  // look at the queues before sleeping (the handshake's second half)
     for (;;) {
         const uint32_t epoch = m_epoch.load(std::memory_order_seq_cst);
         if (m_idle.stopping.load(std::memory_order_seq_cst) && quiescent()) break;
@@ -342,8 +385,12 @@ void SpuPool::sleepUntilWork(int spu) {
         const uint64_t now = progress();
         const bool stalled = now == seen;
         seen = now;
+        const uint64_t submits = m_externalSubmits.load(std::memory_order_relaxed);
+        const bool fed = submits != seenSubmits;
+        seenSubmits = submits;
         if (m_scheduler->maybeHasWork()) {
-            if (stalled) break;
+            const int awake = m_spuCount - m_idle.sleepers.load(std::memory_order_seq_cst);
+            if (stalled || (!fed && awake < m_awakeMax)) break;
             look = false;  // the awake SPUs are getting through it
             continue;
         }
@@ -367,8 +414,11 @@ void SpuPool::workerMain(int spu) {
     char name[16];
     std::snprintf(name, sizeof name, "SPU%d", spu);
     pthread_setname_np(pthread_self(), name);
+    // The watch's timed waits end when asked, not up to 50 µs later.
+    prctl(PR_SET_TIMERSLACK, 1000UL, 0UL, 0UL, 0UL);
     if (m_trace != nullptr) m_trace->nameCurrentThread(name);
     detail::SpuState& me = *m_spus[static_cast<size_t>(spu)];
+    me.haveAffinity = pthread_getaffinity_np(pthread_self(), sizeof me.affinity, &me.affinity) == 0;
 
     bool spinning = false;
     for (;;) {
@@ -378,7 +428,7 @@ void SpuPool::workerMain(int spu) {
             flushSignal(me);
             if (!spinning) {
                 int s = m_idle.spinning.load(std::memory_order_relaxed);
-                while (s < m_maxAwake && !spinning)
+                while (s < m_awakeWhileFed && !spinning)
                     spinning = m_idle.spinning.compare_exchange_weak(s, s + 1, std::memory_order_seq_cst);
             }
             if (spinning) job = spinForWork(spu);
@@ -398,7 +448,13 @@ void SpuPool::workerMain(int spu) {
             m_idle.spinning.fetch_sub(1, std::memory_order_seq_cst);
         }
         if (m_idle.stopping.load(std::memory_order_seq_cst) && quiescent()) break;
-        sleepUntilWork(spu);
+        sleepUntilWork(spu, false);
+        // Woken beyond the SPUs a fed pool keeps awake, with nobody watching: watch instead.
+        if (m_spuCount - m_idle.sleepers.load(std::memory_order_seq_cst) > m_awakeWhileFed &&
+            !m_idle.watchArmed.load(std::memory_order_seq_cst) && !m_idle.stopping.load(std::memory_order_seq_cst)) {
+            m_idle.spinning.fetch_sub(1, std::memory_order_seq_cst);
+            sleepUntilWork(spu, true);
+        }
         spinning = true;
     }
     if (spinning) m_idle.spinning.fetch_sub(1, std::memory_order_seq_cst);

@@ -50,17 +50,31 @@ struct JobsBenchResult {
 // The case names, in run order.
 const std::vector<std::string>& jobsBenchCaseNames();
 
+// How much of the machine the run got: the speedup of one busy thread per hardware thread over a
+// single one (2.0 on an idle 2-core machine; 1.0 when another process takes a core).
+struct HostParallelism {
+    int hardwareThreads = 0;
+    double speedupBefore = 0;  // measured before the first case
+    double speedupAfter = 0;   // and after the last
+};
+
+struct JobsBenchReport {
+    HostParallelism host;
+    std::vector<JobsBenchResult> results;
+};
+
 // Runs the cases. Prints nothing.
-std::vector<JobsBenchResult> runJobsBench(const JobsBenchOptions& options);
+JobsBenchReport runJobsBench(const JobsBenchOptions& options);
 
 // One JSON object (one line) per result, with the keys "name", "spus", "strategy", "mode",
-// "jobs", "reps", "jobs_per_s", "tbb_jobs_per_s", "ratio", and per case "latency_us",
-// "tbb_latency_us", "dma_bytes_per_job", "overhead_pct".
-std::string formatJobsJsonLines(const std::vector<JobsBenchResult>& results);
-// A short aligned table for people.
-std::string formatJobsTable(const std::vector<JobsBenchResult>& results);
+// "jobs", "reps", "jobs_per_s", "tbb_jobs_per_s", "ratio", "host_speedup" (the smaller of the two
+// HostParallelism figures), and per case "latency_us", "tbb_latency_us", "dma_bytes_per_job",
+// "overhead_pct".
+std::string formatJobsJsonLines(const JobsBenchReport& report);
+// A short aligned table for people, under a line describing the host.
+std::string formatJobsTable(const JobsBenchReport& report);
 // The same columns as CSV with a header row.
-std::string formatJobsCsv(const std::vector<JobsBenchResult>& results);
+std::string formatJobsCsv(const JobsBenchReport& report);
 
 struct JobsBenchCommand {
     JobsBenchOptions options;

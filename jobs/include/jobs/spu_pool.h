@@ -11,10 +11,11 @@
 //
 // Idle SPUs spin briefly (PoolOptions::spinNs) looking for work, then sleep on a futex. submit()
 // wakes a sleeper only when no SPU is spinning, so a burst of submissions costs at most one
-// wake-up, and SPUs that are busy cost none. On a machine with fewer cores than SPUs, no more
-// SPUs are woken than there are cores (more would only take turns on them); one sleeping SPU
-// then watches the awake ones and joins in if they stop making progress while work is queued
-// (it looks every millisecond), so queued work does not sit behind blocked or long jobs.
+// wake-up, and SPUs that are busy cost none. On a machine with fewer cores than SPUs, at most
+// one SPU per core but one is woken while submissions keep coming (a core stays free for the
+// submitter); one sleeping SPU watches the awake ones every 0.5 ms and joins in when they stall
+// with work queued, or when submissions have stopped and a core is free. docs/JOBS.md has the
+// details.
 #pragma once
 
 #include <array>
@@ -149,7 +150,7 @@ private:
     void workerMain(int spu);
     detail::JobRecord* findWork(int spu);
     detail::JobRecord* spinForWork(int spu);
-    void sleepUntilWork(int spu);
+    void sleepUntilWork(int spu, bool asWatch);
     bool quiescent() const;
     uint64_t progress() const;  // jobs started or skipped so far, all SPUs
     void wakeAll();
@@ -169,7 +170,8 @@ private:
     const ExecMode m_defaultMode;
     TraceRecorder* const m_trace;
     const uint32_t m_spinNs;
-    const int m_maxAwake;  // SPUs woken at most (one per core); also the most that spin
+    const int m_awakeWhileFed;  // SPUs woken (and spinning) at most: a core is left to the submitter
+    const int m_awakeMax;       // SPUs the watch brings in once submissions stop: one per core
     PoolHooks m_hooks;
 
     std::unique_ptr<detail::Scheduler> m_scheduler;
@@ -189,6 +191,7 @@ private:
     alignas(64) std::atomic<uint32_t> m_epoch{0};  // sleepers wait on this (futex)
     alignas(64) std::atomic<int64_t> m_parked{0};  // jobs waiting on a counter
     std::atomic<uint64_t> m_wakeups{0};
+    alignas(64) std::atomic<uint64_t> m_externalSubmits{0};  // submissions from outside the pool
 
     std::mutex m_shutdownMutex;
     bool m_joined = false;
