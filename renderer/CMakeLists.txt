@@ -1,2 +1,11 @@
-# renderer: scenes and the Killzone 2 frame as display-list jobs. Empty until its issue lands.
-cellframe_module(renderer DEPS cellframe::common cellframe::cmdbuf cellframe::allocator cellframe::jobs cellframe::gpu_emu)
+# renderer: scenes (the built-in level, glTF), the bake, the Killzone 2 frame as display-list jobs,
+# the programs the RSX runs, and image output (docs/RENDERER.md).
+find_library(STB_LIBRARY stb REQUIRED)
+cellframe_module(renderer
+  SOURCES src/scene.cpp
+          src/street.cpp src/bake.cpp
+          src/gltf_loader.cpp src/gltf_export.cpp src/image_io.cpp
+          src/frame.cpp src/programs.cpp src/display_lists.cpp
+  DEPS cellframe::common cellframe::cmdbuf cellframe::allocator cellframe::jobs cellframe::gpu_emu glm::glm
+  PRIVATE_DEPS TinyGLTF::TinyGLTF OpenEXR::OpenEXR ${STB_LIBRARY} nlohmann_json::nlohmann_json)
+target_include_directories(cellframe_renderer PRIVATE ${STB_INCLUDE_DIR})
