@@ -167,6 +167,16 @@ Status SubListWriter::ensure(uint32_t words) {
     return {};
 }
 
+Result<uint32_t> SubListWriter::embedData(std::span<const uint32_t> data) {
+    if (Status s = ensure(static_cast<uint32_t>(data.size()) + 1); !s) return s.error();
+    const uint32_t after = m_writer->offset() + 4 * static_cast<uint32_t>(data.size() + 1);
+    CHECK(m_writer->jump(after));
+    const uint32_t at = m_writer->offset();
+    for (uint32_t w : data) CHECK(m_writer->putWord(w));
+    m_dataWords += data.size();
+    return at;
+}
+
 Status SubListWriter::finish() {
     CHECK(m_writer);
     CHECK(m_writer->ret());

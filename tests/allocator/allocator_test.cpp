@@ -99,6 +99,34 @@ TEST(SubListWriter, ChainsBlocksWithJumpAndFenceFreeingThePreviousBlock) {
     EXPECT_EQ(tail[1], (72u + static_cast<uint32_t>(w.lastChunk().block)) * kLabelStride);
 }
 
+TEST(SubListWriter, EmbeddedDataIsJumpedOverAndLivesInTheBlock) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(4, 64), labels);  // 16 words a block
+    a->initLabels();
+    SubListWriter w(*a, WriterId{});
+    ASSERT_TRUE(w.begin().ok());
+    const uint32_t data[6] = {1, 2, 3, 4, 5, 6};
+    auto at = w.embedData(data);
+    ASSERT_TRUE(at.ok());
+    // Two copies fit block 0; the third chains into block 1.
+    auto at2 = w.embedData(std::span<const uint32_t>(data, 6));
+    ASSERT_TRUE(at2.ok());
+    auto at3 = w.embedData(std::span<const uint32_t>(data, 6));
+    ASSERT_TRUE(at3.ok());
+    ASSERT_TRUE(w.finish().ok());
+    EXPECT_EQ(w.dataWords(), 18u);
+    const uint32_t* mem = static_cast<const uint32_t*>(a->regionHost());
+    for (uint32_t io : {*at, *at2, *at3}) {
+        const uint32_t word = (io - a->ioBase()) / 4;
+        // The word before the data is a JUMP to just after it; the data follows unchanged.
+        EXPECT_EQ(mem[word - 1], cmdbuf::oldJumpWord(io + 24));
+        for (uint32_t i = 0; i < 6; ++i) EXPECT_EQ(mem[word + i], data[i]);
+    }
+    EXPECT_GE(w.chunks(), 2u);  // three copies do not fit one block
+    // Each embedded range stays inside one block.
+    for (uint32_t io : {*at, *at2, *at3}) EXPECT_EQ((io - a->ioBase()) / 64, (io + 23 - a->ioBase()) / 64);
+}
+
 TEST(Ring, WritersTakeTurnsInSlotOrder) {
     ArrayLabels labels;
     AllocatorConfig c;

@@ -190,6 +190,11 @@ public:
     // A single command larger than a chunk is a programmer error (CHECK).
     Status ensure(uint32_t words);
     cmdbuf::CommandWriter& writer() { return *m_writer; }
+    // Per-frame GPU data (fragment-program descriptors, constants, dynamic vertices) in the
+    // sub-list's own memory: a JUMP over `data`, then `data`; returns the data's IO offset. The
+    // data is freed with its block, by the same fence, after every draw that read it completed
+    // (the freeing fences are back-end labels). `data` must fit in one chunk.
+    Result<uint32_t> embedData(std::span<const uint32_t> data);
     // Ends the sub-list with RETURN and publishes the last chunk.
     Status finish();
 
@@ -197,6 +202,7 @@ public:
     const Chunk& lastChunk() const { return m_chunk; }
     uint32_t chunks() const { return m_chunk.chain + 1; }
     uint64_t wordsWritten() const { return m_totalWords; }
+    uint64_t dataWords() const { return m_dataWords; }  // of wordsWritten, embedded data
 
 private:
     void openStaging();
@@ -209,6 +215,7 @@ private:
     std::optional<cmdbuf::CommandWriter> m_writer;
     uint32_t m_start = 0;
     uint64_t m_totalWords = 0;
+    uint64_t m_dataWords = 0;
 };
 
 }  // namespace cf::alloc
