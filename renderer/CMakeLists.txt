@@ -3,7 +3,7 @@
 find_library(STB_LIBRARY stb REQUIRED)
 cellframe_module(renderer
   SOURCES src/scene.cpp
-          src/street.cpp src/bake.cpp
+          src/street.cpp src/street_mesh.cpp src/street_textures.cpp src/bake.cpp
           src/gltf_loader.cpp src/gltf_export.cpp src/image_io.cpp
           src/frame.cpp src/programs.cpp src/display_lists.cpp
   DEPS cellframe::common cellframe::cmdbuf cellframe::allocator cellframe::jobs cellframe::gpu_emu glm::glm

@@ -145,3 +145,53 @@ cellframe_cli_test(bench_alloc_bad_spus ARGS "bench;alloc;--spus;7" EXIT 2 MATCH
 cellframe_cli_test(bench_alloc_bad_strategy ARGS "bench;alloc;--strategy;heap" EXIT 2 MATCH "--strategy: unknown strategy: 'heap'")
 cellframe_cli_test(bench_alloc_bad_block_size ARGS "bench;alloc;--block-size;100" EXIT 2 MATCH "--block-size: bad block size")
 cellframe_cli_test(bench_alloc_bad_gpu ARGS "bench;alloc;--gpu;slow" EXIT 2 MATCH "--gpu: unknown GPU mode")
+
+cellframe_test(renderer_frame_test
+  SOURCES renderer/frame_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer;concurrency")
+
+# `cellframe render`: the built-in level (reduced size) is bit-identical for 1 and 6 SPUs and
+# across runs, writes every output; bad input and options are clear errors with the contract's
+# exit codes.
+add_test(NAME cli.render_bit_identical_for_any_spu_count
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> "-DARGS=--size;320x180;--detail;0.25"
+                 -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_determinism.cmake)
+set_tests_properties(cli.render_bit_identical_for_any_spu_count PROPERTIES LABELS "app;cli;renderer" TIMEOUT 600)
+cellframe_cli_test(render_gltf_box ARGS "render;--scene;/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf;--size;128x96;--out;render_box;--quiet" EXIT 0 MATCH "wrote render_box/frame.png")
+cellframe_cli_test(render_bad_gltf ARGS "render;--scene;/usr/share/assimp/models/glTF2/IndexOutOfRange/IndexOutOfRange.gltf;--out;render_bad" EXIT 3 MATCH "IndexOutOfRange.gltf")
+cellframe_cli_test(render_missing_scene ARGS "render;--scene;no-such-file.glb;--out;render_bad" EXIT 3 MATCH "no-such-file.glb")
+cellframe_cli_test(render_not_a_scene ARGS "render;--scene;scene.obj;--out;render_bad" EXIT 3 MATCH "not a .gltf or .glb")
+cellframe_cli_test(render_bad_msaa ARGS "render;--msaa;3;--detail;0.1;--out;render_bad" EXIT 2 MATCH "MSAA")
+cellframe_cli_test(render_bad_size ARGS "render;--size;12;--out;render_bad" EXIT 2 MATCH "WIDTHxHEIGHT")
+cellframe_cli_test(render_bad_camera ARGS "render;--camera;nope;--detail;0.1;--out;render_bad" EXIT 2 MATCH "nope")
+cellframe_cli_test(render_bad_allocator ARGS "render;--allocator;heap;--out;render_bad" EXIT 2 MATCH "heap")
+cellframe_cli_test(bench_frame_quick ARGS "bench;frame;--quick;--json" EXIT 0 MATCH "\"passes\"")
+
+# glTF load/export and image output: they parse untrusted files, so .ci/run repeats them under
+# AddressSanitizer+UBSan ("memory"). The bad files come from Debian's assimp-testmodels.
+cellframe_test(renderer_gltf_test
+  SOURCES renderer/gltf_test.cpp
+  DEPS cellframe::renderer ${STB_LIBRARY}
+  LABELS "renderer;memory")
+target_include_directories(renderer_gltf_test PRIVATE ${STB_INCLUDE_DIR})
+cellframe_test(renderer_image_io_test
+  SOURCES renderer/image_io_test.cpp
+  DEPS cellframe::renderer OpenEXR::OpenEXR ${STB_LIBRARY}
+  LABELS "renderer;memory")
+target_include_directories(renderer_image_io_test PRIVATE ${STB_INCLUDE_DIR})
+
+# The built-in street and the bake (docs/STREET.md): determinism, budgets, known shadows and sky.
+cellframe_test(renderer_street_test
+  SOURCES renderer/street_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer")
+cellframe_test(renderer_bake_test
+  SOURCES renderer/bake_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer;concurrency")
+cellframe_cli_test(render_gltf_engine_own_camera ARGS "render;--scene;/usr/share/assimp/models/glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb;--size;160x120;--out;render_engine;--quiet" EXIT 0 MATCH "camera camera0")
+cellframe_test(renderer_lights_test
+  SOURCES renderer/lights_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer")

@@ -7,8 +7,10 @@
 
 #include "app/disasm_command.h"
 #include "app/replay_command.h"
+#include "app/render_command.h"
 #include "app/stress_command.h"
 #include "bench/alloc_bench.h"
+#include "bench/frame_bench.h"
 #include "bench/jobs_bench.h"
 #include "bench/raster_bench.h"
 #include "common/error.h"
@@ -76,6 +78,33 @@ int main(int argc, char** argv) {
     benchAllocCmd->add_option("--jobs", benchAlloc.options.jobsPerFrame, "Display-list jobs per frame");
     benchAllocCmd->add_option("--seed", benchAlloc.options.seed, "Seed of the frame content");
 
+    cf::app::RenderCommandOptions render;
+    CLI::App* renderCmd = cli.add_subcommand(
+        "render", "Render a frame: the built-in level or a glTF file in; frame.png, frame.exr, gbuffer.exr and stats out");
+    renderCmd->add_option("--scene", render.scene, "builtin:street, FILE.gltf or FILE.glb");
+    renderCmd->add_option("--camera", render.camera, "Camera name or index (default: the scene's first, else one framing the scene)");
+    renderCmd->add_option("--size", render.size, "Image size WIDTHxHEIGHT");
+    renderCmd->add_option("--msaa", render.msaa, "Samples per pixel: 1, 2 (diagonal) or 4 (square)");
+    renderCmd->add_option("--spus", render.spus, "SPU worker threads writing the display lists (1..6)");
+    renderCmd->add_option("--allocator", render.allocator, "Command memory: blocks (fence-guarded), ring or double");
+    renderCmd->add_flag("--reference", render.reference, "Every light as a brute-force full-screen pass: no stencil, depth bounds or queries");
+    renderCmd->add_flag("--no-lights", render.noLights, "Skip the light passes");
+    renderCmd->add_flag("--no-light-stencil", render.noLightStencil, "Lights without the stencil mark pass (depth bounds only)");
+    renderCmd->add_flag("--no-depth-bounds", render.noDepthBounds, "Lights without the depth bounds test");
+    renderCmd->add_flag("--no-light-queries", render.noLightQueries, "Lights without occlusion queries and conditional rendering");
+    renderCmd->add_option("--small-light", render.smallLightFraction, "Lights smaller than this fraction of the diagonal FOV skip the stencil pass");
+    renderCmd->add_option("--frames", render.frames, "Frames to render (scene time advances 1/30 s a frame); images of the last");
+    renderCmd->add_option("--out", render.outDir, "Output directory");
+    renderCmd->add_option("--stats", render.statsPath, "Also write the stats JSON to FILE");
+    renderCmd->add_option("--trace", render.tracePath, "Write a Chrome/Perfetto trace (SPU jobs, RSX passes) to FILE");
+    renderCmd->add_option("--capture", render.capturePath, "Write the frame's command stream to FILE (not implemented yet)");
+    renderCmd->add_option("--export-gltf", render.exportGltf, "Write the (baked) scene as glTF 2.0 to FILE.glb or FILE.gltf");
+    renderCmd->add_option("--exposure", render.exposure, "Exposure of the provisional tone map");
+    renderCmd->add_option("--detail", render.detail, "builtin:street's tessellation and scatter density (1 = full)");
+    renderCmd->add_option("--raster-threads", render.rasterThreads, "The RSX's tile threads (0 = one per host core)");
+    renderCmd->add_flag("--json", render.json, "Print the stats JSON on stdout instead of the table");
+    renderCmd->add_flag("--quiet", render.quiet, "No progress line");
+
     cf::app::StressOptions stress;
     CLI::App* stressCmd = cli.add_subcommand(
         "stress", "Fence-reuse stress: the block allocator under random SPU/RSX timing, checked independently of the fences");
@@ -97,6 +126,20 @@ int main(int argc, char** argv) {
     benchRasterCmd->add_option("--threads", benchRaster.options.threads, "Raster thread counts to run (default 1,2)")
         ->delimiter(',');
     benchRasterCmd->add_option("--case", benchRaster.options.only, "Run only this case");
+
+    cf::bench::FrameBenchCommand benchFrame;
+    CLI::App* benchFrameCmd = benchCmd->add_subcommand(
+        "frame", "The built-in level through the whole frame at 1280x720 2x MSAA: median host and est. RSX time per pass");
+    benchFrameCmd->add_flag("--json", benchFrame.json, "One JSON object on stdout");
+    benchFrameCmd->add_option("--csv", benchFrame.csvPath, "Also write the passes as CSV to FILE");
+    benchFrameCmd->add_flag("--quick", benchFrame.quick, "320x180, detail 0.25, 2 frames (a smoke run)");
+    benchFrameCmd->add_option("--frames", benchFrame.frames, "Timed frames (after one warm-up frame)")->check(CLI::PositiveNumber);
+    benchFrameCmd->add_option("--scene", benchFrame.scene, "builtin:street, FILE.gltf or FILE.glb");
+    benchFrameCmd->add_option("--size", benchFrame.size, "Image size WIDTHxHEIGHT");
+    benchFrameCmd->add_option("--msaa", benchFrame.msaa, "1, 2 or 4");
+    benchFrameCmd->add_option("--spus", benchFrame.spus, "SPU worker threads (1..6)");
+    benchFrameCmd->add_option("--raster-threads", benchFrame.rasterThreads, "The RSX's tile threads (0 = one per host core)");
+    benchFrameCmd->add_option("--detail", benchFrame.detail, "builtin:street's density (1 = full)");
 
     // CLI11 reports an unknown subcommand only as "a subcommand is required"; name it instead.
     std::string known;
@@ -134,8 +177,14 @@ int main(int argc, char** argv) {
         return 0;
     }
     if (stressCmd->parsed()) return cf::app::runStress(stress, std::cout);
+    if (renderCmd->parsed()) return cf::app::runRender(render, std::cout, std::cerr);
     if (benchRasterCmd->parsed()) {
         cf::Status s = cf::bench::runRasterBenchCommand(benchRaster, std::cout);
+        std::cout.flush();
+        return s.ok() ? 0 : fail(s.error());
+    }
+    if (benchFrameCmd->parsed()) {
+        cf::Status s = cf::bench::runFrameBenchCommand(benchFrame, std::cout);
         std::cout.flush();
         return s.ok() ? 0 : fail(s.error());
     }

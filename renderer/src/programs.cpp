@@ -1,1 +1,295 @@
-// placeholder
+#include "programs.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/half.h"
+
+namespace cf::render {
+
+uint16_t floatToHalf(float f) { return cf::floatToHalf(f); }
+float halfToFloat(uint16_t h) { return cf::halfToFloat(h); }
+
+namespace {
+
+using gpu::FragmentQuad;
+using gpu::VertexIn;
+using gpu::VertexOut;
+
+inline float dot4(const float* row, const float* v) { return row[0] * v[0] + row[1] * v[1] + row[2] * v[2] + row[3] * v[3]; }
+inline float dot3(const float* row, const float* v) { return row[0] * v[0] + row[1] * v[1] + row[2] * v[2]; }
+inline const float* constant(const float* c, uint32_t slot) { return c + slot * 4; }
+
+// Shared by both geometry vertex programs: position, uv, view normal and tangent, the current and
+// previous clip positions (motion vectors).
+//   v0 = uv   v1 = view normal   v2 = view tangent (w = bitangent sign)
+//   v3 = clip x, y, w   v4 = previous clip x, y, w   v5 = indirect irradiance rgb, sun visibility
+void geometryCommon(const VertexIn& in, const float* c, VertexOut& out) {
+    const float p[4] = {in.attr[kAttrPosition][0], in.attr[kAttrPosition][1], in.attr[kAttrPosition][2], 1.0f};
+    for (int i = 0; i < 4; ++i) out.position[i] = dot4(constant(c, kCMvp + static_cast<uint32_t>(i)), p);
+    float prev[4];
+    for (int i = 0; i < 4; ++i) prev[i] = dot4(constant(c, kCPrevMvp + static_cast<uint32_t>(i)), p);
+    out.varyings[0][0] = in.attr[kAttrUv][0];
+    out.varyings[0][1] = in.attr[kAttrUv][1];
+    out.varyings[0][2] = out.varyings[0][3] = 0.0f;
+    for (int i = 0; i < 3; ++i) {
+        out.varyings[1][i] = dot3(constant(c, kCNormalView + static_cast<uint32_t>(i)), in.attr[kAttrNormal]);
+        out.varyings[2][i] = dot3(constant(c, kCNormalView + static_cast<uint32_t>(i)), in.attr[kAttrTangent]);
+    }
+    out.varyings[1][3] = 0.0f;
+    out.varyings[2][3] = in.attr[kAttrTangent][3] < 0.0f ? -1.0f : 1.0f;
+    out.varyings[3][0] = out.position[0], out.varyings[3][1] = out.position[1], out.varyings[3][2] = out.position[3];
+    out.varyings[3][3] = 0.0f;
+    out.varyings[4][0] = prev[0], out.varyings[4][1] = prev[1], out.varyings[4][2] = prev[3], out.varyings[4][3] = 0.0f;
+}
+
+void vpGeometryStatic(const VertexIn& in, const float* c, VertexOut& out) {
+    geometryCommon(in, c, out);
+    for (int i = 0; i < 4; ++i) out.varyings[5][i] = in.attr[kAttrBaked][i];
+}
+
+// Irradiance from the object's SH (Ramamoorthi & Hanrahan), evaluated at the world normal.
+void vpGeometryDynamic(const VertexIn& in, const float* c, VertexOut& out) {
+    geometryCommon(in, c, out);
+    float n[3];
+    for (int i = 0; i < 3; ++i) n[i] = dot3(constant(c, kCNormalWorld + static_cast<uint32_t>(i)), in.attr[kAttrNormal]);
+    const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (len > 0) n[0] /= len, n[1] /= len, n[2] /= len;
+    const float x = n[0], y = n[1], z = n[2];
+    constexpr float a0 = 3.141593f, a1 = 2.094395f, a2 = 0.785398f;
+    const float basis[9] = {a0 * 0.282095f,
+                            a1 * 0.488603f * y, a1 * 0.488603f * z, a1 * 0.488603f * x,
+                            a2 * 1.092548f * x * y, a2 * 1.092548f * y * z, a2 * 0.315392f * (3.0f * z * z - 1.0f),
+                            a2 * 1.092548f * x * z, a2 * 0.546274f * (x * x - y * y)};
+    for (int ch = 0; ch < 3; ++ch) {
+        float e = 0.0f;
+        for (uint32_t k = 0; k < 9; ++k) e += constant(c, kCSh + k)[ch] * basis[k];
+        out.varyings[5][ch] = std::max(e, 0.0f);
+    }
+    out.varyings[5][3] = constant(c, kCSunVisibility)[0];
+}
+
+void vpFullScreen(const VertexIn& in, const float*, VertexOut& out) {
+    out.position[0] = in.attr[0][0];
+    out.position[1] = in.attr[0][1];
+    out.position[2] = in.attr[0][2];  // the sky sits at the far plane: z = w
+    out.position[3] = 1.0f;
+    out.varyings[0][0] = in.attr[0][0] * 0.5f + 0.5f;
+    out.varyings[0][1] = 0.5f - in.attr[0][1] * 0.5f;
+    out.varyings[0][2] = out.varyings[0][3] = 0.0f;
+}
+
+// sRGB-encoded texel → linear (a cubic fit of the sRGB curve, max error < 0.3%).
+inline float srgbToLinear(float c) { return c * (c * (c * 0.305306011f + 0.682171111f) + 0.012522878f); }
+inline float saturate(float v) { return v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f; }
+inline float byteOf(uint32_t b) { return static_cast<float>(b) * (1.0f / 255.0f); }
+
+template <bool kMasked>
+void fpGBuffer(FragmentQuad& q) {
+    const float* k = q.constants;
+    const bool hasAlbedo = k[10] > 0.5f, hasNormal = k[11] > 0.5f;
+    float albedoTex[4][4], normalTex[4][4];
+    if (hasAlbedo) gpu::quadSample(q, 0, q.varyings[0][0], q.varyings[0][1], albedoTex);
+    if (hasNormal) gpu::quadSample(q, 1, q.varyings[0][0], q.varyings[0][1], normalTex);
+    for (int p = 0; p < 4; ++p) {
+        float albedo[3] = {k[0], k[1], k[2]};
+        float alpha = k[3];
+        if (hasAlbedo) {
+            for (int i = 0; i < 3; ++i) albedo[i] *= srgbToLinear(albedoTex[p][i]);
+            alpha *= albedoTex[p][3];
+        }
+        if (kMasked && alpha < k[7]) q.kill |= static_cast<uint8_t>(1u << p);
+
+        float n[3] = {q.varyings[1][0][p], q.varyings[1][1][p], q.varyings[1][2][p]};
+        float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (len > 0) n[0] /= len, n[1] /= len, n[2] /= len;
+        if (hasNormal) {
+            // Tangent space: T orthogonalised against N, B = sign · N × T.
+            float t[3] = {q.varyings[2][0][p], q.varyings[2][1][p], q.varyings[2][2][p]};
+            const float d = dot3(t, n);
+            for (int i = 0; i < 3; ++i) t[i] -= n[i] * d;
+            const float tl = std::sqrt(dot3(t, t));
+            if (tl > 1e-6f) {
+                for (float& v : t) v /= tl;
+                const float s = q.varyings[2][3][p];
+                const float b[3] = {s * (n[1] * t[2] - n[2] * t[1]), s * (n[2] * t[0] - n[0] * t[2]), s * (n[0] * t[1] - n[1] * t[0])};
+                const float tx = (normalTex[p][0] * 2.0f - 1.0f) * k[15], ty = (normalTex[p][1] * 2.0f - 1.0f) * k[15];
+                const float tz = normalTex[p][2] * 2.0f - 1.0f;
+                float m[3];
+                for (int i = 0; i < 3; ++i) m[i] = t[i] * tx + b[i] * ty + n[i] * tz;
+                len = std::sqrt(dot3(m, m));
+                if (len > 0) n[0] = m[0] / len, n[1] = m[1] / len, n[2] = m[2] / len;
+            }
+        }
+        if (!q.frontFacing) n[0] = -n[0], n[1] = -n[1], n[2] = -n[2];
+
+        // RT0: indirect (baked irradiance E: radiance albedo·E/π) + ambient + emissive.
+        float accum[3];
+        for (int i = 0; i < 3; ++i)
+            accum[i] = albedo[i] * (q.varyings[5][i][p] * (1.0f / 3.14159265f) + k[12 + i]) + k[4 + i];
+        const float lum = 0.2126f * accum[0] + 0.7152f * accum[1] + 0.0722f * accum[2];
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = accum[i] * (1.0f / kAccumScale);
+        q.color[0][3][p] = lum * (1.0f / kAccumScale);
+
+        // RT1: FP16 X and Y of the view-space normal, byte by byte.
+        const uint16_t hx = cf::floatToHalf(n[0]), hy = cf::floatToHalf(n[1]);
+        q.color[1][0][p] = byteOf(hx >> 8u);
+        q.color[1][1][p] = byteOf(hx & 0xFFu);
+        q.color[1][2][p] = byteOf(hy >> 8u);
+        q.color[1][3][p] = byteOf(hy & 0xFFu);
+
+        // RT2: motion in pixels (this frame's window position minus the previous frame's).
+        const float cw = q.varyings[3][2][p], pw = q.varyings[4][2][p];
+        float mx = 0.0f, my = 0.0f;
+        if (cw > 0.0f && pw > 0.0f) {
+            mx = (q.varyings[3][0][p] / cw - q.varyings[4][0][p] / pw) * k[16];
+            my = -(q.varyings[3][1][p] / cw - q.varyings[4][1][p] / pw) * k[17];
+        }
+        q.color[2][0][p] = saturate((128.0f + std::nearbyint(mx * kMotionStepsPerPixel)) * (1.0f / 255.0f));
+        q.color[2][1][p] = saturate((128.0f + std::nearbyint(my * kMotionStepsPerPixel)) * (1.0f / 255.0f));
+        q.color[2][2][p] = k[8];  // already encoded: log2(power) / 11
+        q.color[2][3][p] = k[9];
+
+        // RT3: albedo (gamma 2) and the baked sun occlusion.
+        for (int i = 0; i < 3; ++i) q.color[3][i][p] = std::sqrt(saturate(albedo[i]));
+        q.color[3][3][p] = saturate(q.varyings[5][3][p]);
+    }
+}
+
+// Pixels no geometry covered: sky radiance in RT0, no normal, no motion, sun occlusion 0 (the
+// notes: the sky "writes 0 to the sunlight occlusion channel", so the sun pass skips it).
+void fpSky(FragmentQuad& q) {
+    const float* k = q.constants;  // 0: sky radiance rgb
+    for (int p = 0; p < 4; ++p) {
+        const float lum = 0.2126f * k[0] + 0.7152f * k[1] + 0.0722f * k[2];
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = k[i] * (1.0f / kAccumScale);
+        q.color[0][3][p] = lum * (1.0f / kAccumScale);
+        for (int i = 0; i < 4; ++i) q.color[1][i][p] = 0.0f;
+        q.color[2][0][p] = q.color[2][1][p] = 128.0f / 255.0f;
+        q.color[2][2][p] = q.color[2][3][p] = 0.0f;
+        for (int i = 0; i < 4; ++i) q.color[3][i][p] = 0.0f;
+    }
+}
+
+// The provisional post chain: exposure, a filmic curve (Narkowicz's fit of ACES) and the sRGB
+// transfer function. Unit 0 = the resolved light accumulation.
+void fpToneMap(FragmentQuad& q) {
+    const float exposure = q.constants[0];
+    float texel[4][4];
+    gpu::quadSample(q, 0, q.varyings[0][0], q.varyings[0][1], texel);
+    for (int p = 0; p < 4; ++p) {
+        for (int i = 0; i < 3; ++i) {
+            const float x = texel[p][i] * kAccumScale * exposure;
+            const float mapped = saturate((x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f));
+            q.color[0][i][p] = mapped <= 0.0031308f ? mapped * 12.92f : 1.055f * std::pow(mapped, 1.0f / 2.4f) - 0.055f;
+        }
+        q.color[0][3][p] = 1.0f;
+    }
+}
+
+void vpLightVolume(const VertexIn& in, const float* c, VertexOut& out) {
+    const float p[4] = {in.attr[0][0], in.attr[0][1], in.attr[0][2], 1.0f};
+    for (int i = 0; i < 4; ++i) out.position[i] = dot4(constant(c, static_cast<uint32_t>(i)), p);
+}
+
+inline float smoothstep(float e0, float e1, float x) {
+    const float t = saturate((x - e0) / std::max(e1 - e0, 1e-6f));
+    return t * t * (3.0f - 2.0f * t);
+}
+
+// A deferred light as Killzone 2 ran it under MSAA: once per pixel, lighting every sample of the
+// pixel from the G-buffer and writing the average. Every sample uses the pixel's centre for its
+// screen position (the notes' "same screen position coordinates for all samples"), its own depth,
+// normal and material. Blinn-Phong with a smooth distance falloff to 0 at the range.
+template <uint32_t kType>
+void fpLight(FragmentQuad& q) {
+    const float* k = q.constants;
+    const float lightPos[3] = {k[0], k[1], k[2]};
+    const float range = k[3];
+    const float axis[3] = {k[8], k[9], k[10]};
+    const float cosOuter = k[11], cosInner = k[12], outside = k[13];
+    const float W = k[32], H = k[33];
+    const uint32_t sx = static_cast<uint32_t>(k[34]), sy = static_cast<uint32_t>(k[35]);
+    const uint32_t samples = sx * sy;
+    const float texW = W * static_cast<float>(sx), texH = H * static_cast<float>(sy);
+    float sum[4][3] = {};
+    for (uint32_t s = 0; s < samples; ++s) {
+        float u[4], v[4];
+        for (int p = 0; p < 4; ++p) {
+            const float tx = std::floor(q.x[p]) * static_cast<float>(sx) + static_cast<float>(s % sx);
+            const float ty = std::floor(q.y[p]) * static_cast<float>(sy) + static_cast<float>(s / sx);
+            u[p] = (tx + 0.5f) / texW;
+            v[p] = (ty + 0.5f) / texH;
+        }
+        float depth[4][4], rt1[4][4], rt2[4][4], rt3[4][4];
+        gpu::quadSample(q, 0, u, v, depth);
+        gpu::quadSample(q, 1, u, v, rt1);
+        gpu::quadSample(q, 2, u, v, rt2);
+        gpu::quadSample(q, 3, u, v, rt3);
+        for (int p = 0; p < 4; ++p) {
+            const float d = depth[p][0];
+            if (d >= 1.0f) continue;  // the sky: nothing to light
+            // View-space position from the window position and the stored depth.
+            const float ndc[4] = {2.0f * q.x[p] / W - 1.0f, 1.0f - 2.0f * q.y[p] / H, 2.0f * d - 1.0f, 1.0f};
+            float P[4];
+            for (int i = 0; i < 4; ++i) P[i] = dot4(k + 16 + 4 * i, ndc);
+            if (P[3] == 0.0f) continue;
+            for (int i = 0; i < 3; ++i) P[i] /= P[3];
+            float L[3] = {lightPos[0] - P[0], lightPos[1] - P[1], lightPos[2] - P[2]};
+            const float dist = std::sqrt(dot3(L, L));
+            if (dist >= range || dist <= 0.0f) continue;
+            for (float& c : L) c /= dist;
+            const float f = 1.0f - (dist * dist) / (range * range);
+            float atten = f * f;
+            if (kType != kFpLightPoint) {
+                const float cone = -(L[0] * axis[0] + L[1] * axis[1] + L[2] * axis[2]);
+                const float spot = smoothstep(cosOuter, cosInner, cone);
+                atten *= kType == kFpLightSpot ? spot : outside + (1.0f - outside) * spot;
+            }
+            if (atten <= 0.0f) continue;
+            // The G-buffer: FP16 normal X, Y (Z reconstructed), spec terms, albedo (gamma 2).
+            const auto byte = [](float c) { return static_cast<uint32_t>(c * 255.0f + 0.5f); };
+            const uint16_t hx = static_cast<uint16_t>(byte(rt1[p][0]) << 8 | byte(rt1[p][1]));
+            const uint16_t hy = static_cast<uint16_t>(byte(rt1[p][2]) << 8 | byte(rt1[p][3]));
+            float N[3] = {cf::halfToFloat(hx), cf::halfToFloat(hy), 0.0f};
+            N[2] = std::sqrt(std::max(0.0f, 1.0f - N[0] * N[0] - N[1] * N[1]));
+            const float ndotl = dot3(N, L);
+            if (ndotl <= 0.0f) continue;
+            const float plen = std::sqrt(dot3(P, P));
+            const float V[3] = {-P[0] / plen, -P[1] / plen, -P[2] / plen};
+            float Hv[3] = {L[0] + V[0], L[1] + V[1], L[2] + V[2]};
+            const float hl = std::sqrt(dot3(Hv, Hv));
+            const float ndoth = hl > 0 ? std::max(0.0f, dot3(N, Hv) / hl) : 0.0f;
+            const float power = std::exp2(rt2[p][2] * kSpecPowerLog2Range);
+            const float spec = rt2[p][3] * (power + 8.0f) * (1.0f / 8.0f) * std::pow(ndoth, power);
+            const float scale = atten * ndotl;
+            for (int i = 0; i < 3; ++i) {
+                const float albedo = rt3[p][i] * rt3[p][i];
+                sum[p][i] += k[4 + i] * scale * (albedo + spec);
+            }
+        }
+    }
+    const float inv = 1.0f / static_cast<float>(samples);
+    for (int p = 0; p < 4; ++p) {
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = sum[p][i] * inv * (1.0f / kAccumScale);
+        q.color[0][3][p] = (0.2126f * sum[p][0] + 0.7152f * sum[p][1] + 0.0722f * sum[p][2]) * inv * (1.0f / kAccumScale);
+    }
+}
+
+}  // namespace
+
+void registerPrograms(gpu::ProgramRegistry& r) {
+    r.addVertex(kVpGeometryStatic, {"geometry (baked light)", vpGeometryStatic, 6});
+    r.addVertex(kVpGeometryDynamic, {"geometry (SH light)", vpGeometryDynamic, 6});
+    r.addVertex(kVpFullScreen, {"full screen", vpFullScreen, 1});
+    r.addFragment(kFpGBuffer, {"g-buffer", fpGBuffer<false>, 6, false});
+    r.addFragment(kFpGBufferMasked, {"g-buffer (alpha mask)", fpGBuffer<true>, 6, true});
+    r.addFragment(kFpSky, {"sky", fpSky, 0, false});
+    r.addFragment(kFpToneMap, {"tone map", fpToneMap, 1, false});
+    r.addVertex(kVpLightVolume, {"light volume", vpLightVolume, 0});
+    r.addFragment(kFpLightPoint, {"point light", fpLight<kFpLightPoint>, 0, false});
+    r.addFragment(kFpLightSpot, {"spot light", fpLight<kFpLightSpot>, 0, false});
+    r.addFragment(kFpLightFrankenstein, {"Frankenstein light", fpLight<kFpLightFrankenstein>, 0, false});
+}
+
+}  // namespace cf::render

@@ -1,0 +1,49 @@
+// `cellframe render`: a scene in (the built-in level or a glTF file), a finished frame out —
+// frame.png, frame.exr, gbuffer.exr, stats JSON and optionally a trace (DESIGN.md
+// "Command-line contract").
+#pragma once
+
+#include <cstdint>
+#include <ostream>
+#include <string>
+
+#include "common/error.h"
+#include "renderer/frame.h"
+#include "renderer/scene.h"
+
+namespace cf::app {
+
+struct RenderCommandOptions {
+    std::string scene = "builtin:street";
+    std::string camera;          // name or index; empty = the scene's first, else a framing one
+    std::string size = "1280x720";
+    uint32_t msaa = 2;
+    int spus = 6;
+    std::string allocator = "blocks";
+    bool reference = false;
+    bool noLights = false, noLightStencil = false, noDepthBounds = false, noLightQueries = false;
+    float smallLightFraction = 0.2f;
+    uint32_t frames = 1;
+    std::string outDir = "out";
+    std::string statsPath;       // also write the stats here
+    std::string tracePath;
+    std::string capturePath;
+    std::string exportGltf;      // write the scene (after the bake) as glTF here
+    float exposure = 1.0f;
+    float detail = 1.0f;         // builtin:street only
+    uint32_t rasterThreads = 0;
+    bool json = false;           // stats JSON on stdout instead of the table
+    bool quiet = false;          // no progress line
+};
+
+// Loads `spec` ("builtin:street[?detail]" or a .gltf/.glb path) and bakes it.
+Result<render::Scene> loadScene(const std::string& spec, float detail);
+// The camera the options select (kUsage error for an unknown one).
+Result<render::Camera> chooseCamera(const render::Scene& scene, const std::string& selector);
+// Parses "WxH".
+Result<std::pair<uint32_t, uint32_t>> parseSize(const std::string& s);
+
+// Runs the command; returns the exit code of the contract, printing errors to `err`.
+int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& err);
+
+}  // namespace cf::app

@@ -1,0 +1,193 @@
+#include "app/render_command.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "renderer/bake.h"
+#include "renderer/gltf.h"
+#include "renderer/image_io.h"
+#include "renderer/street.h"
+
+namespace cf::app {
+
+namespace {
+
+std::string lower(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return s;
+}
+
+// The bake's disk cache: $XDG_CACHE_HOME/cellframe, else ~/.cache/cellframe; none when neither is set.
+std::string bakeCacheDir() {
+    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/cellframe";
+    if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/cellframe";
+    return {};
+}
+
+std::string fmtMs(double ms) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.1f", ms);
+    return b;
+}
+
+}  // namespace
+
+Result<std::pair<uint32_t, uint32_t>> parseSize(const std::string& s) {
+    unsigned w = 0, h = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(s.c_str(), "%u%c%u%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
+        return Error{"bad image size", "--size", "'" + s + "' is not WIDTHxHEIGHT (e.g. 1280x720)", ExitCode::kUsage};
+    return std::pair<uint32_t, uint32_t>{w, h};
+}
+
+Result<render::Scene> loadScene(const std::string& spec, float detail) {
+    render::Scene scene;
+    if (spec == "builtin:street") {
+        render::StreetOptions so;
+        so.detail = detail;
+        scene = render::buildStreet(so);
+    } else if (spec.rfind("builtin:", 0) == 0) {
+        return Error{"unknown built-in scene", spec, "the built-in scenes are: builtin:street", ExitCode::kUsage};
+    } else {
+        const std::string ext = lower(std::filesystem::path(spec).extension().string());
+        if (ext != ".gltf" && ext != ".glb")
+            return Error{"cannot load scene", spec, "not a .gltf or .glb file (or builtin:street)"};
+        auto r = render::loadGltf(spec);
+        if (!r) return r.error();
+        scene = std::move(*r);
+    }
+    render::BakeOptions bo;
+    bo.cacheDir = bakeCacheDir();
+    render::bake(scene, bo);
+    return scene;
+}
+
+Result<render::Camera> chooseCamera(const render::Scene& scene, const std::string& selector) {
+    if (!selector.empty()) {
+        auto i = render::selectCamera(scene, selector);
+        if (!i) return i.error();
+        return scene.cameras[*i];
+    }
+    if (!scene.cameras.empty()) return scene.cameras.front();
+    return render::framingCamera(scene);
+}
+
+int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& err) {
+    auto fail = [&](const Error& e) {
+        err << "cellframe render: " << e.message() << "\n";
+        return static_cast<int>(e.code);
+    };
+    auto size = parseSize(o.size);
+    if (!size) return fail(size.error());
+    const auto strategy = alloc::parseStrategy(o.allocator);
+    if (!strategy) return fail(Error{"unknown allocator", "--allocator", "'" + o.allocator + "' (use blocks, ring or double)", ExitCode::kUsage});
+    if (o.frames < 1 || o.frames > 100000) return fail(Error{"bad frame count", "--frames", std::to_string(o.frames) + " is not 1 … 100000", ExitCode::kUsage});
+    if (o.msaa != 1 && o.msaa != 2 && o.msaa != 4)
+        return fail(Error{"bad MSAA mode", "--msaa", std::to_string(o.msaa) + " is not 1, 2 or 4", ExitCode::kUsage});
+    if (o.spus < 1 || o.spus > 6) return fail(Error{"bad SPU count", "--spus", std::to_string(o.spus) + " is not 1 … 6", ExitCode::kUsage});
+    if (!o.capturePath.empty())
+        return fail(Error{"captures are not written yet", "--capture", "the capture file format is not implemented", ExitCode::kUsage});
+
+    std::error_code ec;
+    std::filesystem::create_directories(o.outDir, ec);
+    if (ec || !std::filesystem::is_directory(o.outDir))
+        return fail(Error{"cannot create the output directory", o.outDir, ec ? ec.message() : "not a directory"});
+
+    auto scene = loadScene(o.scene, o.detail);
+    if (!scene) return fail(scene.error());
+    auto camera = chooseCamera(*scene, o.camera);
+    if (!camera) return fail(camera.error());
+    if (!o.exportGltf.empty())
+        if (Status s = render::exportGltf(*scene, o.exportGltf); !s) return fail(s.error());
+
+    TraceRecorder trace;
+    trace.setEnabled(!o.tracePath.empty());
+    render::RenderOptions ro;
+    ro.width = size->first;
+    ro.height = size->second;
+    ro.msaa = o.msaa;
+    ro.spus = o.spus;
+    ro.allocator = *strategy;
+    ro.reference = o.reference;
+    ro.lights = !o.noLights;
+    ro.lightStencil = !o.noLightStencil;
+    ro.lightDepthBounds = !o.noDepthBounds;
+    ro.lightQueries = !o.noLightQueries;
+    ro.smallLightFraction = o.smallLightFraction;
+    ro.exposure = o.exposure;
+    ro.rasterThreads = o.rasterThreads;
+    ro.trace = o.tracePath.empty() ? nullptr : &trace;
+    auto renderer = render::FrameRenderer::create(*scene, ro);
+    if (!renderer) return fail(renderer.error());
+
+    std::optional<render::FrameResult> last;
+    std::vector<double> hostMs;
+    for (uint32_t f = 0; f < o.frames; ++f) {
+        auto r = (*renderer)->render(f, *camera, f + 1 == o.frames);
+        if (!r) {
+            if (o.frames > 1 && !o.quiet) err << "\n";
+            return fail(r.error());
+        }
+        hostMs.push_back(r->stats.hostMs);
+        if (o.frames > 1 && !o.quiet) {
+            err << "\rframe " << (f + 1) << "/" << o.frames << "  " << fmtMs(r->stats.hostMs) << " ms" << std::flush;
+            if (f + 1 == o.frames) err << "\n";
+        }
+        last = std::move(*r);
+    }
+    const render::FrameImages& img = last->images;
+    const std::string dir = o.outDir + "/";
+    if (Status s = render::writePng(dir + "frame.png", img.width, img.height, img.ldr); !s) return fail(s.error());
+    if (Status s = render::writeExrRgbaHalf(dir + "frame.exr", img.width, img.height, img.hdr); !s) return fail(s.error());
+    std::vector<render::ExrChannel> channels;
+    for (const auto& c : img.gbuffer) channels.push_back({c.name, c.data, false});
+    if (Status s = render::writeExrChannels(dir + "gbuffer.exr", img.width, img.height, channels); !s) return fail(s.error());
+
+    nlohmann::json stats = nlohmann::json::parse(render::frameStatsJson(last->stats, *scene, ro));
+    stats["frames"] = o.frames;
+    std::vector<double> sorted = hostMs;
+    std::sort(sorted.begin(), sorted.end());
+    stats["host_ms_median"] = sorted[sorted.size() / 2];
+    stats["camera"] = camera->name;
+    stats["triangles"] = scene->triangleCount();
+    const std::string text = stats.dump(2) + "\n";
+    const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(text.data()), text.size());
+    if (Status s = render::writeFileAtomic(dir + "stats.json", bytes); !s) return fail(s.error());
+    if (!o.statsPath.empty())
+        if (Status s = render::writeFileAtomic(o.statsPath, bytes); !s) return fail(s.error());
+    if (!o.tracePath.empty())
+        if (Status s = trace.writeJson(o.tracePath); !s) return fail(s.error());
+
+    if (o.json) {
+        out << text;
+    } else {
+        const render::FrameStats& st = last->stats;
+        char line[256];
+        out << scene->source << "  " << img.width << "x" << img.height << "  " << o.msaa << "x MSAA  " << o.spus << " SPUs  "
+            << o.allocator << "  camera " << camera->name << "\n";
+        std::snprintf(line, sizeof line, "%-10s %9s %9s %12s %12s %10s\n", "pass", "host ms", "rsx ms", "fragments", "rej. depth", "draws");
+        out << line;
+        for (const render::PassStats& p : st.passes) {
+            std::snprintf(line, sizeof line, "%-10s %9.2f %9.2f %12llu %12llu %10llu\n", p.name.c_str(), p.hostMs, p.estRsxMs,
+                          static_cast<unsigned long long>(p.fragmentsShaded), static_cast<unsigned long long>(p.rejectedDepth),
+                          static_cast<unsigned long long>(p.draws));
+            out << line;
+        }
+        std::snprintf(line, sizeof line,
+                      "frame %.1f ms host, %.2f ms est. RSX; %llu/%llu objects visible; %llu command bytes in %llu blocks; image %016llx\n",
+                      st.hostMs, st.estRsxMs, static_cast<unsigned long long>(st.objectsVisible),
+                      static_cast<unsigned long long>(st.objects), static_cast<unsigned long long>(st.commandBytes),
+                      static_cast<unsigned long long>(st.blocksUsed), static_cast<unsigned long long>(st.imageHash));
+        out << line << "wrote " << dir << "frame.png, frame.exr, gbuffer.exr, stats.json\n";
+    }
+    return 0;
+}
+
+}  // namespace cf::app

@@ -1,0 +1,124 @@
+// The Killzone 2 frame on the emulated RSX (docs/RENDERER.md): every pass is a set of
+// display-list jobs that SPU threads write into the allocator's blocks, out of order, behind the
+// slots of the PPU's main list; every GPU effect goes through commands.
+//
+// The passes so far: setup (surfaces, clears) → geometry (the G-buffer, split into several jobs
+// that cull and draw their share of the objects) → sky → resolve (NV3089) → tone map
+// (provisional: exposure and a filmic curve; the real post chain comes later).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "allocator/allocator.h"
+#include "common/error.h"
+#include "common/trace.h"
+#include "renderer/scene.h"
+
+namespace cf::render {
+
+struct RenderOptions {
+    uint32_t width = 1280, height = 720;
+    uint32_t msaa = 2;                 // 1, 2 (diagonal) or 4 (square)
+    int spus = 6;                      // 1..6
+    alloc::StrategyKind allocator = alloc::StrategyKind::kFencedBlocks;
+    uint32_t blockBytes = 4 << 10;     // fenced blocks (Killzone 2's allocator)
+    uint32_t blockCount = 184;         // user labels 72 … 255, one fence each
+    uint32_t geometryJobs = 12;        // the G-buffer pass split into this many jobs
+    uint32_t rasterThreads = 0;        // the RSX's tile threads; 0 = one per host core
+    float exposure = 1.0f;
+    double frameSeconds = 1.0 / 30.0;  // scene time between frames (motion vectors)
+    // The light passes (docs/RENDERER.md "Lights"). `reference`: every light as a brute-force
+    // full-screen pass (no stencil, depth bounds or queries). The switches turn single
+    // optimisations off; none of them may change the image.
+    bool lights = true;
+    bool reference = false;
+    bool lightStencil = true;       // mark the volume in stencil (back faces GEQUAL) before shading
+    bool lightDepthBounds = true;   // depth bounds = the volume's z range
+    bool lightQueries = true;       // occlusion query on a null-program pass, conditional shading
+    float smallLightFraction = 0.2f;  // below this angular size (of the diagonal FOV): no stencil pass
+    TraceRecorder* trace = nullptr;
+};
+
+// One pass of a frame, as the RSX executed it.
+struct PassStats {
+    std::string name;
+    double hostMs = 0;       // RSX back-end wall time from the end of the previous pass
+    double estRsxMs = 0;     // the timing model's estimate
+    uint64_t draws = 0, vertices = 0, trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
+    uint64_t samplesTested = 0, fragmentsShaded = 0, textureTaps = 0, ropWrites = 0;
+    uint64_t rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
+};
+
+struct LightStats {
+    uint64_t total = 0;            // lights in the scene
+    uint64_t culled = 0;           // outside the view frustum (their jobs write nothing)
+    uint64_t skippedByQuery = 0;   // their occlusion query counted no sample: shading skipped by the RSX
+    uint64_t stencil = 0;          // stencil mark + shade
+    uint64_t depthBoundsOnly = 0;  // small on screen: front faces with depth bounds, no stencil
+    uint64_t inside = 0;           // the camera inside the volume: one pass, back faces, no stencil
+    uint64_t fullScreen = 0;       // reference mode: brute-force full-screen passes
+    uint64_t shadowed = 0;         // shadow maps are not rendered yet
+};
+
+struct FrameStats {
+    LightStats lights;
+    uint64_t frame = 0;
+    std::vector<PassStats> passes;
+    double hostMs = 0;          // kick to RSX idle
+    double estRsxMs = 0;
+    double starvationMs = 0;    // RSX spinning on unpatched slots
+    double spuStallMs = 0;      // SPU jobs waiting for command memory
+    double ppuWaitMs = 0;       // the PPU holding jobs back until the RSX consumed earlier lists
+    uint64_t fragmentsShaded = 0;
+    uint64_t commandBytes = 0, dataBytes = 0, chunks = 0, blocksUsed = 0;
+    size_t peakCommandMemory = 0;
+    uint64_t objects = 0, objectsVisible = 0, trianglesSubmitted = 0;
+    uint64_t displayListJobs = 0;
+    uint64_t imageHash = 0;     // the final LDR image
+    uint64_t gbufferHash = 0;   // every G-buffer surface, all samples
+};
+
+// A frame's images, read back from the RSX's memory. Row 0 is the top.
+struct FrameImages {
+    uint32_t width = 0, height = 0;
+    std::vector<uint8_t> ldr;  // RGBA8, tone-mapped
+    std::vector<float> hdr;    // RGBA float, the resolved light accumulation (linear radiance)
+    // The G-buffer (sample 0 of each pixel) as named channels (DESIGN.md EXR conventions).
+    struct Channel {
+        std::string name;
+        std::vector<float> data;
+    };
+    std::vector<Channel> gbuffer;
+};
+
+struct FrameResult {
+    FrameStats stats;
+    FrameImages images;
+};
+
+class FrameRenderer {
+public:
+    // Uploads the scene (vertex, index and texture memory) and registers the programs. Fails
+    // (kBadInput) when the options are out of range or the scene does not fit the RSX's memory.
+    static Result<std::unique_ptr<FrameRenderer>> create(const Scene& scene, const RenderOptions& options);
+    ~FrameRenderer();
+
+    // Renders frame `frame` (scene time frame · frameSeconds) from `camera`. `readImages`: read
+    // back the images (the benchmark skips it).
+    Result<FrameResult> render(uint64_t frame, const Camera& camera, bool readImages = true);
+
+    const RenderOptions& options() const;
+
+private:
+    FrameRenderer();
+    class Impl;
+    std::unique_ptr<Impl> m_impl;
+};
+
+// The stats as JSON text (the contract's keys; docs/RENDERER.md "Stats").
+std::string frameStatsJson(const FrameStats& stats, const Scene& scene, const RenderOptions& options);
+
+}  // namespace cf::render

@@ -1,0 +1,159 @@
+// The light passes proven against the brute-force reference: the optimised frame (stencil
+// volumes, depth bounds, occlusion queries driving conditional rendering, small lights without
+// the stencil pass) matches every light drawn as a full-screen pass, while shading far fewer
+// light fragments; each optimisation on its own changes the work and not the image.
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "renderer/bake.h"
+#include "renderer/frame.h"
+#include "renderer/street.h"
+
+using namespace cf::render;
+
+namespace {
+
+const Scene& street() {
+    static const Scene s = [] {
+        StreetOptions so;
+        so.detail = 0.25f;
+        so.textureSize = 128;
+        Scene sc = buildStreet(so);
+        BakeOptions bo;
+        bo.sunMapSize = 512;
+        bo.skyMapSize = 128;
+        bo.skyDirections = 16;
+        bake(sc, bo);
+        return sc;
+    }();
+    return s;
+}
+
+RenderOptions small() {
+    RenderOptions o;
+    o.width = 160;
+    o.height = 96;
+    o.msaa = 2;
+    o.spus = 3;
+    o.rasterThreads = 2;
+    return o;
+}
+
+FrameResult render(const RenderOptions& o) {
+    auto r = FrameRenderer::create(street(), o);
+    EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message());
+    auto f = (*r)->render(2, street().cameras[0]);
+    EXPECT_TRUE(f.ok()) << (f.ok() ? "" : f.error().message());
+    return std::move(*f);
+}
+
+const PassStats& lightsPass(const FrameResult& f) {
+    for (const PassStats& p : f.stats.passes)
+        if (p.name == "lights") return p;
+    ADD_FAILURE() << "no lights pass";
+    return f.stats.passes.front();
+}
+
+// Pixels whose resolved light accumulation differs by more than `steps` 8-bit steps.
+size_t differingPixels(const FrameResult& a, const FrameResult& b, float steps) {
+    size_t n = 0;
+    const float tol = steps * 4.0f / 255.0f + 1e-6f;  // RT0 holds radiance / 4 in 8 bits
+    for (size_t i = 0; i < a.images.hdr.size(); i += 4)
+        for (size_t c = 0; c < 3; ++c)
+            if (std::abs(a.images.hdr[i + c] - b.images.hdr[i + c]) > tol) {
+                ++n;
+                break;
+            }
+    return n;
+}
+
+}  // namespace
+
+// The tolerance. Without MSAA, at most 0.1 % of the pixels may differ by more than one 8-bit
+// step: where both frames shade a pixel they add the same values in the same order. With 2×
+// MSAA, at most 3 %: the light program runs once per pixel and writes the average of its samples
+// to the samples the volume covers, so at a geometry edge where one sample lies in front of the
+// volume (unlit) the optimised pixel keeps half the light the full-screen pass gives it — the
+// trade Killzone 2 made (seed notes, MSAA paragraphs).
+TEST(Lights, OptimisedFrameMatchesTheBruteForceReference) {
+    RenderOptions o = small();
+    o.msaa = 1;
+    const size_t pixels = size_t{o.width} * o.height;
+    {
+        const FrameResult opt1 = render(o);
+        o.reference = true;
+        const FrameResult ref1 = render(o);
+        const size_t bad = differingPixels(opt1, ref1, 1.0f);
+        EXPECT_LE(bad, pixels / 1000) << bad << " of " << pixels << " pixels differ without MSAA";
+    }
+    o = small();
+    const FrameResult opt = render(o);
+    o.reference = true;
+    const FrameResult ref = render(o);
+    const size_t bad = differingPixels(opt, ref, 1.0f);
+    EXPECT_LE(bad, pixels * 3 / 100) << bad << " of " << pixels << " pixels differ with 2x MSAA";
+    // The lights do something: the frame with lights is not the frame without them.
+    RenderOptions none = small();
+    none.lights = false;
+    EXPECT_GT(differingPixels(opt, render(none), 1.0f), pixels / 10);
+    // And the optimised frame shades far fewer light fragments.
+    const uint64_t shadedOpt = lightsPass(opt).fragmentsShaded, shadedRef = lightsPass(ref).fragmentsShaded;
+    EXPECT_LT(shadedOpt * 4, shadedRef) << shadedOpt << " vs " << shadedRef;
+    EXPECT_EQ(ref.stats.lights.fullScreen, ref.stats.lights.total);
+    EXPECT_GT(opt.stats.lights.stencil, 0u);
+    EXPECT_GT(opt.stats.lights.depthBoundsOnly, 0u);
+    EXPECT_GT(opt.stats.lights.culled, 0u);
+    EXPECT_GT(lightsPass(opt).rejectedDepthBounds, 0u);
+    EXPECT_GT(lightsPass(opt).rejectedStencil, 0u);
+}
+
+// Each switch off: more work (or different work), the same image within the same tolerance.
+TEST(Lights, EachOptimisationChangesWorkNotTheImage) {
+    const RenderOptions base = small();
+    const FrameResult all = render(base);
+    const size_t pixels = size_t{base.width} * base.height;
+    struct Switch {
+        const char* name;
+        bool RenderOptions::*flag;
+    };
+    for (const Switch& s : {Switch{"stencil", &RenderOptions::lightStencil}, Switch{"depth bounds", &RenderOptions::lightDepthBounds},
+                            Switch{"queries", &RenderOptions::lightQueries}}) {
+        RenderOptions o = base;
+        o.*(s.flag) = false;
+        const FrameResult f = render(o);
+        EXPECT_LE(differingPixels(all, f, 1.0f), pixels * 3 / 100) << s.name;
+        const PassStats& a = lightsPass(all);
+        const PassStats& b = lightsPass(f);
+        EXPECT_NE(a.samplesTested + a.fragmentsShaded, b.samplesTested + b.fragmentsShaded) << s.name << ": no change in work";
+        if (s.flag == &RenderOptions::lightDepthBounds) {
+            EXPECT_EQ(b.rejectedDepthBounds, 0u);
+            EXPECT_GT(b.fragmentsShaded, a.fragmentsShaded);
+        }
+        if (s.flag == &RenderOptions::lightStencil) {
+            EXPECT_EQ(f.stats.lights.stencil, 0u);
+            EXPECT_GT(b.fragmentsShaded, a.fragmentsShaded);
+        }
+        if (s.flag == &RenderOptions::lightQueries) {
+            EXPECT_EQ(f.stats.lights.skippedByQuery, 0u);
+        }
+    }
+    // Small lights without the stencil pass: forcing the stencil pass on every light changes the
+    // work (a mark pass per light) and not the image.
+    RenderOptions o = base;
+    o.smallLightFraction = 0.0f;
+    const FrameResult f = render(o);
+    EXPECT_EQ(f.stats.lights.depthBoundsOnly, 0u);
+    EXPECT_LE(differingPixels(all, f, 1.0f), pixels * 3 / 100);
+}
+
+TEST(Lights, BitIdenticalForAnySpuCount) {
+    RenderOptions o = small();
+    o.spus = 1;
+    const FrameResult a = render(o);
+    o.spus = 6;
+    const FrameResult b = render(o);
+    EXPECT_EQ(a.stats.imageHash, b.stats.imageHash);
+    EXPECT_EQ(a.stats.gbufferHash, b.stats.gbufferHash);
+}
