@@ -89,6 +89,7 @@ int main(int argc, char** argv) {
     renderCmd->add_option("--allocator", render.allocator, "Command memory: blocks (fence-guarded), ring or double");
     renderCmd->add_flag("--reference", render.reference, "Every light as a brute-force full-screen pass: no stencil, depth bounds or queries");
     renderCmd->add_flag("--no-lights", render.noLights, "Skip the light passes");
+    renderCmd->add_flag("--no-shadows", render.noShadows, "Lights without shadow maps");
     renderCmd->add_flag("--no-light-stencil", render.noLightStencil, "Lights without the stencil mark pass (depth bounds only)");
     renderCmd->add_flag("--no-depth-bounds", render.noDepthBounds, "Lights without the depth bounds test");
     renderCmd->add_flag("--no-light-queries", render.noLightQueries, "Lights without occlusion queries and conditional rendering");

@@ -117,6 +117,7 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.allocator = *strategy;
     ro.reference = o.reference;
     ro.lights = !o.noLights;
+    ro.shadows = !o.noShadows;
     ro.lightStencil = !o.noLightStencil;
     ro.lightDepthBounds = !o.noDepthBounds;
     ro.lightQueries = !o.noLightQueries;

@@ -274,7 +274,22 @@ public:
         float znear = 0.1f;
         Frustum frustum;
     };
-    Status writeLight(alloc::SubListWriter& w, uint32_t index, const LightView& lv, LightMode& mode);
+    // A light's passes, split so a shadow map job can sit between its query and its shading.
+    enum class LightPart : uint8_t { kWhole, kBeforeShade, kShade };
+    struct LightPlan {
+        LightMode mode = LightMode::kCulled;
+        float radius = 0, angular = 0;
+        glm::vec3 viewCentre{0};
+        float shadowStrength = 0;  // > 0: the shadowed program and a shadow map
+        glm::mat4 shadowViewProj{1};
+    };
+    bool shadowCandidate(uint32_t index) const {
+        const Light& l = scene.lights[index];
+        return opt.shadows && l.castsShadows && l.type != LightType::kPoint;  // point lights would need cube maps
+    }
+    LightPlan planLight(uint32_t index, const LightView& lv) const;
+    Status writeLight(alloc::SubListWriter& w, uint32_t index, const LightView& lv, LightPart part);
+    Status writeShadowMap(alloc::SubListWriter& w, uint32_t index, const LightView& lv, double t, uint64_t& casters);
     Status surfaceGBuffer(cmdbuf::CommandWriter& w) const;
     Status passEnd(alloc::SubListWriter& w, Pass p) const;
     bool bindTexture(cmdbuf::CommandWriter& w, uint32_t unit, const GpuTexture& t, bool linearFilter, uint32_t wrap,
@@ -295,6 +310,7 @@ public:
     std::vector<uint32_t> baked;  // per object: local offset of its baked stream (0 = none)
     uint32_t fullScreenVb = 0;
     uint32_t sphereVb = 0, sphereIb = 0, sphereIndices = 0, coneVb = 0, coneIb = 0, coneIndices = 0;
+    std::vector<uint32_t> shadowMaps;  // per light: local offset of its shadow map (0 = none)
     size_t peakCommandMemory = 0;
 };
 
@@ -327,6 +343,7 @@ Status FrameRenderer::Impl::init() {
     for (const Texture& t : scene.textures) need += uint64_t{t.width} * t.height * 4 * 2 + 256;
     for (const Mesh& m : scene.meshes) need += m.positions.size() * kMeshVertexStride + m.indices.size() * 4 + 512;
     for (size_t i = 0; i < scene.objects.size(); ++i) need += scene.objects[i].bakedVertexLight.size() * 16 + 256;
+    for (const Light& l : scene.lights) need += l.castsShadows ? size_t{kShadowMapSize} * kShadowMapSize * 4 + 4096 : 0;
     if (scene.lights.size() > kMaxLights)
         return Error{"too many lights", scene.source, std::to_string(scene.lights.size()) + " lights (at most " + std::to_string(kMaxLights) + ")"};
     const size_t localBytes = std::max<size_t>(size_t{64} << 20, (need + (size_t{16} << 20)) & ~((size_t{1} << 20) - 1));
@@ -418,6 +435,13 @@ Status FrameRenderer::Impl::init() {
     }
     const float tri[9] = {-1, -1, 1, 3, -1, 1, -1, 3, 1};  // z = w: the far plane (the sky)
     fullScreenVb = upload(tri, sizeof tri);
+    shadowMaps.assign(scene.lights.size(), 0);
+    for (uint32_t i = 0; i < scene.lights.size(); ++i)
+        if (shadowCandidate(i)) {
+            const uint32_t off = align(static_cast<uint32_t>(at), 4096);
+            at = off + size_t{kShadowMapSize} * kShadowMapSize * 4;
+            shadowMaps[i] = off;
+        }
     const VolumeMesh sphere = icosphere(), cn = cone();
     sphereVb = upload(sphere.positions.data(), sphere.positions.size() * 4);
     sphereIb = upload(sphere.indices.data(), sphere.indices.size() * 4);
@@ -704,49 +728,184 @@ Status FrameRenderer::Impl::writePost(alloc::SubListWriter& w) {
     return passEnd(w, kPassToneMap);
 }
 
-Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, const LightView& lv, LightMode& mode) {
+FrameRenderer::Impl::LightPlan FrameRenderer::Impl::planLight(uint32_t index, const LightView& lv) const {
     const Light& l = scene.lights[index];
+    const float range = std::max(l.range, 1e-3f);
+    LightPlan plan;
+    // The volume's bounding sphere (a point light's sphere; a cone's apex sphere, conservative);
+    // the polygonal volume reaches a little beyond the range.
+    plan.radius = range * 1.1f;
+    Bounds b;
+    b.extend(l.position - glm::vec3(plan.radius)), b.extend(l.position + glm::vec3(plan.radius));
+    // Culled on the SPU (the job writes nothing) — except in the reference, which draws every light.
+    if (!opt.reference && !lv.frustum.visible(b)) return plan;
+    plan.viewCentre = glm::vec3(lv.view * glm::vec4(l.position, 1.0f));
+    const float dist = glm::length(plan.viewCentre);
+    // The camera inside the volume, or the volume through the near plane: one pass, no stencil.
+    const bool inside = dist < plan.radius + lv.znear * 2.0f || -plan.viewCentre.z - plan.radius < lv.znear;
+    plan.angular = dist > plan.radius ? 2.0f * std::asin(std::min(1.0f, plan.radius / dist)) : 3.14159265f;
+    if (opt.reference) plan.mode = LightMode::kFullScreen;
+    else if (inside) plan.mode = LightMode::kInside;
+    else if (!opt.lightStencil || plan.angular < opt.smallLightFraction * lv.diagonalFov) plan.mode = LightMode::kDepthBoundsOnly;
+    else plan.mode = LightMode::kStencil;
+    // Shadows fade out with the light's angular size: full at twice the light's minimum, none
+    // below it (the cheaper unshadowed program runs and no shadow map is rendered).
+    if (shadowCandidate(index)) {
+        const float size = plan.angular / lv.diagonalFov, m = std::max(l.minShadowSize, 1e-4f);
+        plan.shadowStrength = std::clamp((size - m) / m, 0.0f, 1.0f);
+        const float fov = 2.0f * std::min(l.outerCone, 1.45f) + 0.05f;
+        const glm::vec3 dir = glm::normalize(l.direction);
+        const glm::vec3 up = std::abs(dir.y) < 0.99f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
+        plan.shadowViewProj = glm::perspective(fov, 1.0f, std::max(0.05f, range * 0.02f), range) *
+                              glm::lookAt(l.position, l.position + dir, up);
+    }
+    return plan;
+}
+
+Status FrameRenderer::Impl::writeShadowMap(alloc::SubListWriter& w, uint32_t index, const LightView& lv, double t, uint64_t& casters) {
+    const LightPlan plan = planLight(index, lv);
+    if (plan.mode == LightMode::kCulled || plan.shadowStrength <= 0.0f) return {};  // no shadow map this frame
+    const Light& l = scene.lights[index];
+    const bool query = opt.lightQueries && (plan.mode == LightMode::kStencil || plan.mode == LightMode::kDepthBoundsOnly);
+    const uint32_t report = (kFirstLightReport + index) * gpu::kReportStride;
+    const float S = static_cast<float>(kShadowMapSize);
+    const float scale[4] = {S / 2, -S / 2, 0.5f, 0.0f}, offset[4] = {S / 2, S / 2, 0.5f, 0.0f};
+    uint32_t sw[4], ow[4];
+    for (int i = 0; i < 4; ++i) sw[i] = f2u(scale[i]), ow[i] = f2u(offset[i]);
+    if (Status s = w.ensure(96); !s) return s;
+    cmdbuf::CommandWriter& c = w.writer();
+    // Under conditional rendering on the light's query: an invisible light renders no shadow map
+    // (its clear is skipped too), with no read-back by the CPU.
+    bool ok = !query || c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = report});
+    ok = ok &&
+         c.put(a::NV4097_SET_SURFACE_FORMAT{.color = gcm::SurfaceColorFormat::A8R8G8B8, .depth = gcm::SurfaceDepthFormat::Z24S8,
+                                            .type = gcm::SurfaceType::PITCH, .antialias = gcm::SurfaceAntialias::CENTER_1}) &&
+         c.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::NONE}) &&
+         c.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = shadowMaps[index]}) &&
+         c.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = kShadowMapSize * 4}) &&
+         c.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = kShadowMapSize}) &&
+         c.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = kShadowMapSize}) &&
+         c.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = kShadowMapSize}) &&
+         c.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = kShadowMapSize}) &&
+         c.putArray(Method::NV4097_SET_VIEWPORT_SCALE, 0, sw) && c.putArray(Method::NV4097_SET_VIEWPORT_OFFSET, 0, ow) &&
+         c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
+         c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && c.put(a::NV4097_SET_COLOR_MASK{}) &&
+         c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
+         c.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+         c.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = 0, .depth = 0xFFFFFF}) && c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) &&
+         c.putRaw(Method::NV4097_CLEAR_SURFACE, 0, 0x3) &&
+         c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program: depth only */ &&
+         c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpLightVolume});
+    for (uint32_t i = 1; i <= kAttrBaked; ++i)
+        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+    CHECK(ok);
+    // Shadow-caster culling (the notes): an object casts only if it is in the light's frustum and
+    // its shadow can fall into the camera's (its bounds swept away from the light to the range),
+    // and only if it is big enough on screen and in the shadow map (per-object thresholds, scaled
+    // by the light's bias).
+    const Frustum lightFrustum = Frustum::from(plan.shadowViewProj, false);
+    const float shadowFov = 2.0f * std::min(l.outerCone, 1.45f) + 0.05f;
+    std::vector<uint32_t> words;
+    for (uint32_t oi = 0; oi < scene.objects.size(); ++oi) {
+        const Object& o = scene.objects[oi];
+        if (!o.castsShadows || o.mesh < 0) continue;
+        const GpuMesh& gm = meshes[static_cast<size_t>(o.mesh)];
+        if (gm.indexCount == 0) continue;
+        const glm::mat4 world = scene.objectWorld(oi, t);
+        const Bounds b = scene.meshes[static_cast<size_t>(o.mesh)].bounds.transformed(world);
+        if (!lightFrustum.visible(b)) continue;
+        const glm::vec3 centre = b.center();
+        const float r = b.radius();
+        const glm::vec3 away = centre - l.position;
+        const float dl = glm::length(away);
+        Bounds swept = b;
+        if (dl > 1e-4f) swept.extend(b.transformed(glm::translate(glm::mat4(1.0f), away / dl * std::max(0.0f, l.range - dl))));
+        if (!lv.frustum.visible(swept)) continue;
+        const float dc = glm::length(centre - lv.eye);
+        const float onScreen = dc > r ? 2.0f * std::asin(r / dc) : 3.14159265f;
+        const float inMap = (dl > r ? 2.0f * std::asin(r / dl) : 3.14159265f) * (lv.diagonalFov / shadowFov);
+        if (onScreen < o.minScreenSize * l.casterBias || inMap < o.minShadowMapSize * l.casterBias) continue;
+        ++casters;
+        std::vector<float> mvp;
+        pushRows(mvp, plan.shadowViewProj * world);
+        if (Status s = w.ensure(constantWords(mvp.size()) + 16); !s) return s;
+        cmdbuf::CommandWriter& cw = w.writer();
+        CHECK(putConstants(cw, 0, mvp) &&
+              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
+              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
+              cw.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
+              cw.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
+              cw.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}));
+        uint32_t first = 0;
+        for (uint32_t left = (gm.indexCount + 255) / 256; left > 0;) {
+            const uint32_t room = static_cast<uint32_t>(std::max<size_t>(w.writer().remaining(), 3) - 3);
+            const uint32_t n = std::min<uint32_t>({left, room, 2047});
+            if (n == 0) {
+                if (Status s = w.ensure(64); !s) return s;
+                continue;
+            }
+            words.clear();
+            for (uint32_t i = 0; i < n; ++i) {
+                const uint32_t count = std::min<uint32_t>(256, gm.indexCount - first);
+                words.push_back(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = count}.pack());
+                first += count;
+            }
+            CHECK(w.writer().putNonIncreasing(Method::NV4097_DRAW_INDEX_ARRAY, 0, words));
+            left -= n;
+        }
+        if (Status s = w.ensure(2); !s) return s;
+        CHECK(w.writer().put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END}));
+    }
+    if (Status s = w.ensure(4); !s) return s;
+    CHECK(w.writer().put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}));
+    return {};
+}
+
+Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, const LightView& lv, LightPart part) {
+    const Light& l = scene.lights[index];
+    // Spot lights: the cone volume. A Frankenstein light also lights outside its cone (as a point
+    // light), so its volume is the sphere.
     const bool spot = l.type == LightType::kSpot;
     const float range = std::max(l.range, 1e-3f);
-    // The volume's bounding sphere (a point light's sphere; a cone's apex sphere, conservative).
-    const glm::vec3 centre = l.position;
-    const float radius = range * 1.1f;  // the polygonal volume reaches a little beyond the range
-    Bounds b;
-    b.extend(centre - glm::vec3(radius)), b.extend(centre + glm::vec3(radius));
-    mode = LightMode::kCulled;
-    // Culled on the SPU (the job writes nothing) — except in the reference, which draws every light.
-    if (!opt.reference && !lv.frustum.visible(b)) return {};
-    const glm::vec3 cv = glm::vec3(lv.view * glm::vec4(centre, 1.0f));
-    const float dist = glm::length(cv);
-    // The camera inside the volume, or the volume through the near plane: one pass, no stencil.
-    const bool inside = dist < radius + lv.znear * 2.0f || -cv.z - radius < lv.znear;
-    const float angular = dist > radius ? 2.0f * std::asin(std::min(1.0f, radius / dist)) : 3.14159265f;
-    if (opt.reference) mode = LightMode::kFullScreen;
-    else if (inside) mode = LightMode::kInside;
-    else if (!opt.lightStencil || angular < opt.smallLightFraction * lv.diagonalFov) mode = LightMode::kDepthBoundsOnly;
-    else mode = LightMode::kStencil;
+    const LightPlan plan = planLight(index, lv);
+    const LightMode mode = plan.mode;
+    if (mode == LightMode::kCulled) return {};
+    const glm::vec3 cv = plan.viewCentre;
+    const float radius = plan.radius;
+    const bool shadowed = plan.shadowStrength > 0.0f;
+    const bool shading = part != LightPart::kBeforeShade;
+    const bool beforeShade = part != LightPart::kShade;
+    if (!shading && (mode == LightMode::kInside || mode == LightMode::kFullScreen)) return {};  // one pass, in the shade part
 
-    // The program descriptor: the light in view space and the inverse projection.
-    const glm::vec3 pv = glm::vec3(lv.view * glm::vec4(l.position, 1.0f));
-    const glm::vec3 dv = glm::normalize(glm::mat3(lv.view) * l.direction);
-    const glm::vec3 radiance = l.color * l.intensity;
-    const float cosOuter = std::cos(std::min(l.outerCone, 1.45f)), cosInner = std::cos(std::min(l.innerCone, l.outerCone));
-    std::vector<float> k = {pv.x, pv.y, pv.z, range, radiance.x, radiance.y, radiance.z, 0.0f,
-                            dv.x, dv.y, dv.z, cosOuter, cosInner, 0.25f, 0.0f, 0.0f};
-    pushRows(k, lv.invProj);
-    k.insert(k.end(), {static_cast<float>(opt.width), static_cast<float>(opt.height), static_cast<float>(layout.sx),
-                       static_cast<float>(layout.sy)});
-    std::vector<uint32_t> desc = {l.type == LightType::kPoint ? kFpLightPoint : spot ? kFpLightSpot : kFpLightFrankenstein,
-                                  kLightFpConstants};
-    for (float f : k) desc.push_back(f2u(f));
-    auto io = w.embedData(desc);
-    if (!io) return io.error();
-
+    // The program descriptor: the light in view space, the inverse projection, the shadow map.
+    std::optional<uint32_t> io;
+    if (shading) {
+        const glm::vec3 pv = glm::vec3(lv.view * glm::vec4(l.position, 1.0f));
+        const glm::vec3 dv = glm::normalize(glm::mat3(lv.view) * l.direction);
+        const glm::vec3 radiance = l.color * l.intensity;
+        const float cosOuter = std::cos(std::min(l.outerCone, 1.45f)), cosInner = std::cos(std::min(l.innerCone, l.outerCone));
+        std::vector<float> k = {pv.x, pv.y, pv.z, range, radiance.x, radiance.y, radiance.z, 0.0f,
+                                dv.x, dv.y, dv.z, cosOuter, cosInner, 0.25f, 0.0f, 0.0f};
+        pushRows(k, lv.invProj);
+        k.insert(k.end(), {static_cast<float>(opt.width), static_cast<float>(opt.height), static_cast<float>(layout.sx),
+                           static_cast<float>(layout.sy)});
+        uint32_t program = l.type == LightType::kPoint ? kFpLightPoint : l.type == LightType::kSpot ? kFpLightSpot : kFpLightFrankenstein;
+        if (shadowed) {
+            program = l.type == LightType::kSpot ? kFpLightSpotShadowed : kFpLightFrankensteinShadowed;
+            pushRows(k, plan.shadowViewProj * glm::inverse(lv.view));
+            k.insert(k.end(), {plan.shadowStrength, l.depthBias, 2.0f / static_cast<float>(kShadowMapSize), opt.reference ? 1.0f : 0.0f});
+        }
+        std::vector<uint32_t> desc = {program, shadowed ? kShadowedLightFpConstants : kLightFpConstants};
+        for (float f : k) desc.push_back(f2u(f));
+        auto d = w.embedData(desc);
+        if (!d) return d.error();
+        io = *d;
+    }
     // The volume's transform: a sphere of the range, or the cone along the light's axis.
     glm::mat4 model;
     uint32_t vb = sphereVb, ib = sphereIb, count = sphereIndices;
     if (spot) {
-        const float r = range * std::tan(std::min(l.outerCone, 1.45f));
+        const float r = range * std::tan(std::min(l.outerCone, 1.45f));  // the cone's base radius
         const glm::vec3 z = -glm::normalize(l.direction);
         const glm::vec3 up = std::abs(z.y) < 0.99f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
         const glm::vec3 x = glm::normalize(glm::cross(up, z)), y = glm::cross(z, x);
@@ -769,7 +928,7 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
     const bool query = opt.lightQueries && (mode == LightMode::kStencil || mode == LightMode::kDepthBoundsOnly);
     const uint32_t report = (kFirstLightReport + index) * gpu::kReportStride;
 
-    if (Status s = w.ensure(160); !s) return s;
+    if (Status s = w.ensure(220); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
     const uint32_t drawWords = (count + 255) / 256;
     auto volume = [&](uint32_t cullFace, uint32_t depthFunc) {
@@ -790,6 +949,11 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
     };
     bool ok = c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = depthBounds}) &&
               c.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = dbMin}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = dbMax});
+    if (shadowed && shading)
+        ok = ok && bindTexture(c, 4, GpuTexture{shadowMaps[index], kShadowMapSize, kShadowMapSize, 1}, true,
+                               gcm::TextureWrap::CLAMP_TO_EDGE, gcm::TextureFormat::DEPTH24_D8) &&
+             c.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = gcm::TextureWrap::CLAMP_TO_EDGE, .wrap_t = gcm::TextureWrap::CLAMP_TO_EDGE,
+                                                 .wrap_r = gcm::TextureWrap::CLAMP_TO_EDGE, .zfunc = gcm::TextureZfunc::LEQUAL}, 4);
     if (mode == LightMode::kFullScreen) {
         CHECK(ok && stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) &&
               c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
@@ -811,7 +975,7 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
               volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL));
         return {};
     }
-    if (mode == LightMode::kStencil) {
+    if (mode == LightMode::kStencil && beforeShade) {
         // Mark: back faces GEQUAL write 1 where they pass (0 where not), no colour, null program.
         ok = ok && colorWrites(false) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program */ &&
              stencil(true, gcm::CompareFunc::ALWAYS, gcm::StencilOp::REPLACE, gcm::StencilOp::ZERO) &&
@@ -820,15 +984,19 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
     const bool useStencil = mode == LightMode::kStencil;
     // Front faces LEQUAL (+ stencil = 1). The query pass clears the marks that fail the depth
     // test; the shade pass the ones that pass, so the stencil is 0 again after every light.
-    if (query) {
+    if (query && beforeShade) {
         ok = ok && colorWrites(false) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program */ &&
              stencil(useStencil, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::ZERO) &&
              c.put(a::NV4097_CLEAR_REPORT_VALUE{.type = gcm::ReportType::ZPASS_PIXEL_CNT}) &&
              c.put(a::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE{.enable = true}) && volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) &&
              c.put(a::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE{.enable = false}) &&
-             c.put(a::NV4097_GET_REPORT{.offset = report, .type = gcm::ReportType::ZPASS_PIXEL_CNT}) &&
-             c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = report});
+             c.put(a::NV4097_GET_REPORT{.offset = report, .type = gcm::ReportType::ZPASS_PIXEL_CNT});
     }
+    if (!shading) {
+        CHECK(ok);
+        return {};
+    }
+    if (query) ok = ok && c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = report});
     ok = ok && colorWrites(true) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
          stencil(useStencil, gcm::CompareFunc::EQUAL, gcm::StencilOp::ZERO, gcm::StencilOp::ZERO) &&
          volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL);
@@ -972,22 +1140,57 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     }
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     std::vector<LightMode> modes(lightCount, LightMode::kCulled);
+    std::vector<uint8_t> shadowed(lightCount, 0);
+    std::atomic<uint64_t> casters{0};
+    // RT0 only, additive, the G-buffer's depth and stencil and its layers on units 0–3.
+    auto lightState = [this](alloc::SubListWriter& w) -> Status {
+        if (Status s = w.ensure(160); !s) return s;
+        cmdbuf::CommandWriter& c = w.writer();
+        if (Status s = surfaceGBuffer(c); !s) return s;
+        CHECK(c.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::TARGET_0}) &&
+              c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) && c.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}) &&
+              c.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = gcm::BlendFactor::ONE, .alpha = gcm::BlendFactor::ONE}) &&
+              c.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = gcm::BlendFactor::ONE, .alpha = gcm::BlendFactor::ONE}) &&
+              c.put(a::NV4097_SET_BLEND_EQUATION{.rgb = gcm::BlendEquation::FUNC_ADD, .alpha = gcm::BlendEquation::FUNC_ADD}) &&
+              bindGBuffer(c));
+        return {};
+    };
     for (size_t i = 0; i < lightCount; ++i) {
+        const uint32_t li = static_cast<uint32_t>(i);
         const bool last = i + 1 == lightCount;
-        jobs.push_back({"light " + std::to_string(i), [&, i, last](alloc::SubListWriter& w, int) -> Status {
-                            if (Status s = w.ensure(120); !s) return s;
-                            cmdbuf::CommandWriter& c = w.writer();
-                            // RT0 only, additive, the G-buffer's depth and stencil; depth writes off.
-                            CHECK(c.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::TARGET_0}) &&
-                                  c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
-                                  c.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}) &&
-                                  c.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = gcm::BlendFactor::ONE, .alpha = gcm::BlendFactor::ONE}) &&
-                                  c.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = gcm::BlendFactor::ONE, .alpha = gcm::BlendFactor::ONE}) &&
-                                  c.put(a::NV4097_SET_BLEND_EQUATION{.rgb = gcm::BlendEquation::FUNC_ADD, .alpha = gcm::BlendEquation::FUNC_ADD}) &&
-                                  bindGBuffer(c));
-                            Status s = writeLight(w, static_cast<uint32_t>(i), lv, modes[i]);
-                            if (s && last) s = passEnd(w, kPassLights);
+        auto finish = [&, last](alloc::SubListWriter& w, Status s) {
+            if (s && last) s = passEnd(w, kPassLights);
+            return s;
+        };
+        if (!shadowCandidate(li)) {
+            // One job: the light's whole sequence.
+            jobs.push_back({"light " + std::to_string(i), [&, li, finish](alloc::SubListWriter& w, int) -> Status {
+                                Status s = lightState(w);
+                                if (s) s = writeLight(w, li, lv, LightPart::kWhole);
+                                modes[li] = planLight(li, lv).mode;
+                                return finish(w, s);
+                            }});
+            continue;
+        }
+        // A shadow-casting spot: its query, then its shadow map (its own job, under conditional
+        // rendering on that query), then its shading — three slots, three SPU jobs.
+        jobs.push_back({"light " + std::to_string(i) + " query", [&, li](alloc::SubListWriter& w, int) -> Status {
+                            Status s = lightState(w);
+                            return s ? writeLight(w, li, lv, LightPart::kBeforeShade) : s;
+                        }});
+        jobs.push_back({"shadow map " + std::to_string(i), [&, li](alloc::SubListWriter& w, int) -> Status {
+                            uint64_t n = 0;
+                            Status s = writeShadowMap(w, li, lv, t, n);
+                            casters.fetch_add(n, std::memory_order_relaxed);
                             return s;
+                        }});
+        jobs.push_back({"light " + std::to_string(i) + " shade", [&, li, finish](alloc::SubListWriter& w, int) -> Status {
+                            Status s = lightState(w);
+                            if (s) s = writeLight(w, li, lv, LightPart::kShade);
+                            const LightPlan plan = planLight(li, lv);
+                            modes[li] = plan.mode;
+                            shadowed[li] = plan.mode != LightMode::kCulled && plan.shadowStrength > 0.0f;
+                            return finish(w, s);
                         }});
     }
     if (lightCount == 0)
@@ -1031,6 +1234,8 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
             ++st.lights.skippedByQuery;
     }
     if (!opt.lights) st.lights.culled = st.lights.total;
+    for (uint8_t v : shadowed) st.lights.shadowed += v;
+    st.lights.shadowCasters = casters.load();
     if (opt.trace && opt.trace->enabled()) {
         const TraceTrack track{TraceRecorder::kHostPid, 900};
         opt.trace->nameThread(track, "RSX passes");
@@ -1116,7 +1321,8 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
         {"triangles_submitted", s.trianglesSubmitted},
         {"lights", {{"total", s.lights.total}, {"culled", s.lights.culled}, {"skipped_by_query", s.lights.skippedByQuery},
                     {"stencil", s.lights.stencil}, {"depth_bounds_only", s.lights.depthBoundsOnly}, {"inside", s.lights.inside},
-                    {"full_screen", s.lights.fullScreen}, {"shadow_casting", shadowCasting}, {"shadowed", s.lights.shadowed}}},
+                    {"full_screen", s.lights.fullScreen}, {"shadow_casting", shadowCasting}, {"shadowed", s.lights.shadowed},
+                    {"shadow_casters", s.lights.shadowCasters}}},
         {"reference", o.reference},
     };
     return j.dump(2);

@@ -197,11 +197,19 @@ inline float smoothstep(float e0, float e1, float x) {
     return t * t * (3.0f - 2.0f * t);
 }
 
+// The Poisson disk of the shadow filter (unit disk, sorted by angle: taken every n-th, each of n
+// samples gets taps spread around the circle).
+constexpr float kPoisson[kPcfTaps][2] = {{-0.7094f, -0.1199f}, {-0.1990f, -0.1623f}, {-0.2308f, -0.9390f}, {0.3328f, -0.7148f},
+                                         {0.5413f, -0.3164f},  {0.8680f, 0.3782f},   {0.3812f, 0.2029f},   {0.4971f, 0.8241f},
+                                         {-0.0475f, 0.9175f},  {-0.0509f, 0.3149f},  {-0.4519f, 0.6207f},  {-0.8508f, 0.3739f}};
+
 // A deferred light as Killzone 2 ran it under MSAA: once per pixel, lighting every sample of the
 // pixel from the G-buffer and writing the average. Every sample uses the pixel's centre for its
 // screen position (the notes' "same screen position coordinates for all samples"), its own depth,
-// normal and material. Blinn-Phong with a smooth distance falloff to 0 at the range.
-template <uint32_t kType>
+// normal and material. Blinn-Phong with a smooth distance falloff to 0 at the range. Shadowed
+// variants filter the light's shadow map with up to 12 Poisson taps, each a hardware 2×2 PCF
+// compare, the set distributed across the pixel's samples (sample s takes taps s, s + n, …).
+template <uint32_t kType, bool kShadowed>
 void fpLight(FragmentQuad& q) {
     const float* k = q.constants;
     const float lightPos[3] = {k[0], k[1], k[2]};
@@ -212,6 +220,7 @@ void fpLight(FragmentQuad& q) {
     const uint32_t sx = static_cast<uint32_t>(k[34]), sy = static_cast<uint32_t>(k[35]);
     const uint32_t samples = sx * sy;
     const float texW = W * static_cast<float>(sx), texH = H * static_cast<float>(sy);
+    const bool spotLike = kType != kFpLightPoint;
     float sum[4][3] = {};
     for (uint32_t s = 0; s < samples; ++s) {
         float u[4], v[4];
@@ -226,24 +235,56 @@ void fpLight(FragmentQuad& q) {
         gpu::quadSample(q, 1, u, v, rt1);
         gpu::quadSample(q, 2, u, v, rt2);
         gpu::quadSample(q, 3, u, v, rt3);
+        // View-space positions from the window position and the stored depth.
+        float P[4][3];
+        bool valid[4];
         for (int p = 0; p < 4; ++p) {
             const float d = depth[p][0];
-            if (d >= 1.0f) continue;  // the sky: nothing to light
-            // View-space position from the window position and the stored depth.
             const float ndc[4] = {2.0f * q.x[p] / W - 1.0f, 1.0f - 2.0f * q.y[p] / H, 2.0f * d - 1.0f, 1.0f};
-            float P[4];
-            for (int i = 0; i < 4; ++i) P[i] = dot4(k + 16 + 4 * i, ndc);
-            if (P[3] == 0.0f) continue;
-            for (int i = 0; i < 3; ++i) P[i] /= P[3];
-            float L[3] = {lightPos[0] - P[0], lightPos[1] - P[1], lightPos[2] - P[2]};
+            float h[4];
+            for (int i = 0; i < 4; ++i) h[i] = dot4(k + 16 + 4 * i, ndc);
+            valid[p] = d < 1.0f && h[3] != 0.0f;  // depth 1: the sky, nothing to light
+            for (int i = 0; i < 3; ++i) P[p][i] = valid[p] ? h[i] / h[3] : 0.0f;
+        }
+        float shadow[4] = {1.0f, 1.0f, 1.0f, 1.0f};
+        if constexpr (kShadowed) {
+            const float strength = k[52], bias = k[53], radius = k[54];
+            const bool allTaps = k[55] > 0.5f;
+            float su[4], sv[4], ref[4];
+            bool inMap[4];
+            for (int p = 0; p < 4; ++p) {
+                const float pv[4] = {P[p][0], P[p][1], P[p][2], 1.0f};
+                float c[4];
+                for (int i = 0; i < 4; ++i) c[i] = dot4(k + 36 + 4 * i, pv);
+                inMap[p] = valid[p] && c[3] > 0.0f;
+                const float iw = inMap[p] ? 1.0f / c[3] : 0.0f;
+                su[p] = c[0] * iw * 0.5f + 0.5f;
+                sv[p] = 0.5f - c[1] * iw * 0.5f;
+                ref[p] = std::clamp(c[2] * iw * 0.5f + 0.5f - bias, 0.0f, 1.0f);
+            }
+            const uint32_t first = allTaps ? 0 : s, step = allTaps ? 1 : samples;
+            float lit[4] = {}, taps = 0.0f;
+            for (uint32_t t = first; t < kPcfTaps; t += step) {
+                float tu[4], tv[4], r[4];
+                for (int p = 0; p < 4; ++p) tu[p] = su[p] + kPoisson[t][0] * radius, tv[p] = sv[p] + kPoisson[t][1] * radius;
+                gpu::quadCompare(q, 4, tu, tv, ref, r);
+                for (int p = 0; p < 4; ++p) lit[p] += r[p];
+                taps += 1.0f;
+            }
+            for (int p = 0; p < 4; ++p)
+                if (inMap[p] && taps > 0) shadow[p] = 1.0f - strength * (1.0f - lit[p] / taps);
+        }
+        for (int p = 0; p < 4; ++p) {
+            if (!valid[p]) continue;
+            float L[3] = {lightPos[0] - P[p][0], lightPos[1] - P[p][1], lightPos[2] - P[p][2]};
             const float dist = std::sqrt(dot3(L, L));
             if (dist >= range || dist <= 0.0f) continue;
             for (float& c : L) c /= dist;
             const float f = 1.0f - (dist * dist) / (range * range);
             float atten = f * f;
-            if (kType != kFpLightPoint) {
+            if (spotLike) {
                 const float cone = -(L[0] * axis[0] + L[1] * axis[1] + L[2] * axis[2]);
-                const float spot = smoothstep(cosOuter, cosInner, cone);
+                const float spot = smoothstep(cosOuter, cosInner, cone) * shadow[p];
                 atten *= kType == kFpLightSpot ? spot : outside + (1.0f - outside) * spot;
             }
             if (atten <= 0.0f) continue;
@@ -255,8 +296,8 @@ void fpLight(FragmentQuad& q) {
             N[2] = std::sqrt(std::max(0.0f, 1.0f - N[0] * N[0] - N[1] * N[1]));
             const float ndotl = dot3(N, L);
             if (ndotl <= 0.0f) continue;
-            const float plen = std::sqrt(dot3(P, P));
-            const float V[3] = {-P[0] / plen, -P[1] / plen, -P[2] / plen};
+            const float plen = std::sqrt(dot3(P[p], P[p]));
+            const float V[3] = {-P[p][0] / plen, -P[p][1] / plen, -P[p][2] / plen};
             float Hv[3] = {L[0] + V[0], L[1] + V[1], L[2] + V[2]};
             const float hl = std::sqrt(dot3(Hv, Hv));
             const float ndoth = hl > 0 ? std::max(0.0f, dot3(N, Hv) / hl) : 0.0f;
@@ -287,9 +328,11 @@ void registerPrograms(gpu::ProgramRegistry& r) {
     r.addFragment(kFpSky, {"sky", fpSky, 0, false});
     r.addFragment(kFpToneMap, {"tone map", fpToneMap, 1, false});
     r.addVertex(kVpLightVolume, {"light volume", vpLightVolume, 0});
-    r.addFragment(kFpLightPoint, {"point light", fpLight<kFpLightPoint>, 0, false});
-    r.addFragment(kFpLightSpot, {"spot light", fpLight<kFpLightSpot>, 0, false});
-    r.addFragment(kFpLightFrankenstein, {"Frankenstein light", fpLight<kFpLightFrankenstein>, 0, false});
+    r.addFragment(kFpLightPoint, {"point light", fpLight<kFpLightPoint, false>, 0, false});
+    r.addFragment(kFpLightSpot, {"spot light", fpLight<kFpLightSpot, false>, 0, false});
+    r.addFragment(kFpLightFrankenstein, {"Frankenstein light", fpLight<kFpLightFrankenstein, false>, 0, false});
+    r.addFragment(kFpLightSpotShadowed, {"spot light (shadowed)", fpLight<kFpLightSpot, true>, 0, false});
+    r.addFragment(kFpLightFrankensteinShadowed, {"Frankenstein light (shadowed)", fpLight<kFpLightFrankenstein, true>, 0, false});
 }
 
 }  // namespace cf::render

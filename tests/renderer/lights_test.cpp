@@ -107,6 +107,30 @@ TEST(Lights, OptimisedFrameMatchesTheBruteForceReference) {
     EXPECT_GT(opt.stats.lights.culled, 0u);
     EXPECT_GT(lightsPass(opt).rejectedDepthBounds, 0u);
     EXPECT_GT(lightsPass(opt).rejectedStencil, 0u);
+    // Shadow-casting spots render shadow maps (in both frames: the reference filters every sample
+    // with all 12 taps, the optimised frame distributes them over the samples).
+    EXPECT_GT(opt.stats.lights.shadowed, 0u);
+    EXPECT_GT(opt.stats.lights.shadowCasters, 0u);
+    EXPECT_EQ(opt.stats.lights.shadowed, ref.stats.lights.shadowed);
+}
+
+TEST(Lights, ShadowsDarkenWhatTheCastersHide) {
+    RenderOptions o = small();
+    o.msaa = 1;
+    const FrameResult with = render(o);
+    o.shadows = false;
+    const FrameResult without = render(o);
+    EXPECT_EQ(without.stats.lights.shadowed, 0u);
+    // Shadows only take light away.
+    size_t darker = 0, brighter = 0;
+    for (size_t i = 0; i < with.images.hdr.size(); i += 4) {
+        const float a = with.images.hdr[i] + with.images.hdr[i + 1] + with.images.hdr[i + 2];
+        const float b = without.images.hdr[i] + without.images.hdr[i + 1] + without.images.hdr[i + 2];
+        darker += a < b - 1e-4f;
+        brighter += a > b + 1e-4f;
+    }
+    EXPECT_GT(darker, 0u);
+    EXPECT_EQ(brighter, 0u);
 }
 
 // Each switch off: more work (or different work), the same image within the same tolerance.

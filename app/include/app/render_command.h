@@ -21,7 +21,7 @@ struct RenderCommandOptions {
     int spus = 6;
     std::string allocator = "blocks";
     bool reference = false;
-    bool noLights = false, noLightStencil = false, noDepthBounds = false, noLightQueries = false;
+    bool noLights = false, noShadows = false, noLightStencil = false, noDepthBounds = false, noLightQueries = false;
     float smallLightFraction = 0.2f;
     uint32_t frames = 1;
     std::string outDir = "out";

@@ -38,6 +38,7 @@ struct RenderOptions {
     bool lightStencil = true;       // mark the volume in stencil (back faces GEQUAL) before shading
     bool lightDepthBounds = true;   // depth bounds = the volume's z range
     bool lightQueries = true;       // occlusion query on a null-program pass, conditional shading
+    bool shadows = true;            // shadow maps for shadow-casting spot and Frankenstein lights
     float smallLightFraction = 0.2f;  // below this angular size (of the diagonal FOV): no stencil pass
     TraceRecorder* trace = nullptr;
 };
@@ -60,7 +61,8 @@ struct LightStats {
     uint64_t depthBoundsOnly = 0;  // small on screen: front faces with depth bounds, no stencil
     uint64_t inside = 0;           // the camera inside the volume: one pass, back faces, no stencil
     uint64_t fullScreen = 0;       // reference mode: brute-force full-screen passes
-    uint64_t shadowed = 0;         // shadow maps are not rendered yet
+    uint64_t shadowed = 0;         // shadowed program and a shadow map (spot and Frankenstein lights)
+    uint64_t shadowCasters = 0;    // objects drawn into shadow maps (after caster culling)
 };
 
 struct FrameStats {
