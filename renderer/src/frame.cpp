@@ -885,7 +885,7 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
         const glm::vec3 radiance = l.color * l.intensity;
         const float cosOuter = std::cos(std::min(l.outerCone, 1.45f)), cosInner = std::cos(std::min(l.innerCone, l.outerCone));
         std::vector<float> k = {pv.x, pv.y, pv.z, range, radiance.x, radiance.y, radiance.z, 0.0f,
-                                dv.x, dv.y, dv.z, cosOuter, cosInner, 0.25f, 0.0f, 0.0f};
+                                dv.x, dv.y, dv.z, cosOuter, cosInner, 0.0f, 0.0f, 0.0f};
         pushRows(k, lv.invProj);
         k.insert(k.end(), {static_cast<float>(opt.width), static_cast<float>(opt.height), static_cast<float>(layout.sx),
                            static_cast<float>(layout.sy)});

@@ -215,7 +215,7 @@ void fpLight(FragmentQuad& q) {
     const float lightPos[3] = {k[0], k[1], k[2]};
     const float range = k[3];
     const float axis[3] = {k[8], k[9], k[10]};
-    const float cosOuter = k[11], cosInner = k[12], outside = k[13];
+    const float cosOuter = k[11], cosInner = k[12];
     const float W = k[32], H = k[33];
     const uint32_t sx = static_cast<uint32_t>(k[34]), sy = static_cast<uint32_t>(k[35]);
     const uint32_t samples = sx * sy;
@@ -284,8 +284,10 @@ void fpLight(FragmentQuad& q) {
             float atten = f * f;
             if (spotLike) {
                 const float cone = -(L[0] * axis[0] + L[1] * axis[1] + L[2] * axis[2]);
-                const float spot = smoothstep(cosOuter, cosInner, cone) * shadow[p];
-                atten *= kType == kFpLightSpot ? spot : outside + (1.0f - outside) * spot;
+                const float spot = smoothstep(cosOuter, cosInner, cone);
+                // A spot lights its cone (shadowed); a Frankenstein light is a point light outside
+                // the cone and a shadowed spot inside it, blended across the cone's edge.
+                atten *= kType == kFpLightSpot ? spot * shadow[p] : 1.0f - spot * (1.0f - shadow[p]);
             }
             if (atten <= 0.0f) continue;
             // The G-buffer: FP16 normal X, Y (Z reconstructed), spec terms, albedo (gamma 2).

@@ -29,7 +29,7 @@ inline constexpr uint32_t kShadowMapSize = 512;  // D24S8, one per shadow-castin
 // Fragment constants of the light programs (vec4 each). Units 0–3: depth (DEPTH24_D8, raw),
 // RT1, RT2, RT3 of the G-buffer, all in the super-sampled layout, nearest, one level.
 //   0: light position (view space) xyz, range     1: radiance rgb (colour · intensity), 0
-//   2: cone axis (view space) xyz, cos outer      3: cos inner, Frankenstein outside-cone factor, 0, 0
+//   2: cone axis (view space) xyz, cos outer      3: cos inner, 0, 0, 0
 //   4–7: inverse projection rows                  8: width, height, samples across, samples down
 // Shadowed programs add (unit 4 = the light's shadow map, DEPTH24_D8 with zfunc LEQUAL: PCF):
 //   9–12: view space → shadow clip rows          13: shadow strength, depth bias, tap radius (uv),
