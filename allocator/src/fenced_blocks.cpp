@@ -56,8 +56,9 @@ public:
 
     Result<Chunk> acquire(const WriterId& writer, const Chunk* previous, uint32_t minWords) override {
         CHECK_LE(minWords, m_blockWords);
-        const uint64_t ticket = m_tickets.fetch_add(1, std::memory_order_relaxed);
-        const bool injected = m_config.inject != Injection::kNone && ticket % std::max(1u, m_config.injectEvery) == 0;
+        // Only an injection needs a ticket before the claim: a shared counter less on the hot path.
+        const bool injected = m_config.inject != Injection::kNone &&
+                              m_tickets.fetch_add(1, std::memory_order_relaxed) % std::max(1u, m_config.injectEvery) == 0;
         const uint64_t t0 = nowNs();
         uint64_t stallStart = 0;
         WaitBackoff backoff;
@@ -85,8 +86,11 @@ public:
         if (stallStart) recordStall(t1 - stallStart);
         else recordClaimCost(t1 - t0);
 
-        m_claims.fetch_add(1, std::memory_order_relaxed);
-        if (m_everClaimed[static_cast<size_t>(block)].exchange(true, std::memory_order_relaxed))
+        const uint64_t claimNumber = m_claims.fetch_add(1, std::memory_order_relaxed);
+        // A load first: after warm-up every block has been claimed, and a plain read keeps the
+        // flags' cache line shared instead of bouncing it between SPUs.
+        std::atomic<bool>& ever = m_everClaimed[static_cast<size_t>(block)];
+        if (ever.load(std::memory_order_relaxed) || ever.exchange(true, std::memory_order_relaxed))
             m_reuses.fetch_add(1, std::memory_order_relaxed);
         // First fit: the highest block ever needed is the memory the pool must provide.
         notePeak(size_t{static_cast<uint32_t>(block) + 1} * m_config.blockBytes);
@@ -105,7 +109,7 @@ public:
                 std::atomic_ref<uint32_t>(c.host[i]).store(kPoisonWord, std::memory_order_relaxed);
         }
         if (m_config.listener)
-            m_config.listener->onClaim(static_cast<uint32_t>(block), ClaimInfo{writer, c.chain, ticket});
+            m_config.listener->onClaim(static_cast<uint32_t>(block), ClaimInfo{writer, c.chain, claimNumber});
         return c;
     }
 
