@@ -878,7 +878,8 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
     if (!shading && (mode == LightMode::kInside || mode == LightMode::kFullScreen)) return {};  // one pass, in the shade part
 
     // The program descriptor: the light in view space, the inverse projection, the shadow map.
-    std::optional<uint32_t> io;
+    const bool frankenstein = l.type == LightType::kFrankenstein;
+    std::optional<uint32_t> io, ioPoint;
     if (shading) {
         const glm::vec3 pv = glm::vec3(lv.view * glm::vec4(l.position, 1.0f));
         const glm::vec3 dv = glm::normalize(glm::mat3(lv.view) * l.direction);
@@ -889,9 +890,18 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
         pushRows(k, lv.invProj);
         k.insert(k.end(), {static_cast<float>(opt.width), static_cast<float>(opt.height), static_cast<float>(layout.sx),
                            static_cast<float>(layout.sy)});
-        uint32_t program = l.type == LightType::kPoint ? kFpLightPoint : l.type == LightType::kSpot ? kFpLightSpot : kFpLightFrankenstein;
+        if (frankenstein) {
+            // The point part (outside the cone, unshadowed) has its own descriptor.
+            std::vector<uint32_t> pd = {kFpLightFrankenstein, kLightFpConstants};
+            for (float f : k) pd.push_back(f2u(f));
+            auto d = w.embedData(pd);
+            if (!d) return d.error();
+            ioPoint = *d;
+        }
+        // The light (a Frankenstein light's cone part is a spot).
+        uint32_t program = l.type == LightType::kPoint ? kFpLightPoint : kFpLightSpot;
         if (shadowed) {
-            program = l.type == LightType::kSpot ? kFpLightSpotShadowed : kFpLightFrankensteinShadowed;
+            program = kFpLightSpotShadowed;
             pushRows(k, plan.shadowViewProj * glm::inverse(lv.view));
             k.insert(k.end(), {plan.shadowStrength, l.depthBias, 2.0f / static_cast<float>(kShadowMapSize), opt.reference ? 1.0f : 0.0f});
         }
@@ -901,21 +911,18 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
         if (!d) return d.error();
         io = *d;
     }
-    // The volume's transform: a sphere of the range, or the cone along the light's axis.
-    glm::mat4 model;
-    uint32_t vb = sphereVb, ib = sphereIb, count = sphereIndices;
-    if (spot) {
-        const float r = range * std::tan(std::min(l.outerCone, 1.45f));  // the cone's base radius
+    // The volumes: a sphere of the range; a cone of the range along the light's axis (the outer
+    // angle; a Frankenstein light also uses its inner cone for the stencil composition).
+    auto coneModel = [&](float angle) {
+        const float r = range * std::tan(std::min(angle, 1.45f));  // the cone's base radius
         const glm::vec3 z = -glm::normalize(l.direction);
         const glm::vec3 up = std::abs(z.y) < 0.99f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
         const glm::vec3 x = glm::normalize(glm::cross(up, z)), y = glm::cross(z, x);
-        model = glm::mat4(glm::vec4(x * r, 0), glm::vec4(y * r, 0), glm::vec4(z * range, 0), glm::vec4(l.position, 1));
-        vb = coneVb, ib = coneIb, count = coneIndices;
-    } else {
-        model = glm::translate(glm::mat4(1.0f), l.position) * glm::scale(glm::mat4(1.0f), glm::vec3(range));
-    }
-    std::vector<float> mvp;
-    pushRows(mvp, lv.viewProj * model);
+        return glm::mat4(glm::vec4(x * r, 0), glm::vec4(y * r, 0), glm::vec4(z * range, 0), glm::vec4(l.position, 1));
+    };
+    const glm::mat4 sphereModel = glm::translate(glm::mat4(1.0f), l.position) * glm::scale(glm::mat4(1.0f), glm::vec3(range));
+    enum class Volume { kSphere, kCone, kInnerCone };
+    uint32_t count = 0;
     // Depth bounds: the volume's nearest and furthest view depth, as window depth.
     auto windowDepth = [&](float viewZ) {
         const glm::vec4 c = lv.proj * glm::vec4(0, 0, viewZ, 1);
@@ -928,12 +935,12 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
     const bool query = opt.lightQueries && (mode == LightMode::kStencil || mode == LightMode::kDepthBoundsOnly);
     const uint32_t report = (kFirstLightReport + index) * gpu::kReportStride;
 
-    if (Status s = w.ensure(220); !s) return s;
+    if (Status s = w.ensure(400); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
-    const uint32_t drawWords = (count + 255) / 256;
     auto volume = [&](uint32_t cullFace, uint32_t depthFunc) {
         bool ok = c.put(a::NV4097_SET_CULL_FACE{.face = cullFace}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = depthFunc}) &&
                   c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES});
+        const uint32_t drawWords = (count + 255) / 256;
         for (uint32_t first = 0, i = 0; i < drawWords; ++i, first += 256)
             ok = ok && c.put(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = std::min(256u, count - first)});
         return ok && c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END});
@@ -941,10 +948,11 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
     auto colorWrites = [&](bool on) {
         return c.put(a::NV4097_SET_COLOR_MASK{.b = on, .g = on, .r = on, .a = on});
     };
-    auto stencil = [&](bool enable, uint32_t func, uint32_t zpass, uint32_t zfail) {
+    auto stencil = [&](bool enable, uint32_t func, uint32_t zpass, uint32_t zfail, uint32_t ref = 1, uint32_t funcMask = 0xFF,
+                       uint32_t writeMask = 0xFF) {
         return c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = enable}) && c.put(a::NV4097_SET_STENCIL_FUNC{.func = func}) &&
-               c.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = 1}) && c.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = 0xFF}) &&
-               c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) && c.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::KEEP}) &&
+               c.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = ref}) && c.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = funcMask}) &&
+               c.put(a::NV4097_SET_STENCIL_MASK{.mask = writeMask}) && c.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::KEEP}) &&
                c.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = zfail}) && c.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = zpass});
     };
     bool ok = c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = depthBounds}) &&
@@ -957,21 +965,40 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
     if (mode == LightMode::kFullScreen) {
         CHECK(ok && stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) &&
               c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-              colorWrites(true) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
+              colorWrites(true));
+        if (frankenstein) {
+            CHECK(c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *ioPoint}));
+            if (Status s = fullScreenTriangle(w); !s) return s;
+            if (Status s = w.ensure(4); !s) return s;
+        }
+        CHECK(w.writer().put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
         return fullScreenTriangle(w);
     }
+    auto bindVolume = [&](Volume v) {
+        const bool isCone = v != Volume::kSphere;
+        std::vector<float> mvp;
+        pushRows(mvp, lv.viewProj * (isCone ? coneModel(v == Volume::kCone ? l.outerCone : l.innerCone) : sphereModel));
+        count = isCone ? coneIndices : sphereIndices;
+        return putConstants(c, 0, mvp) &&
+               c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = isCone ? coneVb : sphereVb}, 0) &&
+               c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = isCone ? coneIb : sphereIb});
+    };
+    // The light's own volume (a Frankenstein light's first one is its sphere).
+    const Volume own = spot ? Volume::kCone : Volume::kSphere;
     ok = ok && c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}) &&
-         c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpLightVolume}) && putConstants(c, 0, mvp) &&
-         c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = 12}, 0) &&
-         c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb}, 0);
+         c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpLightVolume}) &&
+         c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = 12}, 0);
     for (uint32_t i = 1; i <= kAttrBaked; ++i)
         ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
-    ok = ok && c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = ib}) &&
-         c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32});
+    ok = ok && c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) && bindVolume(own);
     if (mode == LightMode::kInside) {
-        // Back faces with GEQUAL: the pixels in front of the volume's far boundary.
-        CHECK(ok && stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) && colorWrites(true) &&
-              c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
+        // Back faces with GEQUAL: the pixels in front of the volume's far boundary. A Frankenstein
+        // light: its point part in the sphere, then its spot part in the cone.
+        ok = ok && stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) && colorWrites(true);
+        if (frankenstein)
+            ok = ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *ioPoint}) &&
+                 volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL) && bindVolume(Volume::kCone);
+        CHECK(ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
               volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL));
         return {};
     }
@@ -997,9 +1024,34 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
         return {};
     }
     if (query) ok = ok && c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = report});
-    ok = ok && colorWrites(true) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
-         stencil(useStencil, gcm::CompareFunc::EQUAL, gcm::StencilOp::ZERO, gcm::StencilOp::ZERO) &&
-         volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL);
+    if (frankenstein && useStencil) {
+        // The notes' stencil composition. Bit 0 marks the sphere (above); bit 1 marks the inner
+        // cone (back faces GEQUAL set it, front faces clear it where they fail LEQUAL), where the
+        // point part is zero. The point part shades the sphere outside the inner cone, the spot
+        // part (shadowed) the cone; a last pass clears both bits.
+        ok = ok && colorWrites(false) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) && bindVolume(Volume::kInnerCone) &&
+             stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::REPLACE, gcm::StencilOp::KEEP, 3, 1, 2) &&
+             volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL) &&
+             stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::ZERO, 3, 1, 2) &&
+             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && colorWrites(true) && bindVolume(Volume::kSphere) &&
+             c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *ioPoint}) &&
+             stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP, 1, 3, 0) &&
+             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && bindVolume(Volume::kCone) &&
+             c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
+             stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP, 1, 1, 0) &&
+             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && colorWrites(false) && bindVolume(Volume::kSphere) &&
+             c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) &&
+             stencil(true, gcm::CompareFunc::ALWAYS, gcm::StencilOp::ZERO, gcm::StencilOp::ZERO, 0, 0xFF, 3) &&
+             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL);
+    } else {
+        if (frankenstein)  // without stencil: the point part in the sphere, then the spot part in the cone
+            ok = ok && colorWrites(true) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *ioPoint}) &&
+                 stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) &&
+                 volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && bindVolume(Volume::kCone);
+        ok = ok && colorWrites(true) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
+             stencil(useStencil, gcm::CompareFunc::EQUAL, gcm::StencilOp::ZERO, gcm::StencilOp::ZERO) &&
+             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL);
+    }
     if (query) ok = ok && c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0});
     CHECK(ok);
     return {};

@@ -285,9 +285,10 @@ void fpLight(FragmentQuad& q) {
             if (spotLike) {
                 const float cone = -(L[0] * axis[0] + L[1] * axis[1] + L[2] * axis[2]);
                 const float spot = smoothstep(cosOuter, cosInner, cone);
-                // A spot lights its cone (shadowed); a Frankenstein light is a point light outside
-                // the cone and a shadowed spot inside it, blended across the cone's edge.
-                atten *= kType == kFpLightSpot ? spot * shadow[p] : 1.0f - spot * (1.0f - shadow[p]);
+                // A spot lights its cone (shadowed). A Frankenstein light is a point light outside
+                // its cone and a shadowed spot inside it: this is its point part, 1 − the spot's
+                // profile (its spot part is drawn with the spot programs).
+                atten *= kType == kFpLightSpot ? spot * shadow[p] : 1.0f - spot;
             }
             if (atten <= 0.0f) continue;
             // The G-buffer: FP16 normal X, Y (Z reconstructed), spec terms, albedo (gamma 2).
@@ -332,9 +333,8 @@ void registerPrograms(gpu::ProgramRegistry& r) {
     r.addVertex(kVpLightVolume, {"light volume", vpLightVolume, 0});
     r.addFragment(kFpLightPoint, {"point light", fpLight<kFpLightPoint, false>, 0, false});
     r.addFragment(kFpLightSpot, {"spot light", fpLight<kFpLightSpot, false>, 0, false});
-    r.addFragment(kFpLightFrankenstein, {"Frankenstein light", fpLight<kFpLightFrankenstein, false>, 0, false});
+    r.addFragment(kFpLightFrankenstein, {"Frankenstein light (point part)", fpLight<kFpLightFrankenstein, false>, 0, false});
     r.addFragment(kFpLightSpotShadowed, {"spot light (shadowed)", fpLight<kFpLightSpot, true>, 0, false});
-    r.addFragment(kFpLightFrankensteinShadowed, {"Frankenstein light (shadowed)", fpLight<kFpLightFrankenstein, true>, 0, false});
 }
 
 }  // namespace cf::render

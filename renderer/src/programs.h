@@ -21,9 +21,8 @@ inline constexpr uint32_t kFpSky = 3;
 inline constexpr uint32_t kFpToneMap = 10;
 inline constexpr uint32_t kFpLightPoint = 20;
 inline constexpr uint32_t kFpLightSpot = 21;
-inline constexpr uint32_t kFpLightFrankenstein = 22;
+inline constexpr uint32_t kFpLightFrankenstein = 22;  // its point part (outside the cone); the cone is a spot
 inline constexpr uint32_t kFpLightSpotShadowed = 23;
-inline constexpr uint32_t kFpLightFrankensteinShadowed = 24;
 inline constexpr uint32_t kShadowMapSize = 512;  // D24S8, one per shadow-casting spot / Frankenstein light
 
 // Fragment constants of the light programs (vec4 each). Units 0–3: depth (DEPTH24_D8, raw),

@@ -11,6 +11,8 @@
 #include "renderer/frame.h"
 #include "renderer/street.h"
 
+#include <glm/gtc/matrix_transform.hpp>
+
 using namespace cf::render;
 
 namespace {
@@ -180,4 +182,86 @@ TEST(Lights, BitIdenticalForAnySpuCount) {
     const FrameResult b = render(o);
     EXPECT_EQ(a.stats.imageHash, b.stats.imageHash);
     EXPECT_EQ(a.stats.gbufferHash, b.stats.gbufferHash);
+}
+
+// A Frankenstein light in the stencil mode: the point part outside the inner cone and the
+// shadowed spot part composed with two stencil bits match the brute-force passes exactly
+// (without MSAA), and the stencil is clear again afterwards (a second identical light adds the
+// same light again: the image is the one with the intensity doubled).
+TEST(Lights, FrankensteinStencilCompositionMatchesTheReference) {
+    Scene s;
+    s.source = "test";
+    Material m;
+    m.albedo = glm::vec3(0.6f);
+    s.materials = {m};
+    Mesh wall;
+    wall.positions = {{-10, -10, 0}, {10, -10, 0}, {10, 10, 0}, {-10, 10, 0}};
+    wall.normals.assign(4, glm::vec3(0, 0, 1));
+    wall.uvs = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
+    wall.tangents.assign(4, glm::vec4(1, 0, 0, 1));
+    wall.indices = {0, 1, 2, 0, 2, 3};
+    wall.computeBounds();
+    Mesh box = wall;  // a small quad in front of the wall: it casts a shadow
+    for (glm::vec3& p : box.positions) p *= 0.08f;
+    box.computeBounds();
+    s.meshes = {wall, box};
+    Object w;
+    w.mesh = 0;
+    w.world = glm::translate(glm::mat4(1), glm::vec3(0, 0, -20));
+    w.bakedVertexLight.assign(4, glm::vec4(0.1f, 0.1f, 0.1f, 1.0f));
+    Object b;
+    b.mesh = 1;
+    b.world = glm::translate(glm::mat4(1), glm::vec3(0.3f, 0.2f, -18.5f));
+    b.bakedVertexLight.assign(4, glm::vec4(0.1f, 0.1f, 0.1f, 1.0f));
+    s.objects = {w, b};
+    Light l;
+    l.type = LightType::kFrankenstein;
+    l.position = glm::vec3(0, 0, -16.5f);
+    l.direction = glm::vec3(0, 0, -1);
+    l.range = 6.0f;
+    l.innerCone = 0.25f;
+    l.outerCone = 0.4f;
+    l.intensity = 3.0f;
+    l.castsShadows = true;
+    l.minShadowSize = 0.01f;
+    s.lights = {l};
+    Camera c;
+    c.yfov = 1.0f;
+    c.znear = 0.5f;
+    c.zfar = 100.0f;
+    s.cameras = {c};
+    auto run = [&](RenderOptions o) {
+        auto r = FrameRenderer::create(s, o);
+        EXPECT_TRUE(r.ok());
+        auto f = (*r)->render(0, s.cameras[0]);
+        EXPECT_TRUE(f.ok()) << (f.ok() ? "" : f.error().message());
+        return std::move(*f);
+    };
+    RenderOptions o = small();
+    o.msaa = 1;
+    const FrameResult opt = run(o);
+    EXPECT_EQ(opt.stats.lights.stencil, 1u);
+    EXPECT_EQ(opt.stats.lights.shadowed, 1u);
+    EXPECT_GT(lightsPass(opt).rejectedStencil, 0u);
+    o.reference = true;
+    const FrameResult ref = run(o);
+    EXPECT_EQ(differingPixels(opt, ref, 1.0f), 0u);
+    // The light lights something, and its shadow darkens something it lights.
+    RenderOptions noLight = small();
+    noLight.msaa = 1;
+    noLight.lights = false;
+    EXPECT_GT(differingPixels(opt, run(noLight), 1.0f), 100u);
+    RenderOptions noShadow = small();
+    noShadow.msaa = 1;
+    noShadow.shadows = false;
+    EXPECT_GT(differingPixels(opt, run(noShadow), 1.0f), 0u);
+    // Two copies of the light: the stencil left by the first does not mask the second.
+    s.lights.push_back(l);
+    RenderOptions two = small();
+    two.msaa = 1;
+    const FrameResult twice = run(two);
+    s.lights.pop_back();
+    s.lights[0].intensity *= 2.0f;
+    const FrameResult doubled = run(two);
+    EXPECT_LE(differingPixels(twice, doubled, 1.0f), size_t{two.width} * two.height / 100);
 }
