@@ -232,12 +232,10 @@ void fpLight(FragmentQuad& q) {
         }
         float depth[4][4], rt1[4][4], rt2[4][4], rt3[4][4];
         gpu::quadSample(q, 0, u, v, depth);
-        gpu::quadSample(q, 1, u, v, rt1);
-        gpu::quadSample(q, 2, u, v, rt2);
-        gpu::quadSample(q, 3, u, v, rt3);
         // View-space positions from the window position and the stored depth.
         float P[4][3];
         bool valid[4];
+        bool any = false;
         for (int p = 0; p < 4; ++p) {
             const float d = depth[p][0];
             const float ndc[4] = {2.0f * q.x[p] / W - 1.0f, 1.0f - 2.0f * q.y[p] / H, 2.0f * d - 1.0f, 1.0f};
@@ -245,7 +243,17 @@ void fpLight(FragmentQuad& q) {
             for (int i = 0; i < 4; ++i) h[i] = dot4(k + 16 + 4 * i, ndc);
             valid[p] = d < 1.0f && h[3] != 0.0f;  // depth 1: the sky, nothing to light
             for (int i = 0; i < 3; ++i) P[p][i] = valid[p] ? h[i] / h[3] : 0.0f;
+            if (valid[p]) {
+                const float dx = lightPos[0] - P[p][0], dy = lightPos[1] - P[p][1], dz = lightPos[2] - P[p][2];
+                valid[p] = dx * dx + dy * dy + dz * dz < range * range;  // beyond the range: no light
+            }
+            any |= valid[p];
         }
+        // A dynamic branch the RSX's shaders also take: out of range everywhere, read nothing else.
+        if (!any) continue;
+        gpu::quadSample(q, 1, u, v, rt1);
+        gpu::quadSample(q, 2, u, v, rt2);
+        gpu::quadSample(q, 3, u, v, rt3);
         float shadow[4] = {1.0f, 1.0f, 1.0f, 1.0f};
         if constexpr (kShadowed) {
             const float strength = k[52], bias = k[53], radius = k[54];
@@ -304,8 +312,11 @@ void fpLight(FragmentQuad& q) {
             float Hv[3] = {L[0] + V[0], L[1] + V[1], L[2] + V[2]};
             const float hl = std::sqrt(dot3(Hv, Hv));
             const float ndoth = hl > 0 ? std::max(0.0f, dot3(N, Hv) / hl) : 0.0f;
-            const float power = std::exp2(rt2[p][2] * kSpecPowerLog2Range);
-            const float spec = rt2[p][3] * (power + 8.0f) * (1.0f / 8.0f) * std::pow(ndoth, power);
+            float spec = 0.0f;
+            if (rt2[p][3] > 0.0f && ndoth > 0.0f) {
+                const float power = std::exp2(rt2[p][2] * kSpecPowerLog2Range);
+                spec = rt2[p][3] * (power + 8.0f) * (1.0f / 8.0f) * std::exp2(power * std::log2(ndoth));
+            }
             const float scale = atten * ndotl;
             for (int i = 0; i < 3; ++i) {
                 const float albedo = rt3[p][i] * rt3[p][i];
