@@ -6,6 +6,10 @@
 #include <cstring>
 #include <type_traits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "cmdbuf/args.h"
 #include "cmdbuf/method.h"
 #include "common/check.h"
@@ -388,8 +392,103 @@ struct TextureSamplerOps {
 
     template <typename F>
     static void compareQuad(const S& s, bool linear, const float u[4], const float v[4], const float ref[4], float out[4]) {
+#if defined(__SSE2__)
+        if constexpr (std::is_same_v<typename F::Key, uint32_t>) {
+            if (linear && simdAxis(s.m_s) && simdAxis(s.m_t)) return compareQuadLinear<F>(s, u, v, ref, out);
+        }
+#endif
         for (int i = 0; i < 4; ++i) out[i] = compare<F>(s, linear, u[i], v[i], ref[i]);
     }
+
+#if defined(__SSE2__)
+    // The quad's four pixels at once: linearTaps and the PCF filter in SSE2 lanes, the same
+    // operations per lane as compare() (texel fetches stay scalar). Depth formats (24- and
+    // 16-bit keys, so signed 32-bit compares are exact), folds other than mirroring.
+    static bool simdAxis(const Axis& a) { return a.fold == Axis::kNoFold || a.fold == Axis::kRepeat; }
+
+    struct AxisTaps4 {
+        __m128i i0, i1;
+        __m128 frac;
+        __m128i border0, border1;  // all-ones lanes: the tap is the border
+    };
+    static __m128 select(__m128 m, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(m, a), _mm_andnot_ps(m, b)); }
+    static __m128i select(__m128i m, __m128i a, __m128i b) { return _mm_or_si128(_mm_and_si128(m, a), _mm_andnot_si128(m, b)); }
+    static __m128i resolve4(const Axis& a, __m128i i, int32_t n, __m128i* border) {
+        const __m128i nv = _mm_set1_epi32(n);
+        const __m128i below = _mm_cmplt_epi32(i, _mm_setzero_si128()), above = _mm_cmpgt_epi32(i, _mm_set1_epi32(n - 1));
+        *border = _mm_setzero_si128();
+        switch (a.edge) {
+            case Axis::kWrapAround: return select(below, _mm_add_epi32(i, nv), select(above, _mm_sub_epi32(i, nv), i));
+            case Axis::kClampIndex: return select(below, _mm_setzero_si128(), select(above, _mm_set1_epi32(n - 1), i));
+            case Axis::kBorder: *border = _mm_or_si128(below, above); return i;
+        }
+        return i;
+    }
+    static AxisTaps4 linearTaps4(const Axis& a, __m128 u, int32_t n, float fn) {
+        // sanitize(): within ±2^24, NaN → 0.
+        const __m128 limit = _mm_set1_ps(kCoordLimit), negLimit = _mm_set1_ps(-kCoordLimit);
+        u = select(_mm_cmpge_ps(u, negLimit), select(_mm_cmple_ps(u, limit), u, limit),
+                   _mm_and_ps(_mm_cmplt_ps(u, negLimit), negLimit));
+        if (a.fold == Axis::kRepeat) {  // u − floorF(u)
+            const __m128 t = _mm_cvtepi32_ps(_mm_cvttps_epi32(u));
+            const __m128 f = _mm_sub_ps(t, _mm_and_ps(_mm_cmpgt_ps(t, u), _mm_set1_ps(1.0f)));
+            u = _mm_sub_ps(u, f);
+        }
+        // GL_CLAMP: u > 0 ? min(u, 1) : 0 (maxps gives +0 for −0).
+        if (a.clamp01) u = _mm_min_ps(_mm_max_ps(u, _mm_setzero_ps()), _mm_set1_ps(1.0f));
+        // clampTexel(u · n − 0.5, n): no NaN is left, so max / min are its comparisons.
+        __m128 x = _mm_sub_ps(_mm_mul_ps(u, _mm_set1_ps(fn)), _mm_set1_ps(0.5f));
+        x = _mm_min_ps(_mm_max_ps(x, _mm_set1_ps(-1.0f)), _mm_set1_ps(fn));
+        AxisTaps4 t;
+        t.i0 = _mm_sub_epi32(_mm_cvttps_epi32(_mm_add_ps(x, _mm_set1_ps(1.0f))), _mm_set1_epi32(1));  // floorFromMinus1
+        t.frac = _mm_sub_ps(x, _mm_cvtepi32_ps(t.i0));
+        t.i1 = _mm_add_epi32(t.i0, _mm_set1_epi32(1));
+        t.i0 = resolve4(a, t.i0, n, &t.border0);
+        t.i1 = resolve4(a, t.i1, n, &t.border1);
+        return t;
+    }
+
+    template <typename F>
+    static void compareQuadLinear(const S& s, const float u[4], const float v[4], const float ref[4], float out[4]) {
+        const S::Level& level = s.m_levels[0];
+        const uint32_t zf = s.m_desc.zfunc;
+        const __m128 uv = _mm_mul_ps(_mm_loadu_ps(u), _mm_set1_ps(s.m_uScale));
+        const __m128 vv = _mm_mul_ps(_mm_loadu_ps(v), _mm_set1_ps(s.m_vScale));
+        const AxisTaps4 ts = linearTaps4(s.m_s, uv, level.width, level.fWidth);
+        const AxisTaps4 tt = linearTaps4(s.m_t, vv, level.height, level.fHeight);
+        alignas(16) int32_t x0[4], x1[4], y0[4], y1[4], b[4][4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(x0), ts.i0);
+        _mm_store_si128(reinterpret_cast<__m128i*>(x1), ts.i1);
+        _mm_store_si128(reinterpret_cast<__m128i*>(y0), tt.i0);
+        _mm_store_si128(reinterpret_cast<__m128i*>(y1), tt.i1);
+        _mm_store_si128(reinterpret_cast<__m128i*>(b[0]), _mm_or_si128(ts.border0, tt.border0));
+        _mm_store_si128(reinterpret_cast<__m128i*>(b[1]), _mm_or_si128(ts.border1, tt.border0));
+        _mm_store_si128(reinterpret_cast<__m128i*>(b[2]), _mm_or_si128(ts.border0, tt.border1));
+        _mm_store_si128(reinterpret_cast<__m128i*>(b[3]), _mm_or_si128(ts.border1, tt.border1));
+        alignas(16) int32_t key[4][4], r[4];
+        for (int i = 0; i < 4; ++i) {
+            r[i] = static_cast<int32_t>(refKey<F>(s, ref[i]));
+            key[0][i] = static_cast<int32_t>(texelKey<F>(s, level, x0[i], y0[i], b[0][i] != 0));
+            key[1][i] = static_cast<int32_t>(texelKey<F>(s, level, x1[i], y0[i], b[1][i] != 0));
+            key[2][i] = static_cast<int32_t>(texelKey<F>(s, level, x0[i], y1[i], b[2][i] != 0));
+            key[3][i] = static_cast<int32_t>(texelKey<F>(s, level, x1[i], y1[i], b[3][i] != 0));
+        }
+        // zfuncPasses: bit 0 of zfunc passes ref < texel, bit 1 equal, bit 2 greater; 1.0 or 0.0.
+        const __m128i lessOk = _mm_set1_epi32((zf & 1u) ? -1 : 0), equalOk = _mm_set1_epi32((zf & 2u) ? -1 : 0),
+                      greaterOk = _mm_set1_epi32((zf & 4u) ? -1 : 0);
+        const __m128i rv = _mm_load_si128(reinterpret_cast<const __m128i*>(r));
+        __m128 p[4];
+        for (int k = 0; k < 4; ++k) {
+            const __m128i t = _mm_load_si128(reinterpret_cast<const __m128i*>(key[k]));
+            const __m128i pass = _mm_or_si128(_mm_or_si128(_mm_and_si128(_mm_cmplt_epi32(rv, t), lessOk), _mm_and_si128(_mm_cmpeq_epi32(rv, t), equalOk)),
+                                              _mm_and_si128(_mm_cmpgt_epi32(rv, t), greaterOk));
+            p[k] = _mm_and_ps(_mm_castsi128_ps(pass), _mm_set1_ps(1.0f));
+        }
+        const __m128 top = _mm_add_ps(p[0], _mm_mul_ps(_mm_sub_ps(p[1], p[0]), ts.frac));
+        const __m128 bottom = _mm_add_ps(p[2], _mm_mul_ps(_mm_sub_ps(p[3], p[2]), ts.frac));
+        _mm_storeu_ps(out, _mm_add_ps(top, _mm_mul_ps(_mm_sub_ps(bottom, top), tt.frac)));
+    }
+#endif
 };
 
 TextureDesc TextureDesc::fromRegisters(const uint32_t* regs, uint32_t unit) {
@@ -422,6 +521,7 @@ TextureDesc TextureDesc::fromRegisters(const uint32_t* regs, uint32_t unit) {
     const auto filter = args::NV4097_SET_TEXTURE_FILTER::unpack(reg(regs, Method::NV4097_SET_TEXTURE_FILTER, unit));
     d.minFilter = filter.min;
     d.magFilter = filter.mag;
+    d.convolution = filter.conv;
     // Signed 5.8 in bits 12:0 (two's complement, sign bit 12): sign-extend from 13 bits.
     const int32_t bias = static_cast<int32_t>(filter.bias << 19) >> 19;
     d.lodBias = static_cast<float>(bias) / 256.0f;
@@ -474,7 +574,22 @@ bool TextureSampler::bind(const TextureDesc& desc, const RsxMemory& memory, std:
         return fail("pitch " + std::to_string(desc.pitch) + " is less than a row of " +
                     std::to_string(uint64_t{desc.width} * bytesPerTexel) + " bytes");
 
-    switch (desc.minFilter) {
+    // The convolution filters (CONVOLUTION_MIN / _MAG with TEXTURE_FILTER's kernel) resolve a
+    // 2× super-sampled surface as Killzone 2 did (quincunx): see convolve().
+    m_convolution = 0;
+    const bool convMin = desc.minFilter == gcm::TextureMinFilter::CONVOLUTION_MIN;
+    const bool convMag = desc.magFilter == gcm::TextureMagFilter::CONVOLUTION_MAG;
+    if (convMin || convMag) {
+        if (!convMin || !convMag) return fail("a convolution filter needs both CONVOLUTION_MIN and CONVOLUTION_MAG");
+        if (desc.convolution != gcm::TextureConvolution::QUINCUNX && desc.convolution != gcm::TextureConvolution::QUINCUNX_ALT)
+            return fail("convolution kernel " + std::to_string(desc.convolution) +
+                        " is not supported (QUINCUNX = 1 and QUINCUNX_ALT = 3 are; GAUSSIAN is not)");
+        if (m_kind != Kind::kArgb8) return fail("the convolution filters read A8R8G8B8 surfaces only");
+        if (desc.width < 2 || desc.width % 2 != 0)
+            return fail("a convolution filter reads a 2x super-sampled surface: the width must be even");
+        m_convolution = desc.convolution;
+    }
+    switch (m_convolution ? static_cast<uint32_t>(gcm::TextureMinFilter::NEAREST) : desc.minFilter) {
         case gcm::TextureMinFilter::NEAREST: m_minLinear = false; m_mip = MipMode::kNone; break;
         case gcm::TextureMinFilter::LINEAR: m_minLinear = true; m_mip = MipMode::kNone; break;
         // libgcm names the texel filter, then the mip filter: LINEAR_NEAREST is GL_LINEAR_MIPMAP_NEAREST.
@@ -484,7 +599,7 @@ bool TextureSampler::bind(const TextureDesc& desc, const RsxMemory& memory, std:
         case gcm::TextureMinFilter::LINEAR_LINEAR: m_minLinear = true; m_mip = MipMode::kLinear; break;
         default: return fail("min filter " + std::to_string(desc.minFilter) + " is not supported (convolution or invalid)");
     }
-    switch (desc.magFilter) {
+    switch (m_convolution ? static_cast<uint32_t>(gcm::TextureMagFilter::NEAREST) : desc.magFilter) {
         case gcm::TextureMagFilter::NEAREST: m_magLinear = false; break;
         case gcm::TextureMagFilter::LINEAR: m_magLinear = true; break;
         default: return fail("mag filter " + std::to_string(desc.magFilter) + " is not supported (convolution or invalid)");
@@ -545,8 +660,42 @@ bool TextureSampler::bind(const TextureDesc& desc, const RsxMemory& memory, std:
     return true;
 }
 
+// The quincunx-like resolve of a 2× super-sampled A8R8G8B8 surface (2 samples side by side per
+// pixel; sample 0 near the pixel's top-left, sample 1 near its bottom-right — docs/GPU_EMU.md
+// "MSAA"): the pixel at (u, v) gets ½ of its sample 0 and ⅛ of each of the four sample-1s around
+// that sample — its own and those of the pixels to its left, above and above-left (QUINCUNX), or
+// to its right, below and below-right (QUINCUNX_ALT). Neighbours past the edge are clamped.
+// Five taps; no mip levels, the address modes are not used (the kernel clamps).
+void TextureSampler::convolve(float u, float v, float out[4]) {
+    const Level& l = m_levels[0];
+    const int32_t pixels = l.width / 2;
+    const float fx = u * m_uScale * l.fWidth * 0.5f, fy = v * m_vScale * l.fHeight;
+    // Not finite or far outside: clamp like any coordinate (NaN goes to 0).
+    const int32_t px = fx > 0 ? static_cast<int32_t>(std::min(fx, static_cast<float>(pixels - 1))) : 0;
+    const int32_t py = fy > 0 ? static_cast<int32_t>(std::min(fy, l.fHeight - 1.0f)) : 0;
+    const int32_t d = m_convolution == gcm::TextureConvolution::QUINCUNX ? -1 : 1;
+    auto texel = [&](int32_t x, int32_t y, int32_t sample, float w, float* acc) {
+        x = std::clamp(x, 0, pixels - 1), y = std::clamp(y, 0, l.height - 1);
+        float c[4];
+        Argb8::load(l.base + static_cast<size_t>(y) * m_pitch + (static_cast<size_t>(x) * 2 + static_cast<size_t>(sample)) * 4, c);
+        for (int i = 0; i < 4; ++i) acc[i] += c[i] * w;
+    };
+    float acc[4] = {0, 0, 0, 0};
+    texel(px, py, 0, 0.5f, acc);
+    texel(px, py, 1, 0.125f, acc);
+    texel(px + d, py, 1, 0.125f, acc);
+    texel(px, py + d, 1, 0.125f, acc);
+    texel(px + d, py + d, 1, 0.125f, acc);
+    std::copy_n(acc, 4, out);
+}
+
 void TextureSampler::sampleQuad(const float u[4], const float v[4], float out[4][4]) {
     DCHECK(bound());
+    if (m_convolution) {
+        m_taps += 4 * 5;
+        for (int p = 0; p < 4; ++p) convolve(u[p], v[p], out[p]);
+        return;
+    }
     const LodPlan p = TextureSamplerOps::plan(*this, TextureSamplerOps::quadLod(*this, u, v));
     m_taps += 4 * TextureSamplerOps::tapsOf(p);
     // One format dispatch per quad; the kernels below are specialised per format.
@@ -562,6 +711,11 @@ void TextureSampler::sampleQuad(const float u[4], const float v[4], float out[4]
 
 void TextureSampler::sample(float u, float v, float lod, float out[4]) {
     DCHECK(bound());
+    if (m_convolution) {
+        m_taps += 5;
+        convolve(u, v, out);
+        return;
+    }
     const LodPlan p = TextureSamplerOps::plan(*this, lod);
     m_taps += TextureSamplerOps::tapsOf(p);
     switch (m_kind) {

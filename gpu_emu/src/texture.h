@@ -40,6 +40,7 @@ struct TextureDesc {
     uint32_t zfunc = 0;             // cmdbuf::gcm::TextureZfunc
     uint32_t minFilter = 0, magFilter = 0;  // cmdbuf::gcm::TextureMinFilter / MagFilter
     float lodBias = 0, minLod = 0, maxLod = 12;
+    uint32_t convolution = 0;    // TEXTURE_FILTER bits 14:13 (cmdbuf::gcm::TextureConvolution)
     uint32_t borderColor = 0;    // 0xAARRGGBB
 
     // Decodes unit `unit` (0..15) from the raw register file (16384 words by register address / 4).
@@ -116,6 +117,8 @@ private:
     Kind m_kind = Kind::kArgb8;
     MipMode m_mip = MipMode::kNone;
     bool m_minLinear = false, m_magLinear = false;
+    uint32_t m_convolution = 0;  // QUINCUNX / QUINCUNX_ALT: the resolve filter (sampleQuad, sample)
+    void convolve(float u, float v, float out[4]);
     Axis m_s{}, m_t{};
     float m_uScale = 1, m_vScale = 1;          // unnormalized coordinates → [0, 1]
     float m_lodScaleU = 1, m_lodScaleV = 1;    // coordinate difference → base-level texels

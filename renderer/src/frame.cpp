@@ -722,8 +722,16 @@ Status FrameRenderer::Impl::writePost(alloc::SubListWriter& w) {
           c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
           c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) &&
           c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
-          bindTexture(c, 0, GpuTexture{L.resolved, W, H, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE) &&
           c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
+    if (opt.quincunx && opt.msaa == 2) {
+        // Killzone 2's resolve: the tone map reads the 2× accumulation through the texture unit's
+        // quincunx convolution (frame.exr keeps the box resolve above).
+        CHECK(bindTexture(c, 0, GpuTexture{L.rt[0], W * 2, H, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE) &&
+              c.put(a::NV4097_SET_TEXTURE_FILTER{.conv = gcm::TextureConvolution::QUINCUNX, .min = gcm::TextureMinFilter::CONVOLUTION_MIN,
+                                                 .mag = gcm::TextureMagFilter::CONVOLUTION_MAG}, 0));
+    } else {
+        CHECK(bindTexture(c, 0, GpuTexture{L.resolved, W, H, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE));
+    }
     if (Status s = fullScreenTriangle(w); !s) return s;
     return passEnd(w, kPassToneMap);
 }

@@ -689,8 +689,11 @@ TEST_F(TextureTest, BindRejectsWhatCannotBeSampled) {
     d.pitch = 60;
     rejects(d, "pitch 60");
     d = ok;
-    d.minFilter = gcm::TextureMinFilter::CONVOLUTION_MIN;
-    rejects(d, "min filter");
+    d.minFilter = gcm::TextureMinFilter::CONVOLUTION_MIN;  // a convolution kernel needs both filters
+    rejects(d, "needs both CONVOLUTION_MIN and CONVOLUTION_MAG");
+    d = ok;
+    d.minFilter = 0;
+    rejects(d, "min filter 0");
     d = ok;
     d.wrapT = 0;
     rejects(d, "wrap mode");
@@ -720,4 +723,74 @@ TEST_F(TextureTest, BindAcceptsMappedMainMemory) {
     s.sample(0.5f, 0.5f, 0.0f, c);
     EXPECT_NEAR(c[0], 0x33 / 255.0f, kUnorm8);
     EXPECT_NEAR(c[2], 0x99 / 255.0f, kUnorm8);
+}
+
+// The quincunx-like resolve (TEXTURE_FILTER convolution): ½ of the pixel's sample 0 and ⅛ of the
+// four sample-1s diagonally around it, against hand-computed values, clamped at the edges.
+TEST_F(TextureTest, QuincunxConvolutionResolvesTwoSamplesPerPixel) {
+    // 4×3 pixels, 2 samples each (8×3 texels). Sample 0 red = 16·(x + 4y), sample 1 red = 200 + x + 4y.
+    constexpr uint32_t kPixelsX = 4, kPixelsY = 3, kPitch = kPixelsX * 2 * 4;
+    for (uint32_t y = 0; y < kPixelsY; ++y)
+        for (uint32_t x = 0; x < kPixelsX; ++x) {
+            const uint32_t i = x + 4 * y;
+            put32(y * kPitch + (2 * x) * 4, 0xFF000000u | (16 * i) << 16);
+            put32(y * kPitch + (2 * x + 1) * 4, 0xFF000000u | (200 + i) << 16);
+        }
+    TextureDesc d = makeDesc(gcm::TextureFormat::A8R8G8B8, kPixelsX * 2, kPixelsY, kPitch);
+    d.minFilter = gcm::TextureMinFilter::CONVOLUTION_MIN;
+    d.magFilter = gcm::TextureMagFilter::CONVOLUTION_MAG;
+    d.convolution = gcm::TextureConvolution::QUINCUNX;
+    TextureSampler s = bindOk(d);
+    auto s0 = [](int x, int y) { return 16.0f * static_cast<float>(x + 4 * y) / 255.0f; };
+    auto s1 = [](int x, int y) { return (200.0f + static_cast<float>(x + 4 * y)) / 255.0f; };
+    auto clampX = [](int x) { return std::clamp(x, 0, 3); };
+    auto clampY = [](int y) { return std::clamp(y, 0, 2); };
+    for (int y = 0; y < 3; ++y)
+        for (int x = 0; x < 4; ++x) {
+            const float u = (static_cast<float>(x) + 0.5f) / 4.0f, v = (static_cast<float>(y) + 0.5f) / 3.0f;
+            float out[4];
+            s.sample(u, v, 0.0f, out);
+            const float expect = 0.5f * s0(x, y) + 0.125f * (s1(x, y) + s1(clampX(x - 1), y) + s1(x, clampY(y - 1)) +
+                                                             s1(clampX(x - 1), clampY(y - 1)));
+            EXPECT_NEAR(out[0], expect, kTol) << x << "," << y;
+            EXPECT_NEAR(out[3], 1.0f, kTol);
+        }
+    // QUINCUNX_ALT takes the sample-1s to the right and below.
+    d.convolution = gcm::TextureConvolution::QUINCUNX_ALT;
+    TextureSampler alt = bindOk(d);
+    float out[4];
+    alt.sample(1.5f / 4.0f, 0.5f / 3.0f, 0.0f, out);
+    EXPECT_NEAR(out[0], 0.5f * s0(1, 0) + 0.125f * (s1(1, 0) + s1(2, 0) + s1(1, 1) + s1(2, 1)), kTol);
+    // A quad gives each pixel its own kernel, and counts 5 taps a pixel.
+    const float qu[4] = {0.5f / 4, 1.5f / 4, 0.5f / 4, 1.5f / 4}, qv[4] = {0.5f / 3, 0.5f / 3, 1.5f / 3, 1.5f / 3};
+    float quad[4][4];
+    alt.resetTaps();
+    alt.sampleQuad(qu, qv, quad);
+    EXPECT_EQ(alt.taps(), 20u);
+    alt.sample(qu[3], qv[3], 0.0f, out);
+    EXPECT_NEAR(quad[3][0], out[0], kTol);
+}
+
+TEST_F(TextureTest, ConvolutionFiltersOutsideTheResolveAreRefused) {
+    TextureDesc d = makeDesc(gcm::TextureFormat::A8R8G8B8, 8, 2, 32);
+    d.minFilter = gcm::TextureMinFilter::CONVOLUTION_MIN;
+    d.magFilter = gcm::TextureMagFilter::CONVOLUTION_MAG;
+    TextureSampler s;
+    std::string error;
+    d.convolution = gcm::TextureConvolution::GAUSSIAN;
+    EXPECT_FALSE(s.bind(d, mem, &error));
+    EXPECT_NE(error.find("GAUSSIAN is not"), std::string::npos) << error;
+    d.convolution = gcm::TextureConvolution::QUINCUNX;
+    d.magFilter = gcm::TextureMagFilter::LINEAR;
+    EXPECT_FALSE(s.bind(d, mem, &error));
+    EXPECT_NE(error.find("both"), std::string::npos) << error;
+    d.magFilter = gcm::TextureMagFilter::CONVOLUTION_MAG;
+    d.width = 7;
+    EXPECT_FALSE(s.bind(d, mem, &error));
+    d = makeDesc(gcm::TextureFormat::X32_FLOAT, 8, 2, 32);
+    d.minFilter = gcm::TextureMinFilter::CONVOLUTION_MIN;
+    d.magFilter = gcm::TextureMagFilter::CONVOLUTION_MAG;
+    d.convolution = gcm::TextureConvolution::QUINCUNX;
+    EXPECT_FALSE(s.bind(d, mem, &error));
+    EXPECT_NE(error.find("A8R8G8B8"), std::string::npos) << error;
 }

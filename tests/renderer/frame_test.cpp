@@ -172,6 +172,28 @@ TEST(Frame, BitIdenticalForAnySpuCountJobSplitAndAllocator) {
     EXPECT_NE(a.frame.stats.gbufferHash, d.frame.stats.gbufferHash);
 }
 
+// The tone map resolves 2× MSAA through the texture unit's quincunx filter: the same as the box
+// resolve inside flat regions, different along edges.
+TEST(Frame, QuincunxResolveDiffersFromTheBoxOnlyAtEdges) {
+    const Scene s = testScene();
+    RenderOptions o = small();
+    const Rendered q = render(s, o);
+    o.quincunx = false;
+    const Rendered b = render(s, o);
+    const auto& lq = q.frame.images.ldr;
+    const auto& lb = b.frame.images.ldr;
+    size_t differing = 0;
+    for (size_t i = 0; i < lq.size(); i += 4) differing += lq[i] != lb[i] || lq[i + 1] != lb[i + 1] || lq[i + 2] != lb[i + 2];
+    EXPECT_GT(differing, 0u);               // the mover's edges
+    EXPECT_LT(differing, lq.size() / 4 / 10);  // not the flat wall
+    // A pixel well inside the wall: identical.
+    const size_t p = (size_t{20} * 96 + 80) * 4;
+    EXPECT_EQ(lq[p], lb[p]);
+    EXPECT_EQ(lq[p + 1], lb[p + 1]);
+    // The HDR output is the box resolve in both.
+    EXPECT_EQ(q.frame.images.hdr, b.frame.images.hdr);
+}
+
 TEST(Frame, BadOptionsAreErrorsNotCrashes) {
     const Scene s = testScene();
     RenderOptions o = small();

@@ -29,6 +29,7 @@ struct RenderOptions {
     uint32_t geometryJobs = 12;        // the G-buffer pass split into this many jobs
     uint32_t rasterThreads = 0;        // the RSX's tile threads; 0 = one per host core
     float exposure = 1.0f;
+    bool quincunx = true;              // 2× MSAA: the tone map resolves with the quincunx filter (else box)
     double frameSeconds = 1.0 / 30.0;  // scene time between frames (motion vectors)
     // The light passes (docs/RENDERER.md "Lights"). `reference`: every light as a brute-force
     // full-screen pass (no stencil, depth bounds or queries). The switches turn single
