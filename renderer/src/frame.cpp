@@ -523,6 +523,32 @@ bool FrameRenderer::Impl::bindTexture(cmdbuf::CommandWriter& w, uint32_t unit, c
            w.put(a::NV4097_SET_TEXTURE_CONTROL3{.pitch = t.width * 4, .depth = 1}, unit);
 }
 
+// DRAW_INDEX_ARRAY words (256 indices each) for `indexCount` indices of the bound index array,
+// in non-increasing packets that fit the block (chaining when it fills), then END.
+static Status drawIndexedAndEnd(alloc::SubListWriter& w, uint32_t indexCount) {
+    uint32_t first = 0;
+    std::vector<uint32_t> words;
+    for (uint32_t left = (indexCount + 255) / 256; left > 0;) {
+        const uint32_t room = static_cast<uint32_t>(std::max<size_t>(w.writer().remaining(), 3) - 3);
+        const uint32_t n = std::min<uint32_t>({left, room, 2047});
+        if (n == 0) {
+            if (Status s = w.ensure(64); !s) return s;
+            continue;
+        }
+        words.clear();
+        for (uint32_t i = 0; i < n; ++i) {
+            const uint32_t count = std::min<uint32_t>(256, indexCount - first);
+            words.push_back(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = count}.pack());
+            first += count;
+        }
+        CHECK(w.writer().putNonIncreasing(Method::NV4097_DRAW_INDEX_ARRAY, 0, words));
+        left -= n;
+    }
+    if (Status s = w.ensure(2); !s) return s;
+    CHECK(w.writer().put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END}));
+    return {};
+}
+
 // The G-buffer as the light programs read it: unit 0 depth (raw, no compare), 1–3 RT1–RT3, all
 // super-sampled, nearest.
 bool FrameRenderer::Impl::bindGBuffer(cmdbuf::CommandWriter& w) const {
@@ -585,7 +611,6 @@ Status FrameRenderer::Impl::writeGeometry(alloc::SubListWriter& w, std::span<con
         auto descIo = w.embedData(desc);
         if (!descIo) return descIo.error();
 
-        const uint32_t drawWords = (gm.indexCount + 255) / 256;
         const uint32_t stateWords = constantWords(consts.size()) + 5 * 4 + 2 * 16 + 16 + 12;
         if (Status s = w.ensure(stateWords); !s) return s;
         cmdbuf::CommandWriter& c = w.writer();
@@ -622,26 +647,7 @@ Status FrameRenderer::Impl::writeGeometry(alloc::SubListWriter& w, std::span<con
              c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES});
         CHECK(ok);
         // DRAW_INDEX_ARRAY words (256 indices each), in packets that fit the block.
-        uint32_t first = 0;
-        std::vector<uint32_t> words;
-        for (uint32_t left = drawWords; left > 0;) {
-            const uint32_t room = static_cast<uint32_t>(std::max<size_t>(w.writer().remaining(), 3) - 3);
-            uint32_t n = std::min<uint32_t>({left, room, 2047});
-            if (n == 0) {
-                if (Status s = w.ensure(64); !s) return s;
-                continue;
-            }
-            words.clear();
-            for (uint32_t i = 0; i < n; ++i) {
-                const uint32_t count = std::min<uint32_t>(256, gm.indexCount - first);
-                words.push_back(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = count}.pack());
-                first += count;
-            }
-            CHECK(w.writer().putNonIncreasing(Method::NV4097_DRAW_INDEX_ARRAY, 0, words));
-            left -= n;
-        }
-        if (Status s = w.ensure(2); !s) return s;
-        CHECK(w.writer().put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END}));
+        if (Status s = drawIndexedAndEnd(w, gm.indexCount); !s) return s;
     }
     visibleCount.fetch_add(visible, std::memory_order_relaxed);
     triangleCount.fetch_add(triangles, std::memory_order_relaxed);
@@ -813,7 +819,6 @@ Status FrameRenderer::Impl::writeShadowMap(alloc::SubListWriter& w, uint32_t ind
     // by the light's bias).
     const Frustum lightFrustum = Frustum::from(plan.shadowViewProj, false);
     const float shadowFov = 2.0f * std::min(l.outerCone, 1.45f) + 0.05f;
-    std::vector<uint32_t> words;
     for (uint32_t oi = 0; oi < scene.objects.size(); ++oi) {
         const Object& o = scene.objects[oi];
         if (!o.castsShadows || o.mesh < 0) continue;
@@ -844,25 +849,7 @@ Status FrameRenderer::Impl::writeShadowMap(alloc::SubListWriter& w, uint32_t ind
               cw.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
               cw.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
               cw.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}));
-        uint32_t first = 0;
-        for (uint32_t left = (gm.indexCount + 255) / 256; left > 0;) {
-            const uint32_t room = static_cast<uint32_t>(std::max<size_t>(w.writer().remaining(), 3) - 3);
-            const uint32_t n = std::min<uint32_t>({left, room, 2047});
-            if (n == 0) {
-                if (Status s = w.ensure(64); !s) return s;
-                continue;
-            }
-            words.clear();
-            for (uint32_t i = 0; i < n; ++i) {
-                const uint32_t count = std::min<uint32_t>(256, gm.indexCount - first);
-                words.push_back(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = count}.pack());
-                first += count;
-            }
-            CHECK(w.writer().putNonIncreasing(Method::NV4097_DRAW_INDEX_ARRAY, 0, words));
-            left -= n;
-        }
-        if (Status s = w.ensure(2); !s) return s;
-        CHECK(w.writer().put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END}));
+        if (Status s = drawIndexedAndEnd(w, gm.indexCount); !s) return s;
     }
     if (Status s = w.ensure(4); !s) return s;
     CHECK(w.writer().put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}));
