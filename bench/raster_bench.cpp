@@ -265,15 +265,19 @@ uint32_t program(Harness& h, uint32_t id, std::initializer_list<float> c) {
     return at;
 }
 
-void surface(cmdbuf::CommandWriter& w, bool msaa, uint32_t targets, uint32_t width = kW, uint32_t height = kH,
+// samples: 1, 2 (DIAGONAL_CENTERED_2, stored 2×1) or 4 (SQUARE_CENTERED_4, stored 2×2).
+void surface(cmdbuf::CommandWriter& w, uint32_t samples, uint32_t targets, uint32_t width = kW, uint32_t height = kH,
              const uint32_t* offsets = nullptr, uint32_t zeta = 0) {
+    const bool msaa = samples > 1;
     const uint32_t sx = msaa ? 2 : 1;
     const uint32_t* rt = offsets ? offsets : (msaa ? kRtMsaa : kRt);
     const uint32_t z = zeta ? zeta : (msaa ? kZetaMsaa : kZeta);
     const uint32_t targetEnum = targets == 4 ? g::SurfaceTarget::TARGET_MRT3 : targets == 0 ? g::SurfaceTarget::NONE : g::SurfaceTarget::TARGET_0;
     check(w.put(a::NV4097_SET_SURFACE_FORMAT{.color = g::SurfaceColorFormat::A8R8G8B8, .depth = g::SurfaceDepthFormat::Z24S8,
                                              .type = g::SurfaceType::PITCH,
-                                             .antialias = msaa ? g::SurfaceAntialias::SQUARE_CENTERED_4 : g::SurfaceAntialias::CENTER_1}) &&
+                                             .antialias = samples == 4   ? g::SurfaceAntialias::SQUARE_CENTERED_4
+                                                          : samples == 2 ? g::SurfaceAntialias::DIAGONAL_CENTERED_2
+                                                                         : g::SurfaceAntialias::CENTER_1}) &&
           w.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = targetEnum}) &&
           w.put(a::NV4097_SET_SURFACE_COLOR_AOFFSET{.offset = rt[0]}) && w.put(a::NV4097_SET_SURFACE_PITCH_A{.pitch = width * sx * 4}) &&
           w.put(a::NV4097_SET_SURFACE_COLOR_BOFFSET{.offset = rt[1]}) && w.put(a::NV4097_SET_SURFACE_PITCH_B{.pitch = width * sx * 4}) &&
@@ -378,8 +382,8 @@ void gridState(Harness& h, cmdbuf::CommandWriter& w, bool depthOnly) {
     }
 }
 
-size_t gbufferStream(Harness& h, cmdbuf::CommandWriter& w, const Scene& s, bool msaa, bool frontToBack, bool depthOnly) {
-    surface(w, msaa, depthOnly ? 0 : 4);
+size_t gbufferStream(Harness& h, cmdbuf::CommandWriter& w, const Scene& s, uint32_t samples, bool frontToBack, bool depthOnly) {
+    surface(w, samples, depthOnly ? 0 : 4);
     clearAll(w);
     gridState(h, w, depthOnly);
     const size_t n = s.layers.size();
@@ -412,7 +416,7 @@ Mesh fullscreenTriangle(Harness& h) {
 }
 
 size_t sunStream(Harness& h, cmdbuf::CommandWriter& w, bool pcf) {
-    surface(w, false, 1, kW, kH, std::array<uint32_t, 4>{kSunOut, kSunOut, kSunOut, kSunOut}.data());
+    surface(w, 1, 1, kW, kH, std::array<uint32_t, 4>{kSunOut, kSunOut, kSunOut, kSunOut}.data());
     for (uint32_t u = 1; u <= 3; ++u) textureUnit(w, u, kRt[u], kW, kH, g::TextureFormat::A8R8G8B8);
     textureUnit(w, 4, kZeta, kW, kH, g::TextureFormat::DEPTH24_D8);
     if (pcf) textureUnit(w, 5, kShadowMap, 2048, 2048, g::TextureFormat::DEPTH24_D8, g::TextureZfunc::LEQUAL, true);
@@ -463,7 +467,7 @@ Mesh sphere(Harness& h) {
 }
 
 size_t lightsStream(Harness& h, cmdbuf::CommandWriter& w) {
-    surface(w, false, 1, kW, kH, std::array<uint32_t, 4>{kSunOut, kSunOut, kSunOut, kSunOut}.data());
+    surface(w, 1, 1, kW, kH, std::array<uint32_t, 4>{kSunOut, kSunOut, kSunOut, kSunOut}.data());
     textureUnit(w, 1, kRt[1], kW, kH, g::TextureFormat::A8R8G8B8);
     textureUnit(w, 3, kRt[3], kW, kH, g::TextureFormat::A8R8G8B8);
     const Mesh s = sphere(h);
@@ -529,6 +533,17 @@ size_t resolveStream(cmdbuf::CommandWriter& w) {
     return w.size();
 }
 
+// The llvmpipe workloads, then cases without an llvmpipe figure (llvmpipeMs 0): the product's
+// G-buffer pass at 2× MSAA (DIAGONAL_CENTERED_2), which the next renderer pass needs in ≤ 40 ms.
+constexpr RasterCase kExtraCases[] = {
+    {"gbuffer-240k-msaa2", 0.0, "gbuffer-240k at 2x MSAA (the product's G-buffer pass; no llvmpipe figure)"},
+};
+std::vector<RasterCase> allCases() {
+    std::vector<RasterCase> all(std::begin(kRasterCases), std::end(kRasterCases));
+    all.insert(all.end(), std::begin(kExtraCases), std::end(kExtraCases));
+    return all;
+}
+
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.size() % 2 ? v[v.size() / 2] : (v[v.size() / 2 - 1] + v[v.size() / 2]) / 2;
@@ -556,27 +571,28 @@ std::vector<RasterResult> runRasterBench(const RasterBenchOptions& o) {
                 for (uint32_t x = 0; x < 2048; ++x) sm[size_t{y} * 2048 + x] = static_cast<uint32_t>((0.3 + 0.4 * x / 2048.0) * 0xFFFFFF) << 8;
             if (!h.rsx.memory().writeLocal(kShadowMap, std::as_bytes(std::span(sm)))) std::abort();
         }
-        for (const RasterCase& c : kRasterCases) {
+        for (const RasterCase& c : allCases()) {
             if (!o.only.empty() && o.only != c.name) continue;
             const std::string name = c.name;
             auto w = h.writer();
             // Setup not timed: the G-buffers the post passes read.
             if (name == "resolve-msaa4") {
-                const size_t n = gbufferStream(h, w, s4, true, false, false);
+                const size_t n = gbufferStream(h, w, s4, 4, false, false);
                 h.run(n);
                 w = h.writer();
             } else if (name == "sun" || name == "sun-pcf12" || name == "lights-100") {
-                const size_t n = gbufferStream(h, w, s4, false, false, false);
+                const size_t n = gbufferStream(h, w, s4, 1, false, false);
                 h.run(n);
                 w = h.writer();
             }
             size_t words = 0;
             uint64_t triangles = s4.triangles;
-            if (name == "gbuffer-240k") words = gbufferStream(h, w, s4, false, false, false);
-            else if (name == "gbuffer-240k-f2b") words = gbufferStream(h, w, s4, false, true, false);
-            else if (name == "depth-240k") words = gbufferStream(h, w, s4, false, false, true);
-            else if (name == "gbuffer-1m") words = gbufferStream(h, w, s17, false, false, false), triangles = s17.triangles;
-            else if (name == "gbuffer-240k-msaa4") words = gbufferStream(h, w, s4, true, false, false);
+            if (name == "gbuffer-240k") words = gbufferStream(h, w, s4, 1, false, false);
+            else if (name == "gbuffer-240k-f2b") words = gbufferStream(h, w, s4, 1, true, false);
+            else if (name == "depth-240k") words = gbufferStream(h, w, s4, 1, false, true);
+            else if (name == "gbuffer-1m") words = gbufferStream(h, w, s17, 1, false, false), triangles = s17.triangles;
+            else if (name == "gbuffer-240k-msaa4") words = gbufferStream(h, w, s4, 4, false, false);
+            else if (name == "gbuffer-240k-msaa2") words = gbufferStream(h, w, s4, 2, false, false);
             else if (name == "resolve-msaa4") words = resolveStream(w), triangles = 0;
             else if (name == "sun") words = sunStream(h, w, false), triangles = 1;
             else if (name == "sun-pcf12") words = sunStream(h, w, true), triangles = 1;
@@ -614,7 +630,7 @@ namespace cf::bench {
 cf::Status runRasterBenchCommand(const RasterBenchCommand& cmd, std::ostream& out) {
     if (!cmd.options.only.empty()) {
         bool known = false;
-        for (const RasterCase& c : kRasterCases) known |= cmd.options.only == c.name;
+        for (const RasterCase& c : allCases()) known |= cmd.options.only == c.name;
         if (!known) return cf::Error{"unknown case", "--case " + cmd.options.only, "see `cellframe bench raster --help`", cf::ExitCode::kUsage};
     }
     for (uint32_t t : cmd.options.threads)

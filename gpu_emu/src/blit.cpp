@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <vector>
 
 #include "cmdbuf/args.h"
 
@@ -178,31 +179,55 @@ BlitResult executeBlit(const BlitState& st, RsxMemory& memory) {
     if (src < dst + dstBytes && dst < src + srcBytes) return fail("source and destination memory overlap");
 
     const bool forceOpaque = st.srcFormat == gcm::TransferScaleFormat::X8R8G8B8;  // X8: alpha undefined → 1
+    const uint32_t opaque = forceOpaque ? 0xFF000000u : 0u;
+    // The horizontal taps depend on the column only: computed once per blit, not per pixel.
+    std::vector<Taps> xTaps(cols);
+    bool halfX = true;  // every column's weight is exactly 1/2 (the 2:1 resolve)
+    for (uint64_t x = x0; x < x1; ++x) {
+        xTaps[x - x0] = axisTaps(st.inX, st.dsdx, static_cast<uint32_t>(x - st.outX), st.srcWidth, st.bilinear);
+        halfX &= xTaps[x - x0].frac == 0.5f;
+    }
     for (uint64_t y = y0; y < y1; ++y) {
         const Taps t = axisTaps(st.inY, st.dtdy, static_cast<uint32_t>(y - st.outY), st.srcHeight, st.bilinear);
         const uint8_t* row0 = src + uint64_t{t.i0} * st.srcPitch;
         const uint8_t* row1 = src + uint64_t{t.i1} * st.srcPitch;
         uint8_t* out = dst + (y - y0) * st.dstPitch;
-        for (uint64_t x = x0; x < x1; ++x, out += kBpp) {
-            const Taps s = axisTaps(st.inX, st.dsdx, static_cast<uint32_t>(x - st.outX), st.srcWidth, st.bilinear);
-            uint32_t texel;
-            if (!st.bilinear) {
-                texel = load32(row0 + s.i0 * kBpp);
-            } else {
+        if (!st.bilinear) {
+            for (uint64_t i = 0; i < cols; ++i, out += kBpp) {
+                const uint32_t texel = load32(row0 + xTaps[i].i0 * kBpp) | opaque;
+                std::memcpy(out, &texel, sizeof texel);
+            }
+        } else if (halfX && t.frac == 0.5f) {
+            // Both weights 1/2: the float filter below is exact here (every intermediate is a
+            // multiple of 1/4 below 256) and comes to floor((c00 + c10 + c01 + c11) / 4 + 1/2),
+            // computed for all four channels at once in 16-bit fields.
+            for (uint64_t i = 0; i < cols; ++i, out += kBpp) {
+                const Taps& s = xTaps[i];
+                const uint32_t c00 = load32(row0 + s.i0 * kBpp), c10 = load32(row0 + s.i1 * kBpp);
+                const uint32_t c01 = load32(row1 + s.i0 * kBpp), c11 = load32(row1 + s.i1 * kBpp);
+                constexpr uint32_t kEven = 0x00FF00FFu;
+                const uint32_t even = (c00 & kEven) + (c10 & kEven) + (c01 & kEven) + (c11 & kEven) + 0x00020002u;
+                const uint32_t odd = ((c00 >> 8) & kEven) + ((c10 >> 8) & kEven) + ((c01 >> 8) & kEven) + ((c11 >> 8) & kEven) + 0x00020002u;
+                const uint32_t texel = ((even >> 2) & kEven) | (((odd >> 2) & kEven) << 8) | opaque;
+                std::memcpy(out, &texel, sizeof texel);
+            }
+        } else {
+            for (uint64_t i = 0; i < cols; ++i, out += kBpp) {
+                const Taps& s = xTaps[i];
                 // FOH: bilinear in float per channel, rounded to nearest (a 2:1 step averages
                 // exactly: (a + b) / 2 rounds half up).
                 const uint32_t c00 = load32(row0 + s.i0 * kBpp), c10 = load32(row0 + s.i1 * kBpp);
                 const uint32_t c01 = load32(row1 + s.i0 * kBpp), c11 = load32(row1 + s.i1 * kBpp);
-                texel = 0;
+                uint32_t texel = 0;
                 for (int shift = 0; shift < 32; shift += 8) {
                     const float top = channel(c00, shift) + (channel(c10, shift) - channel(c00, shift)) * s.frac;
                     const float bottom = channel(c01, shift) + (channel(c11, shift) - channel(c01, shift)) * s.frac;
                     const float value = std::clamp(top + (bottom - top) * t.frac + 0.5f, 0.0f, 255.0f);
                     texel |= static_cast<uint32_t>(value) << shift;
                 }
+                texel |= opaque;
+                std::memcpy(out, &texel, sizeof texel);
             }
-            if (forceOpaque) texel |= 0xFF000000u;
-            std::memcpy(out, &texel, sizeof texel);
         }
     }
     result.pixels = cols * rows;

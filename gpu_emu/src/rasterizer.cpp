@@ -11,6 +11,7 @@
 #include "cmdbuf/method.h"
 #include "common/check.h"
 #include "half.h"
+#include "raster_internal.h"
 #include "texture.h"
 
 namespace cf::gpu {
@@ -125,27 +126,11 @@ void quadCompare(FragmentQuad& q, uint32_t unit, const float u[4], const float v
 
 namespace {
 
-constexpr int kSubPixelBits = 8;  // setup precision: 1/256 pixel
-constexpr int64_t kOne = int64_t{1} << kSubPixelBits;
-constexpr uint32_t kTileSize = 64;
+using namespace raster;
+
 constexpr float kGuardBand = 8192.0f;  // pixels beyond the viewport before clipping against it
-constexpr uint32_t kDepthMax = 0xFFFFFF;
 
-// Sample positions in 1/256 pixel, in storage order (docs/GPU_EMU.md "MSAA").
-struct SamplePattern {
-    uint32_t count;
-    int32_t x[4], y[4];
-    uint32_t sx[4], sy[4];  // position in the super-sampled layout
-};
-constexpr SamplePattern kPattern1{1, {128}, {128}, {0}, {0}};
-constexpr SamplePattern kPattern2{2, {64, 192}, {64, 192}, {0, 1}, {0, 0}};
-constexpr SamplePattern kPattern4{4, {64, 192, 64, 192}, {64, 64, 192, 192}, {0, 1, 0, 1}, {0, 0, 1, 1}};
-
-const SamplePattern& patternFor(uint32_t samples) {
-    return samples == 4 ? kPattern4 : samples == 2 ? kPattern2 : kPattern1;
-}
-
-bool compareFunc(uint32_t func, uint32_t a, uint32_t b) {  // a OP b
+[[gnu::always_inline]] inline bool compareFunc(uint32_t func, uint32_t a, uint32_t b) {  // a OP b
     switch (func) {
         case g::CompareFunc::NEVER: return false;
         case g::CompareFunc::LESS: return a < b;
@@ -158,7 +143,7 @@ bool compareFunc(uint32_t func, uint32_t a, uint32_t b) {  // a OP b
     }
 }
 
-uint32_t stencilOp(uint32_t op, uint32_t s, uint32_t ref) {
+[[gnu::always_inline]] inline uint32_t stencilOp(uint32_t op, uint32_t s, uint32_t ref) {
     switch (op) {
         case g::StencilOp::ZERO: return 0;
         case g::StencilOp::REPLACE: return ref;
@@ -171,11 +156,6 @@ uint32_t stencilOp(uint32_t op, uint32_t s, uint32_t ref) {
     }
 }
 
-float unorm8(uint32_t v) { return static_cast<float>(v & 0xFF) * (1.0f / 255.0f); }
-inline uint32_t toUnorm8(float f) {
-    f = f > 0.0f ? (f < 1.0f ? f : 1.0f) : 0.0f;  // also maps NaN to 0
-    return static_cast<uint32_t>(f * 255.0f + 0.5f);
-}
 
 void blendFactor(uint32_t f, const float src[4], const float dst[4], const float constant[4], float out[4]) {
     for (int c = 0; c < 4; ++c) {
@@ -292,24 +272,21 @@ struct ClipVertex {
     float var[kMaxVaryings][4];
 };
 
-struct Plane {
-    float a0, ax, ay;  // value at the origin (window 0, 0), d/dx, d/dy
-    float at(float x, float y) const { return a0 + ax * x + ay * y; }
+// Four planes through the same three window positions at once, one per lane: lane i of the
+// result is the plane of the values v0[i], v1[i], v2[i]. Each lane runs the scalar formula's
+// operations in its order (the division stays a division), so the planes are bit for bit the
+// ones a plane-at-a-time setup would make.
+using Float4 = float __attribute__((vector_size(16)));
+struct Planes4 {
+    Float4 a0, ax, ay;
 };
-
-struct Triangle {
-    int64_t A[3], B[3], C[3];  // edge i: A·x + B·y + C ≥ 0 inside (fixed point, bias applied)
-    int32_t minX, minY, maxX, maxY;  // pixel bounds, inclusive, clipped to the scissor
-    bool front;
-    Plane z, invW;
-    uint32_t planes;  // first of varyings × 4 planes (attribute / w) in the draw's plane arena
-};
-
-Plane makePlane(const float x[3], const float y[3], const float v[3]) {
+inline Planes4 makePlanes4(const float x[3], const float y[3], Float4 v0, Float4 v1, Float4 v2) {
     const float det = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
-    const float ax = ((v[1] - v[0]) * (y[2] - y[0]) - (v[2] - v[0]) * (y[1] - y[0])) / det;
-    const float ay = ((v[2] - v[0]) * (x[1] - x[0]) - (v[1] - v[0]) * (x[2] - x[0])) / det;
-    return {v[0] - ax * x[0] - ay * y[0], ax, ay};
+    const float x10 = x[1] - x[0], x20 = x[2] - x[0], y10 = y[1] - y[0], y20 = y[2] - y[0];
+    const Float4 d10 = v1 - v0, d20 = v2 - v0;
+    const Float4 ax = (d10 * y20 - d20 * y10) / det;
+    const Float4 ay = (d20 * x10 - d10 * x20) / det;
+    return {v0 - ax * x[0] - ay * y[0], ax, ay};
 }
 
 // Clips a polygon against one plane (dist ≥ 0 is inside): Sutherland–Hodgman.
@@ -338,24 +315,39 @@ struct SetupContext {
     int32_t clipMinX, clipMinY, clipMaxX, clipMaxY;  // inclusive pixel bounds: surface clip ∩ scissor
     float gbx, gby;                                   // guard band in clip space (× w)
     std::vector<Triangle>* out;
-    std::vector<Plane>* planes;
+    std::vector<VaryingPlanes>* planes;
     DrawStats* stats;
 };
 
-void setupTriangle(SetupContext& ctx, const ClipVertex* v) {
+// What setup needs of a vertex after the perspective divide and the viewport: window x, y, z,
+// 1/w, the window position in fixed point and the varyings divided by w. A function of the
+// vertex alone, so an unclipped triangle reads it from the transformed vertex (computed once per
+// vertex); a clipped polygon's vertices are projected when they are made.
+struct WindowVertex {
+    float wx, wy, wz, iw;
+    int64_t X, Y;
+    const float (*varW)[4];  // varyings / w
+};
+
+// Projects clip-space `pos` and writes `varyings` varyings / w to varW.
+inline void project(const DrawState& s, const float* pos, const float (*var)[4], uint32_t varyings, WindowVertex& out,
+                    float (*varW)[4]) {
+    out.iw = 1.0f / pos[3];
+    out.wx = pos[0] * out.iw * s.viewportScale[0] + s.viewportOffset[0];
+    out.wy = pos[1] * out.iw * s.viewportScale[1] + s.viewportOffset[1];
+    out.wz = pos[2] * out.iw * s.viewportScale[2] + s.viewportOffset[2];
+    out.X = std::llrint(static_cast<double>(out.wx) * kOne);  // round to nearest (even): cvtsd2si
+    out.Y = std::llrint(static_cast<double>(out.wy) * kOne);
+    for (uint32_t k = 0; k < varyings; ++k)
+        for (int c = 0; c < 4; ++c) varW[k][c] = var[k][c] * out.iw;
+    out.varW = varW;
+}
+
+void setupTriangle(SetupContext& ctx, const WindowVertex* v) {
     const DrawState& s = *ctx.s;
-    float wx[3], wy[3], wz[3], iw[3];
-    for (int i = 0; i < 3; ++i) {
-        iw[i] = 1.0f / v[i].pos[3];
-        wx[i] = v[i].pos[0] * iw[i] * s.viewportScale[0] + s.viewportOffset[0];
-        wy[i] = v[i].pos[1] * iw[i] * s.viewportScale[1] + s.viewportOffset[1];
-        wz[i] = v[i].pos[2] * iw[i] * s.viewportScale[2] + s.viewportOffset[2];
-    }
-    int64_t X[3], Y[3];
-    for (int i = 0; i < 3; ++i) {
-        X[i] = std::llrint(static_cast<double>(wx[i]) * kOne);  // round to nearest (even): cvtsd2si
-        Y[i] = std::llrint(static_cast<double>(wy[i]) * kOne);
-    }
+    const float wx[3] = {v[0].wx, v[1].wx, v[2].wx}, wy[3] = {v[0].wy, v[1].wy, v[2].wy};
+    const float wz[3] = {v[0].wz, v[1].wz, v[2].wz}, iw[3] = {v[0].iw, v[1].iw, v[2].iw};
+    const int64_t X[3] = {v[0].X, v[1].X, v[2].X}, Y[3] = {v[0].Y, v[1].Y, v[2].Y};
     const int64_t area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
     if (area == 0) {
         ++ctx.stats->trianglesCulled;
@@ -373,10 +365,18 @@ void setupTriangle(SetupContext& ctx, const ClipVertex* v) {
             return;
         }
     }
+    auto floorDiv = [](int64_t a) { return static_cast<int32_t>(a >= 0 ? a >> kSubPixelBits : -((-a + kOne - 1) >> kSubPixelBits)); };
+    Triangle t;
+    t.minX = std::max(ctx.clipMinX, floorDiv(std::min({X[0], X[1], X[2]})));
+    t.minY = std::max(ctx.clipMinY, floorDiv(std::min({Y[0], Y[1], Y[2]})));
+    t.maxX = std::min(ctx.clipMaxX, floorDiv(std::max({X[0], X[1], X[2]})));
+    t.maxY = std::min(ctx.clipMaxY, floorDiv(std::max({Y[0], Y[1], Y[2]})));
+    if (t.minX > t.maxX || t.minY > t.maxY) {
+        ++ctx.stats->trianglesCulled;
+        return;
+    }
     int o[3] = {0, 1, 2};
     if (area < 0) std::swap(o[1], o[2]);  // positive orientation: inside is E ≥ 0
-
-    Triangle t;
     t.front = front;
     for (int e = 0; e < 3; ++e) {
         const int i0 = o[e], i1 = o[(e + 1) % 3];
@@ -389,57 +389,81 @@ void setupTriangle(SetupContext& ctx, const ClipVertex* v) {
         const bool topLeft = dy < 0 || (dy == 0 && dx > 0);
         if (!topLeft) t.C[e] -= 1;
     }
-    auto floorDiv = [](int64_t a) { return static_cast<int32_t>(a >= 0 ? a >> kSubPixelBits : -((-a + kOne - 1) >> kSubPixelBits)); };
-    t.minX = std::max(ctx.clipMinX, floorDiv(std::min({X[0], X[1], X[2]})));
-    t.minY = std::max(ctx.clipMinY, floorDiv(std::min({Y[0], Y[1], Y[2]})));
-    t.maxX = std::min(ctx.clipMaxX, floorDiv(std::max({X[0], X[1], X[2]})));
-    t.maxY = std::min(ctx.clipMaxY, floorDiv(std::max({Y[0], Y[1], Y[2]})));
-    if (t.minX > t.maxX || t.minY > t.maxY) {
-        ++ctx.stats->trianglesCulled;
-        return;
+    // Depth and 1/w in lanes 0 and 1 of one plane computation, the varyings (attribute / w) four
+    // components at a time.
+    {
+        const Planes4 p = makePlanes4(wx, wy, Float4{wz[0], iw[0], 0, 0}, Float4{wz[1], iw[1], 0, 0}, Float4{wz[2], iw[2], 0, 0});
+        t.z = {p.a0[0], p.ax[0], p.ay[0]};
+        t.invW = {p.a0[1], p.ax[1], p.ay[1]};
     }
-    t.z = makePlane(wx, wy, wz);
-    t.invW = makePlane(wx, wy, iw);
     t.planes = static_cast<uint32_t>(ctx.planes->size());
     for (uint32_t k = 0; k < ctx.varyings; ++k) {
-        for (int c = 0; c < 4; ++c) {
-            const float vv[3] = {v[0].var[k][c] * iw[0], v[1].var[k][c] * iw[1], v[2].var[k][c] * iw[2]};
-            ctx.planes->push_back(makePlane(wx, wy, vv));
-        }
+        Float4 a[3];
+        for (int i = 0; i < 3; ++i) std::memcpy(&a[i], v[i].varW[k], sizeof a[i]);
+        const Planes4 p = makePlanes4(wx, wy, a[0], a[1], a[2]);
+        VaryingPlanes& vp = ctx.planes->emplace_back();
+        std::memcpy(vp.a0, &p.a0, sizeof vp.a0);
+        std::memcpy(vp.ax, &p.ax, sizeof vp.ax);
+        std::memcpy(vp.ay, &p.ay, sizeof vp.ay);
     }
     ++ctx.stats->trianglesSetUp;
     ctx.out->push_back(t);
 }
 
 // Clip (near plane and guard band), project, set up.
-void processTriangle(SetupContext& ctx, const VertexOut& a, const VertexOut& b, const VertexOut& c) {
-    const VertexOut* v[3] = {&a, &b, &c};
+// The transformed vertices of a draw, one record of `floats` floats each (TransformedVertex).
+struct TransformedLayout {
+    uint32_t count;  // varyings
+    size_t floats;
+    static TransformedLayout of(uint32_t varyings) { return {varyings, 12 + 8 * size_t{varyings}}; }
+    // position (clip space) | wx wy wz 1/w | X, Y (int64) | varyings | varyings / w
+    static const float* position(const float* v) { return v; }
+    const float (*varyings(const float* v) const)[4] { return reinterpret_cast<const float(*)[4]>(v + 12); }
+    float (*varyingsW(float* v) const)[4] { return reinterpret_cast<float(*)[4]>(v + 12 + 4 * count); }
+    WindowVertex window(const float* v) const {
+        WindowVertex w;
+        w.wx = v[4], w.wy = v[5], w.wz = v[6], w.iw = v[7];
+        std::memcpy(&w.X, v + 8, 8);
+        std::memcpy(&w.Y, v + 10, 8);
+        w.varW = reinterpret_cast<const float(*)[4]>(v + 12 + 4 * count);
+        return w;
+    }
+    // Fills everything after the position and varyings the program wrote.
+    void complete(const DrawState& s, float* v) const {
+        WindowVertex w;
+        project(s, v, varyings(v), count, w, varyingsW(v));
+        v[4] = w.wx, v[5] = w.wy, v[6] = w.wz, v[7] = w.iw;
+        std::memcpy(v + 8, &w.X, 8);
+        std::memcpy(v + 10, &w.Y, 8);
+    }
+};
+
+// v[i]: a transformed vertex (TransformedLayout).
+void processTriangle(SetupContext& ctx, const TransformedLayout& layout, const float* const v[3]) {
     // Trivial reject: all three outside one frustum plane.
-    auto outside = [&](auto f) { return f(*v[0]) && f(*v[1]) && f(*v[2]); };
-    if (outside([](const VertexOut& p) { return p.position[0] > p.position[3]; }) ||
-        outside([](const VertexOut& p) { return p.position[0] < -p.position[3]; }) ||
-        outside([](const VertexOut& p) { return p.position[1] > p.position[3]; }) ||
-        outside([](const VertexOut& p) { return p.position[1] < -p.position[3]; }) ||
-        outside([](const VertexOut& p) { return p.position[2] < -p.position[3]; }) ||
-        outside([](const VertexOut& p) { return p.position[2] > p.position[3]; })) {
+    auto outside = [&](auto f) { return f(v[0]) && f(v[1]) && f(v[2]); };
+    if (outside([](const float* p) { return p[0] > p[3]; }) || outside([](const float* p) { return p[0] < -p[3]; }) ||
+        outside([](const float* p) { return p[1] > p[3]; }) || outside([](const float* p) { return p[1] < -p[3]; }) ||
+        outside([](const float* p) { return p[2] < -p[3]; }) || outside([](const float* p) { return p[2] > p[3]; })) {
         ++ctx.stats->trianglesCulled;
         return;
     }
     const float gx = ctx.gbx, gy = ctx.gby;
     bool needClip = false;
-    for (const VertexOut* p : v) {
-        const float w = p->position[3];
-        if (p->position[2] < -w || std::fabs(p->position[0]) > gx * w || std::fabs(p->position[1]) > gy * w || !(w > 0))
-            needClip = true;
+    for (int i = 0; i < 3; ++i) {
+        const float* p = v[i];
+        const float w = p[3];
+        if (p[2] < -w || std::fabs(p[0]) > gx * w || std::fabs(p[1]) > gy * w || !(w > 0)) needClip = true;
+    }
+    if (!needClip) {
+        const WindowVertex wv[3] = {layout.window(v[0]), layout.window(v[1]), layout.window(v[2])};
+        setupTriangle(ctx, wv);
+        return;
     }
     ClipVertex bufA[12], bufB[12];
     for (int i = 0; i < 3; ++i) {
-        std::memcpy(bufA[i].pos, v[i]->position, sizeof bufA[i].pos);
-        for (uint32_t k = 0; k < ctx.varyings; ++k) std::memcpy(bufA[i].var[k], v[i]->varyings[k], sizeof bufA[i].var[k]);
-    }
-    if (!needClip) {
-        setupTriangle(ctx, bufA);
-        return;
+        std::memcpy(bufA[i].pos, v[i], sizeof bufA[i].pos);
+        std::memcpy(bufA[i].var, layout.varyings(v[i]), ctx.varyings * sizeof bufA[i].var[0]);
     }
     ++ctx.stats->trianglesClipped;
     uint32_t n = 3;
@@ -451,42 +475,16 @@ void processTriangle(SetupContext& ctx, const VertexOut& a, const VertexOut& b, 
     n = clipPolygon(bufA, n, bufB, vars, [gx](const ClipVertex& p) { return gx * p.pos[3] + p.pos[0]; });
     n = clipPolygon(bufB, n, bufA, vars, [gy](const ClipVertex& p) { return gy * p.pos[3] - p.pos[1]; });
     n = clipPolygon(bufA, n, bufB, vars, [gy](const ClipVertex& p) { return gy * p.pos[3] + p.pos[1]; });
+    WindowVertex window[12];
+    float varW[12][kMaxVaryings][4];
+    for (uint32_t i = 0; i < n; ++i) project(*ctx.s, bufB[i].pos, bufB[i].var, vars, window[i], varW[i]);
     for (uint32_t i = 1; i + 1 < n; ++i) {
-        const ClipVertex tri[3] = {bufB[0], bufB[i], bufB[i + 1]};
+        const WindowVertex tri[3] = {window[0], window[i], window[i + 1]};
         setupTriangle(ctx, tri);
     }
 }
 
 // ---- raster -----------------------------------------------------------------------------------
-
-struct Target {
-    uint8_t* base = nullptr;
-    uint32_t pitch = 0;
-    bool enabled = false;
-    bool blend = false;
-    uint32_t mask = 0;  // bit 0 R, 1 G, 2 B, 3 A
-};
-
-enum class BlendMode : uint8_t { kGeneric, kAdditive, kAlpha };
-
-struct RasterContext {
-    const DrawState* s;
-    BlendMode blendMode = BlendMode::kGeneric;
-    const SamplePattern* pattern;
-    const FragmentProgram* program;  // null: the null program
-    const float* fpConstants;
-    uint32_t fpConstantCount;
-    uint32_t varyings;
-    uint32_t colorFormat, colorBytes;
-    std::array<Target, 4> targets;
-    uint8_t* zeta = nullptr;
-    uint32_t zetaPitch = 0;
-    bool earlyZ;
-    uint32_t dbMin, dbMax;  // depth bounds as 24-bit integers
-    float blendConstant[4];
-    const std::vector<Triangle>* tris;
-    const Plane* planes;
-};
 
 inline uint32_t* zetaAt(const RasterContext& rc, uint32_t x, uint32_t y, uint32_t s) {
     const SamplePattern& p = *rc.pattern;
@@ -570,7 +568,7 @@ void writeColor(uint32_t format, uint8_t* p, const float in[4], uint32_t mask) {
 
 // Stencil and depth for one sample; returns true when the sample passes both. Applies the
 // stencil ops and the depth write.
-inline bool depthStencil(const RasterContext& rc, uint32_t* zs, uint32_t depth, bool front, DrawStats& st) {
+[[gnu::always_inline]] inline bool depthStencil(const RasterContext& rc, uint32_t* zs, uint32_t depth, bool front, DrawStats& st) {
     const DrawState& s = *rc.s;
     uint32_t stored = *zs;
     uint32_t stencil = stored & 0xFF;
@@ -604,13 +602,7 @@ inline bool depthStencil(const RasterContext& rc, uint32_t* zs, uint32_t depth, 
     return true;
 }
 
-inline uint32_t packArgb8(const float c[4]) {
-    return (toUnorm8(c[3]) << 24) | (toUnorm8(c[0]) << 16) | (toUnorm8(c[1]) << 8) | toUnorm8(c[2]);
-}
-
-inline uint32_t depth24(double z) { return static_cast<uint32_t>(z * kDepthMax + 0.5); }
-
-void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint32_t tileX, uint32_t tileY,
+void rasterTile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
                 QuadTextures& textures, DrawStats& st) {
     const DrawState& s = *rc.s;
     const SamplePattern& pat = *rc.pattern;
@@ -645,11 +637,10 @@ void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint3
     q.constantCount = rc.fpConstantCount;
     uint64_t tested = 0, passedCount = 0, ropWrites = 0;
 
-    for (uint32_t ti : bin) {
-        const Triangle& t = (*rc.tris)[ti];
+    forEachTriangle(runs, runCount, [&](const Triangle& t, const VaryingPlanes* triPlanes) {
         const int32_t x0 = std::max(t.minX, tx0) & ~1, y0 = std::max(t.minY, ty0) & ~1;
         const int32_t x1 = std::min(t.maxX, tx1), y1 = std::min(t.maxY, ty1);
-        if (x0 > x1 || y0 > y1) continue;
+        if (x0 > x1 || y0 > y1) return;
         // Per triangle: each edge's value at every sample slot relative to the quad origin, and
         // the depth plane's offsets.
         int64_t o0[16], o1[16], o2[16];
@@ -739,7 +730,7 @@ void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint3
 
                 if (rc.program) {
                     q.covered = 0;
-                    const Plane* pl = rc.planes + t.planes;
+                    const VaryingPlanes* pl = triPlanes + t.planes;
                     for (uint32_t p = 0; p < 4; ++p) {
                         if ((pass >> (p * 4)) & 0xF) q.covered |= static_cast<uint8_t>(1u << p);
                         const float fx = static_cast<float>(qx + static_cast<int32_t>(p & 1)) + 0.5f;
@@ -749,7 +740,7 @@ void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint3
                         q.z[p] = t.z.at(fx, fy);
                         const float w = 1.0f / t.invW.at(fx, fy);
                         for (uint32_t k = 0; k < rc.varyings; ++k)
-                            for (int c = 0; c < 4; ++c) q.varyings[k][c][p] = pl[k * 4 + c].at(fx, fy) * w;
+                            for (int c = 0; c < 4; ++c) q.varyings[k][c][p] = pl[k].at(c, fx, fy) * w;
                     }
                     q.frontFacing = t.front;
                     q.kill = 0;
@@ -832,7 +823,7 @@ void rasterTile(const RasterContext& rc, const std::vector<uint32_t>& bin, uint3
                 }
             }
         }
-    }
+    });
     st.samplesTested += tested;
     st.samplesPassed += passedCount;
     st.ropWrites += ropWrites;
@@ -910,8 +901,37 @@ void clipRect(const DrawState& s, int32_t& x0, int32_t& y0, int32_t& x1, int32_t
 
 }  // namespace
 
+// One chunk of a draw's triangles, set up and binned by one task. A tile's triangles are its
+// entries in every chunk, taken in chunk order: draw order without merging the chunks.
+struct SetupChunk {
+    std::vector<Triangle> tris;
+    std::vector<VaryingPlanes> planes;
+    std::vector<uint32_t> binStart;  // per tile, its first entry in binItems (tiles + 1 entries)
+    std::vector<uint32_t> binItems;  // indices into tris, grouped by tile, in triangle order
+    std::vector<uint32_t> binCursor;
+    DrawStats stats;
+};
+
+// Per-draw buffers kept from draw to draw: their capacity is reused, so a draw allocates and
+// first-touches (page-faults) nothing once the buffers have grown. Only the back end draws.
+struct Rasterizer::Scratch {
+    std::vector<uint32_t> elements, slot;
+    std::vector<uint8_t> used;
+    std::vector<std::pair<uint32_t, uint32_t>> jobs;  // (vertex index, output slot)
+    std::vector<std::string> chunkErrors;
+    std::vector<float> verts;                         // transformed vertices: position + varyings
+    std::vector<std::array<uint32_t, 3>> triples;
+    std::vector<SetupChunk> chunks;
+    std::vector<uint32_t> work;
+    std::vector<std::vector<BinRun>> runs;            // per raster worker
+};
+
+Rasterizer::Rasterizer(uint32_t threads, const std::string& name) : m_pool(threads, name), m_scratch(std::make_unique<Scratch>()) {}
+Rasterizer::~Rasterizer() = default;
+
 bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry& programs, DrawStats& stats,
                       std::string* error) {
+    Scratch& scratch = *m_scratch;
     const VertexProgram* vp = programs.vertex(s.vertexProgram);
     if (!vp || !vp->fn) {
         *error = "no vertex program is registered at slot " + std::to_string(s.vertexProgram);
@@ -961,27 +981,10 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
         b.offset = uint64_t{va.offset} + s.baseOffset;
         enabledMask |= 1u << i;
     }
-    auto fetch = [&](uint32_t index, VertexIn& in, std::string* fetchError) -> bool {
-        for (uint32_t i = 0; i < kVertexAttributes; ++i) {
-            if (!(enabledMask & (1u << i))) {
-                in.attr[i][0] = in.attr[i][1] = in.attr[i][2] = 0;
-                in.attr[i][3] = 1;
-                continue;
-            }
-            const BoundArray& b = arrays[i];
-            const uint64_t addr = b.offset + uint64_t{index} * b.stride;
-            const uint8_t* p = addr <= UINT32_MAX ? mem.translate(b.location, static_cast<uint32_t>(addr), b.element) : nullptr;
-            if (!p) {
-                *fetchError = "vertex " + std::to_string(index) + " of attribute " + std::to_string(i) + " is outside memory";
-                return false;
-            }
-            decodeAttribute(b, p, in.attr[i]);
-        }
-        return true;
-    };
 
     // The element list (vertex indices in draw order; ~0u restarts the primitive).
-    std::vector<uint32_t> elements;
+    std::vector<uint32_t>& elements = scratch.elements;
+    elements.clear();
     for (const DrawRange& r : s.ranges) {
         if (!s.indexed) {
             for (uint32_t i = 0; i < r.count; ++i) elements.push_back(r.first + i);
@@ -993,6 +996,9 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
             *error = "index range is outside memory";
             return false;
         }
+        const size_t at = elements.size();
+        elements.resize(at + r.count);
+        uint32_t* out = elements.data() + at;
         for (uint32_t i = 0; i < r.count; ++i) {
             uint32_t v = 0;
             if (size == 2) {
@@ -1002,17 +1008,17 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
             } else {
                 std::memcpy(&v, p + 4 * i, 4);
             }
-            if (s.restartEnable && v == s.restartIndex) {
-                elements.push_back(~0u);
-                continue;
-            }
-            elements.push_back(v + s.baseIndex);
+            out[i] = s.restartEnable && v == s.restartIndex ? ~0u : v + s.baseIndex;
         }
     }
 
     // Transform: indexed draws transform each distinct vertex once when the index range is dense.
-    std::vector<VertexOut> outs(elements.size());
-    std::vector<uint32_t> slot(elements.size());
+    // Transformed vertices keep the position and the varyings setup interpolates.
+    const uint32_t varyings = std::min(std::max(vp->varyings, fp ? fp->varyings : 0u), kMaxVaryings);
+    const TransformedLayout layout = TransformedLayout::of(varyings);
+    const size_t vertexFloats = layout.floats;
+    std::vector<uint32_t>& slot = scratch.slot;
+    slot.resize(elements.size());
     {
         uint32_t lo = UINT32_MAX, hi = 0;
         for (uint32_t e : elements)
@@ -1024,32 +1030,80 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
             zeros.assign(kTransformConstants * 4, 0.0f);
             constants = zeros.data();
         }
-        // (vertex index, output slot) pairs, transformed in parallel chunks.
-        std::vector<std::pair<uint32_t, uint32_t>> jobs;
-        jobs.reserve(elements.size());
+        std::vector<std::pair<uint32_t, uint32_t>>& jobs = scratch.jobs;
+        jobs.clear();
+        size_t slots;
         if (dense) {
-            outs.resize(hi - lo + 1);
-            std::vector<uint8_t> used(hi - lo + 1, 0);
+            slots = size_t{hi - lo} + 1;
+            std::vector<uint8_t>& used = scratch.used;
+            used.assign(slots, 0);
             for (uint32_t e : elements)
                 if (e != ~0u) used[e - lo] = 1;
             for (uint32_t v = lo; v <= hi; ++v)
                 if (used[v - lo]) jobs.emplace_back(v, v - lo);
             for (size_t i = 0; i < elements.size(); ++i) slot[i] = elements[i] == ~0u ? ~0u : elements[i] - lo;
         } else {
+            slots = elements.size();
             for (size_t i = 0; i < elements.size(); ++i) {
                 slot[i] = elements[i] == ~0u ? ~0u : static_cast<uint32_t>(i);
                 if (elements[i] != ~0u) jobs.emplace_back(elements[i], static_cast<uint32_t>(i));
             }
         }
+        scratch.verts.resize(slots * vertexFloats);
+        float* verts = scratch.verts.data();
+        // Each array's bytes for the whole vertex range, checked once: when the range is inside
+        // memory every vertex is, and is read straight from it; otherwise each vertex is checked
+        // (and the first one outside names the error).
+        std::array<const uint8_t*, kVertexAttributes> direct{};
+        if (lo <= hi) {
+            for (uint32_t i = 0; i < kVertexAttributes; ++i) {
+                if (!(enabledMask & (1u << i))) continue;
+                const BoundArray& b = arrays[i];
+                const uint64_t first = b.offset + uint64_t{lo} * b.stride, end = b.offset + uint64_t{hi} * b.stride + b.element;
+                if (first <= UINT32_MAX && end > first)
+                    direct[i] = mem.translate(b.location, static_cast<uint32_t>(first), static_cast<size_t>(end - first));
+            }
+        }
+        auto fetch = [&](uint32_t index, VertexIn& in, std::string* fetchError) -> bool {
+            for (uint32_t i = 0; i < kVertexAttributes; ++i) {
+                if (!(enabledMask & (1u << i))) {
+                    in.attr[i][0] = in.attr[i][1] = in.attr[i][2] = 0;
+                    in.attr[i][3] = 1;
+                    continue;
+                }
+                const BoundArray& b = arrays[i];
+                const uint8_t* p;
+                if (direct[i]) {
+                    p = direct[i] + uint64_t{index - lo} * b.stride;
+                } else {
+                    const uint64_t addr = b.offset + uint64_t{index} * b.stride;
+                    p = addr <= UINT32_MAX ? mem.translate(b.location, static_cast<uint32_t>(addr), b.element) : nullptr;
+                    if (!p) {
+                        *fetchError = "vertex " + std::to_string(index) + " of attribute " + std::to_string(i) + " is outside memory";
+                        return false;
+                    }
+                }
+                decodeAttribute(b, p, in.attr[i]);
+            }
+            return true;
+        };
+        // (vertex index, output slot) pairs, transformed in parallel chunks.
         constexpr size_t kVertexChunk = 4096;
         const size_t chunks = (jobs.size() + kVertexChunk - 1) / kVertexChunk;
-        std::vector<std::string> chunkErrors(chunks);
+        std::vector<std::string>& chunkErrors = scratch.chunkErrors;
+        chunkErrors.assign(chunks, std::string());
         auto transform = [&](uint32_t c, uint32_t) {
             VertexIn in;
+            VertexOut out;
             const size_t a0 = c * kVertexChunk, a1 = std::min(jobs.size(), a0 + kVertexChunk);
             for (size_t i = a0; i < a1; ++i) {
                 if (!fetch(jobs[i].first, in, &chunkErrors[c])) return;
-                vp->fn(in, constants, outs[jobs[i].second]);
+                std::memset(&out, 0, sizeof out);  // what the program leaves unwritten reads as 0
+                vp->fn(in, constants, out);
+                float* v = verts + jobs[i].second * vertexFloats;
+                std::memcpy(v, out.position, sizeof out.position);
+                std::memcpy(v + 12, out.varyings, varyings * sizeof out.varyings[0]);
+                layout.complete(s, v);
             }
         };
         if (chunks <= 1) {
@@ -1072,28 +1126,22 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     if (!bindSurfaces(s, mem, fp != nullptr, needZeta, sb, error)) return false;
 
     // Setup.
-    std::vector<Triangle> tris;
-    std::vector<Plane> planes;
     SetupContext sc;
     sc.s = &s;
-    sc.varyings = std::max(vp->varyings, fp ? fp->varyings : 0u);
-    sc.varyings = std::min(sc.varyings, kMaxVaryings);
+    sc.varyings = varyings;
     clipRect(s, sc.clipMinX, sc.clipMinY, sc.clipMaxX, sc.clipMaxY);
     sc.gbx = 1.0f + kGuardBand / std::max(std::fabs(s.viewportScale[0]), 1.0f);
     sc.gby = 1.0f + kGuardBand / std::max(std::fabs(s.viewportScale[1]), 1.0f);
-    sc.out = &tris;
-    sc.planes = &planes;
-    sc.stats = &stats;
     if (sc.clipMinX > sc.clipMaxX || sc.clipMinY > sc.clipMaxY) return true;
 
-    // Primitive assembly into vertex triples, then setup in parallel chunks whose results are
-    // joined in chunk order (so the triangle order — and the image — does not depend on threads).
-    std::vector<std::array<uint32_t, 3>> triples;
+    // Primitive assembly into vertex triples, restarting at ~0u.
+    std::vector<std::array<uint32_t, 3>>& triples = scratch.triples;
+    triples.clear();
+    if (s.primitive == g::Primitive::TRIANGLES) triples.reserve(slot.size() / 3);
     auto tri = [&](uint32_t a, uint32_t b, uint32_t c) {
         if (a == ~0u || b == ~0u || c == ~0u) return;
         triples.push_back({a, b, c});
     };
-    // Primitive assembly, restarting at ~0u.
     size_t start = 0;
     while (start < slot.size()) {
         size_t end = start;
@@ -1130,53 +1178,74 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
         }
         start = end + 1;
     }
-    constexpr size_t kSetupChunk = 2048;
-    const size_t chunks = (triples.size() + kSetupChunk - 1) / kSetupChunk;
-    if (chunks <= 1) {
-        for (const auto& t3 : triples) processTriangle(sc, outs[t3[0]], outs[t3[1]], outs[t3[2]]);
-    } else {
-        std::vector<std::vector<Triangle>> chunkTris(chunks);
-        std::vector<std::vector<Plane>> chunkPlanes(chunks);
-        std::vector<DrawStats> chunkStats(chunks);
-        m_pool.run(static_cast<uint32_t>(chunks), [&](uint32_t c, uint32_t) {
-            SetupContext local = sc;
-            local.out = &chunkTris[c];
-            local.planes = &chunkPlanes[c];
-            local.stats = &chunkStats[c];
-            const size_t lo = c * kSetupChunk, hi = std::min(triples.size(), lo + kSetupChunk);
-            local.out->reserve(hi - lo);
-            local.planes->reserve((hi - lo) * sc.varyings * 4);
-            for (size_t i = lo; i < hi; ++i) processTriangle(local, outs[triples[i][0]], outs[triples[i][1]], outs[triples[i][2]]);
-        });
-        size_t total = 0, totalPlanes = 0;
-        for (size_t c = 0; c < chunks; ++c) total += chunkTris[c].size(), totalPlanes += chunkPlanes[c].size();
-        tris.reserve(total);
-        planes.reserve(totalPlanes);
-        for (size_t c = 0; c < chunks; ++c) {
-            const uint32_t base = static_cast<uint32_t>(planes.size());
-            for (Triangle& t : chunkTris[c]) {
-                t.planes += base;
-                tris.push_back(t);
-            }
-            planes.insert(planes.end(), chunkPlanes[c].begin(), chunkPlanes[c].end());
-            stats.add(chunkStats[c]);
-        }
-    }
-    if (tris.empty()) return true;
 
-    // Bin into 64×64 tiles.
+    // Setup and binning into 64×64 tiles, in parallel chunks of triples. Each chunk keeps its own
+    // triangles and bins; a tile reads the chunks in order, so the triangle order — and the
+    // image — does not depend on threads.
     const uint32_t tilesX = (static_cast<uint32_t>(sc.clipMaxX) / kTileSize) + 1;
     const uint32_t tilesY = (static_cast<uint32_t>(sc.clipMaxY) / kTileSize) + 1;
-    std::vector<std::vector<uint32_t>> bins(size_t{tilesX} * tilesY);
-    for (uint32_t i = 0; i < tris.size(); ++i) {
-        const Triangle& t = tris[i];
-        for (uint32_t ty = static_cast<uint32_t>(t.minY) / kTileSize; ty <= static_cast<uint32_t>(t.maxY) / kTileSize; ++ty)
-            for (uint32_t tx = static_cast<uint32_t>(t.minX) / kTileSize; tx <= static_cast<uint32_t>(t.maxX) / kTileSize; ++tx)
-                bins[ty * tilesX + tx].push_back(i);
+    const uint32_t tiles = tilesX * tilesY;
+    constexpr size_t kSetupChunk = 2048;
+    const size_t chunks = (triples.size() + kSetupChunk - 1) / kSetupChunk;
+    if (scratch.chunks.size() < chunks) scratch.chunks.resize(chunks);
+    const float* verts = scratch.verts.data();
+    auto setupChunk = [&](uint32_t c, uint32_t) {
+        SetupChunk& chunk = scratch.chunks[c];
+        chunk.tris.clear();
+        chunk.planes.clear();
+        chunk.stats = DrawStats{};
+        SetupContext local = sc;
+        local.out = &chunk.tris;
+        local.planes = &chunk.planes;
+        local.stats = &chunk.stats;
+        const size_t lo = c * kSetupChunk, hi = std::min(triples.size(), lo + kSetupChunk);
+        local.out->reserve(hi - lo);
+        local.planes->reserve((hi - lo) * sc.varyings);
+        for (size_t i = lo; i < hi; ++i) {
+            const float* v[3];
+            for (int k = 0; k < 3; ++k) v[k] = verts + triples[i][k] * vertexFloats;
+            processTriangle(local, layout, v);
+        }
+        // Counting sort of the triangles by tile (stable: triangle order within a tile).
+        std::vector<uint32_t>& first = chunk.binStart;
+        first.assign(size_t{tiles} + 1, 0);
+        for (const Triangle& t : chunk.tris)
+            for (uint32_t ty = static_cast<uint32_t>(t.minY) / kTileSize; ty <= static_cast<uint32_t>(t.maxY) / kTileSize; ++ty)
+                for (uint32_t tx = static_cast<uint32_t>(t.minX) / kTileSize; tx <= static_cast<uint32_t>(t.maxX) / kTileSize; ++tx)
+                    ++first[ty * tilesX + tx + 1];
+        for (uint32_t i = 0; i < tiles; ++i) first[i + 1] += first[i];
+        chunk.binCursor.assign(first.begin(), first.end() - 1);
+        chunk.binItems.resize(first[tiles]);
+        for (uint32_t i = 0; i < chunk.tris.size(); ++i) {
+            const Triangle& t = chunk.tris[i];
+            for (uint32_t ty = static_cast<uint32_t>(t.minY) / kTileSize; ty <= static_cast<uint32_t>(t.maxY) / kTileSize; ++ty)
+                for (uint32_t tx = static_cast<uint32_t>(t.minX) / kTileSize; tx <= static_cast<uint32_t>(t.maxX) / kTileSize; ++tx)
+                    chunk.binItems[chunk.binCursor[ty * tilesX + tx]++] = i;
+        }
+    };
+    if (chunks <= 1) {
+        for (uint32_t c = 0; c < chunks; ++c) setupChunk(c, 0);
+    } else {
+        m_pool.run(static_cast<uint32_t>(chunks), setupChunk);
     }
-    std::vector<uint32_t> work;
-    for (uint32_t i = 0; i < bins.size(); ++i)
-        if (!bins[i].empty()) work.push_back(i);
+    size_t totalTris = 0;
+    for (size_t c = 0; c < chunks; ++c) {
+        stats.add(scratch.chunks[c].stats);
+        totalTris += scratch.chunks[c].tris.size();
+    }
+    if (totalTris == 0) return true;
+
+    std::vector<uint32_t>& work = scratch.work;
+    work.clear();
+    for (uint32_t i = 0; i < tiles; ++i) {
+        for (size_t c = 0; c < chunks; ++c) {
+            const SetupChunk& chunk = scratch.chunks[c];
+            if (chunk.binStart[i + 1] != chunk.binStart[i]) {
+                work.push_back(i);
+                break;
+            }
+        }
+    }
 
     RasterContext rc;
     rc.s = &s;
@@ -1210,8 +1279,9 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     rc.blendConstant[1] = unorm8(s.blendColor >> 8);
     rc.blendConstant[2] = unorm8(s.blendColor);
     rc.blendConstant[3] = unorm8(s.blendColor >> 24);
-    rc.tris = &tris;
-    rc.planes = planes.data();
+    rc.surfaceMaxX = static_cast<int32_t>(s.surface.clipX + s.surface.clipW) - 1;
+    rc.surfaceMaxY = static_cast<int32_t>(s.surface.clipY + s.surface.clipH) - 1;
+    const bool fast = fastPathApplies(rc);
 
     // Textures: validated once here, then copied per raster thread (each keeps its own tap count).
     QuadTextures bound;
@@ -1224,9 +1294,18 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     const uint32_t workers = m_pool.threads();
     std::vector<QuadTextures> perWorker(workers, bound);
     std::vector<DrawStats> perWorkerStats(workers);
+    if (scratch.runs.size() < workers) scratch.runs.resize(workers);
     m_pool.run(static_cast<uint32_t>(work.size()), [&](uint32_t task, uint32_t worker) {
         const uint32_t tile = work[task];
-        rasterTile(rc, bins[tile], tile % tilesX, tile / tilesX, perWorker[worker], perWorkerStats[worker]);
+        std::vector<BinRun>& runs = scratch.runs[worker];
+        runs.clear();
+        for (size_t c = 0; c < chunks; ++c) {
+            const SetupChunk& chunk = scratch.chunks[c];
+            const uint32_t b = chunk.binStart[tile], e = chunk.binStart[tile + 1];
+            if (b != e) runs.push_back({chunk.tris.data(), chunk.planes.data(), chunk.binItems.data() + b, chunk.binItems.data() + e});
+        }
+        if (fast) rasterTileFast(rc, runs.data(), runs.size(), tile % tilesX, tile / tilesX, perWorker[worker], perWorkerStats[worker]);
+        else rasterTile(rc, runs.data(), runs.size(), tile % tilesX, tile / tilesX, perWorker[worker], perWorkerStats[worker]);
     });
     for (uint32_t w = 0; w < workers; ++w) {
         stats.add(perWorkerStats[w]);
@@ -1254,14 +1333,20 @@ bool Rasterizer::clear(const DrawState& s, RsxMemory& mem, DrawStats& stats, std
         const uint32_t bpp = sf.colorBytes();
         uint8_t texel[16];
         writeColor(sf.colorFormat, texel, value, 0xF);
+        const uint32_t n = static_cast<uint32_t>(x1 - x0 + 1) * sx;
+        std::vector<uint8_t> rowImage;  // a whole cleared row, copied into every row
+        if (mask == 0xF) {
+            rowImage.resize(size_t{n} * bpp);
+            for (uint32_t i = 0; i < n; ++i) std::memcpy(rowImage.data() + size_t{i} * bpp, texel, bpp);
+        }
         for (const Target& t : sb.targets) {
             if (!t.enabled) continue;
             for (uint32_t row = static_cast<uint32_t>(y0) * sy; row < static_cast<uint32_t>(y1 + 1) * sy; ++row) {
                 uint8_t* p = t.base + static_cast<size_t>(row) * t.pitch + static_cast<size_t>(x0) * sx * bpp;
-                const uint32_t n = static_cast<uint32_t>(x1 - x0 + 1) * sx;
-                for (uint32_t i = 0; i < n; ++i, p += bpp) {
-                    if (mask == 0xF) std::memcpy(p, texel, bpp);
-                    else writeColor(sf.colorFormat, p, value, mask);
+                if (mask == 0xF) {
+                    std::memcpy(p, rowImage.data(), rowImage.size());
+                } else {
+                    for (uint32_t i = 0; i < n; ++i, p += bpp) writeColor(sf.colorFormat, p, value, mask);
                 }
                 stats.clearedBytes += uint64_t{n} * bpp;
             }

@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -65,7 +66,8 @@ private:
 
 class Rasterizer {
 public:
-    Rasterizer(uint32_t threads, const std::string& name) : m_pool(threads, name) {}
+    Rasterizer(uint32_t threads, const std::string& name);
+    ~Rasterizer();
 
     uint32_t threads() const { return m_pool.threads(); }
 
@@ -78,7 +80,10 @@ public:
     bool clear(const DrawState& s, RsxMemory& memory, DrawStats& stats, std::string* error);
 
 private:
+    struct Scratch;  // per-draw buffers reused from draw to draw (rasterizer.cpp)
+
     TilePool m_pool;
+    std::unique_ptr<Scratch> m_scratch;
 };
 
 }  // namespace cf::gpu

@@ -354,6 +354,11 @@ struct TextureSamplerOps {
 
     template <typename F>
     static void sampleQuad(const S& s, const S::LodPlan& p, const float u[4], const float v[4], float out[4][4]) {
+#if defined(__SSE2__)
+        if constexpr (std::is_same_v<F, Argb8>) {
+            if (p.blend == 0.0f && simdAxis(s.m_s) && simdAxis(s.m_t)) return sampleQuadArgb8(s, p, u, v, out);
+        }
+#endif
         for (int i = 0; i < 4; ++i) samplePlanned<F>(s, p, u[i], v[i], out[i]);
     }
 
@@ -424,7 +429,8 @@ struct TextureSamplerOps {
         }
         return i;
     }
-    static AxisTaps4 linearTaps4(const Axis& a, __m128 u, int32_t n, float fn) {
+    // fold() on four coordinates (sanitize, the fold, GL_CLAMP's clamp).
+    static __m128 fold4(const Axis& a, __m128 u) {
         // sanitize(): within ±2^24, NaN → 0.
         const __m128 limit = _mm_set1_ps(kCoordLimit), negLimit = _mm_set1_ps(-kCoordLimit);
         u = select(_mm_cmpge_ps(u, negLimit), select(_mm_cmple_ps(u, limit), u, limit),
@@ -436,11 +442,80 @@ struct TextureSamplerOps {
         }
         // GL_CLAMP: u > 0 ? min(u, 1) : 0 (maxps gives +0 for −0).
         if (a.clamp01) u = _mm_min_ps(_mm_max_ps(u, _mm_setzero_ps()), _mm_set1_ps(1.0f));
-        // clampTexel(u · n − 0.5, n): no NaN is left, so max / min are its comparisons.
+        return u;
+    }
+    // clampTexel(x, n): no NaN is left after fold4, so max / min are its comparisons.
+    static __m128 clampTexel4(__m128 x, float fn) { return _mm_min_ps(_mm_max_ps(x, _mm_set1_ps(-1.0f)), _mm_set1_ps(fn)); }
+    static __m128i floorFromMinus1x4(__m128 x) {
+        return _mm_sub_epi32(_mm_cvttps_epi32(_mm_add_ps(x, _mm_set1_ps(1.0f))), _mm_set1_epi32(1));
+    }
+    // nearestIndex() on four coordinates; border lanes all-ones.
+    static __m128i nearestIndex4(const Axis& a, __m128 u, int32_t n, float fn, __m128i* border) {
+        __m128i i = floorFromMinus1x4(clampTexel4(_mm_mul_ps(fold4(a, u), _mm_set1_ps(fn)), fn));
+        if (a.clamp01) {  // GL_CLAMP with a nearest filter never reaches the border
+            const __m128i below = _mm_cmplt_epi32(i, _mm_setzero_si128()), above = _mm_cmpgt_epi32(i, _mm_set1_epi32(n - 1));
+            *border = _mm_setzero_si128();
+            return select(below, _mm_setzero_si128(), select(above, _mm_set1_epi32(n - 1), i));
+        }
+        return resolve4(a, i, n, border);
+    }
+    // Argb8::load into the lanes r, g, b, a: the same conversion and scale per channel.
+    static __m128 loadArgb8(const uint8_t* p) {
+        const __m128i w = _mm_cvtsi32_si128(static_cast<int>(load32(p)));
+        const __m128i bytes = _mm_unpacklo_epi16(_mm_unpacklo_epi8(w, _mm_setzero_si128()), _mm_setzero_si128());
+        const __m128i rgba = _mm_shuffle_epi32(bytes, _MM_SHUFFLE(3, 0, 1, 2));
+        return _mm_mul_ps(_mm_cvtepi32_ps(rgba), _mm_set1_ps(1.0f / 255.0f));
+    }
+    // sampleQuad for A8R8G8B8 at one level: texel indices and weights of the four pixels in lanes,
+    // each pixel's four channels filtered in the lanes of one vector.
+    static void sampleQuadArgb8(const S& s, const S::LodPlan& p, const float u[4], const float v[4], float out[4][4]) {
+        const S::Level& level = s.m_levels[p.level0];
+        const __m128 uv = _mm_mul_ps(_mm_loadu_ps(u), _mm_set1_ps(s.m_uScale));
+        const __m128 vv = _mm_mul_ps(_mm_loadu_ps(v), _mm_set1_ps(s.m_vScale));
+        const __m128 border = _mm_loadu_ps(s.m_border);
+        auto texel = [&](int32_t x, int32_t y, bool outside) {
+            if (outside) [[unlikely]] return border;
+            return loadArgb8(level.base + static_cast<size_t>(y) * s.m_pitch + static_cast<size_t>(x) * 4);
+        };
+        alignas(16) int32_t x0[4], y0[4], bs[4], bt[4];
+        if (!p.linear) {
+            __m128i borderS, borderT;
+            _mm_store_si128(reinterpret_cast<__m128i*>(x0), nearestIndex4(s.m_s, uv, level.width, level.fWidth, &borderS));
+            _mm_store_si128(reinterpret_cast<__m128i*>(y0), nearestIndex4(s.m_t, vv, level.height, level.fHeight, &borderT));
+            _mm_store_si128(reinterpret_cast<__m128i*>(bs), _mm_or_si128(borderS, borderT));
+            for (int i = 0; i < 4; ++i) _mm_storeu_ps(out[i], texel(x0[i], y0[i], bs[i] != 0));
+            return;
+        }
+        const AxisTaps4 ts = linearTaps4(s.m_s, uv, level.width, level.fWidth);
+        const AxisTaps4 tt = linearTaps4(s.m_t, vv, level.height, level.fHeight);
+        alignas(16) int32_t x1[4], y1[4], bs1[4], bt1[4];
+        alignas(16) float fx[4], fy[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(x0), ts.i0);
+        _mm_store_si128(reinterpret_cast<__m128i*>(x1), ts.i1);
+        _mm_store_si128(reinterpret_cast<__m128i*>(y0), tt.i0);
+        _mm_store_si128(reinterpret_cast<__m128i*>(y1), tt.i1);
+        _mm_store_si128(reinterpret_cast<__m128i*>(bs), ts.border0);
+        _mm_store_si128(reinterpret_cast<__m128i*>(bs1), ts.border1);
+        _mm_store_si128(reinterpret_cast<__m128i*>(bt), tt.border0);
+        _mm_store_si128(reinterpret_cast<__m128i*>(bt1), tt.border1);
+        _mm_store_ps(fx, ts.frac);
+        _mm_store_ps(fy, tt.frac);
+        for (int i = 0; i < 4; ++i) {
+            const __m128 c00 = texel(x0[i], y0[i], (bs[i] | bt[i]) != 0), c10 = texel(x1[i], y0[i], (bs1[i] | bt[i]) != 0);
+            const __m128 c01 = texel(x0[i], y1[i], (bs[i] | bt1[i]) != 0), c11 = texel(x1[i], y1[i], (bs1[i] | bt1[i]) != 0);
+            const __m128 wx = _mm_set1_ps(fx[i]), wy = _mm_set1_ps(fy[i]);
+            const __m128 top = _mm_add_ps(c00, _mm_mul_ps(_mm_sub_ps(c10, c00), wx));
+            const __m128 bottom = _mm_add_ps(c01, _mm_mul_ps(_mm_sub_ps(c11, c01), wx));
+            _mm_storeu_ps(out[i], _mm_add_ps(top, _mm_mul_ps(_mm_sub_ps(bottom, top), wy)));
+        }
+    }
+
+    static AxisTaps4 linearTaps4(const Axis& a, __m128 u, int32_t n, float fn) {
+        u = fold4(a, u);
         __m128 x = _mm_sub_ps(_mm_mul_ps(u, _mm_set1_ps(fn)), _mm_set1_ps(0.5f));
-        x = _mm_min_ps(_mm_max_ps(x, _mm_set1_ps(-1.0f)), _mm_set1_ps(fn));
+        x = clampTexel4(x, fn);
         AxisTaps4 t;
-        t.i0 = _mm_sub_epi32(_mm_cvttps_epi32(_mm_add_ps(x, _mm_set1_ps(1.0f))), _mm_set1_epi32(1));  // floorFromMinus1
+        t.i0 = floorFromMinus1x4(x);
         t.frac = _mm_sub_ps(x, _mm_cvtepi32_ps(t.i0));
         t.i1 = _mm_add_epi32(t.i0, _mm_set1_epi32(1));
         t.i0 = resolve4(a, t.i0, n, &t.border0);
@@ -465,21 +540,21 @@ struct TextureSamplerOps {
         _mm_store_si128(reinterpret_cast<__m128i*>(b[1]), _mm_or_si128(ts.border1, tt.border0));
         _mm_store_si128(reinterpret_cast<__m128i*>(b[2]), _mm_or_si128(ts.border0, tt.border1));
         _mm_store_si128(reinterpret_cast<__m128i*>(b[3]), _mm_or_si128(ts.border1, tt.border1));
-        alignas(16) int32_t key[4][4], r[4];
-        for (int i = 0; i < 4; ++i) {
-            r[i] = static_cast<int32_t>(refKey<F>(s, ref[i]));
-            key[0][i] = static_cast<int32_t>(texelKey<F>(s, level, x0[i], y0[i], b[0][i] != 0));
-            key[1][i] = static_cast<int32_t>(texelKey<F>(s, level, x1[i], y0[i], b[1][i] != 0));
-            key[2][i] = static_cast<int32_t>(texelKey<F>(s, level, x0[i], y1[i], b[2][i] != 0));
-            key[3][i] = static_cast<int32_t>(texelKey<F>(s, level, x1[i], y1[i], b[3][i] != 0));
-        }
+        // The keys go into vectors from registers: a vector load of four scalar stores just made
+        // would stall (no store forwarding).
+        auto keys = [&](const int32_t* xs, const int32_t* ys, const int32_t* border) {
+            auto one = [&](int i) { return static_cast<int32_t>(texelKey<F>(s, level, xs[i], ys[i], border[i] != 0)); };
+            return _mm_setr_epi32(one(0), one(1), one(2), one(3));
+        };
+        const __m128i key[4] = {keys(x0, y0, b[0]), keys(x1, y0, b[1]), keys(x0, y1, b[2]), keys(x1, y1, b[3])};
         // zfuncPasses: bit 0 of zfunc passes ref < texel, bit 1 equal, bit 2 greater; 1.0 or 0.0.
         const __m128i lessOk = _mm_set1_epi32((zf & 1u) ? -1 : 0), equalOk = _mm_set1_epi32((zf & 2u) ? -1 : 0),
                       greaterOk = _mm_set1_epi32((zf & 4u) ? -1 : 0);
-        const __m128i rv = _mm_load_si128(reinterpret_cast<const __m128i*>(r));
+        const __m128i rv = _mm_setr_epi32(static_cast<int32_t>(refKey<F>(s, ref[0])), static_cast<int32_t>(refKey<F>(s, ref[1])),
+                                          static_cast<int32_t>(refKey<F>(s, ref[2])), static_cast<int32_t>(refKey<F>(s, ref[3])));
         __m128 p[4];
         for (int k = 0; k < 4; ++k) {
-            const __m128i t = _mm_load_si128(reinterpret_cast<const __m128i*>(key[k]));
+            const __m128i t = key[k];
             const __m128i pass = _mm_or_si128(_mm_or_si128(_mm_and_si128(_mm_cmplt_epi32(rv, t), lessOk), _mm_and_si128(_mm_cmpeq_epi32(rv, t), equalOk)),
                                               _mm_and_si128(_mm_cmpgt_epi32(rv, t), greaterOk));
             p[k] = _mm_and_ps(_mm_castsi128_ps(pass), _mm_set1_ps(1.0f));

@@ -915,3 +915,109 @@ TEST(Counters, PerDrawCountersSumToTheTotals) {
     EXPECT_EQ(log.draws[1].samplesPassed, 32u * 32u);  // nearer than the first everywhere
     EXPECT_GT(log.draws[0].gpuCycles, 0u);
 }
+
+// ---- the SIMD path for the common state against the general path -------------------------------
+
+// The rasterizer takes a SIMD path when there is no stencil test, no depth bounds and only the
+// additive or alpha blend on 8-bit targets; a stencil test that always passes and keeps the
+// stencil changes nothing but sends the same draw down the general per-sample path. Both must
+// write the same bits and count the same.
+TEST(FastPath, AgreesWithTheGeneralPath) {
+    struct Case {
+        const char* name;
+        uint32_t samples, depthFunc, program, blend;  // blend: 0 off, 1 additive, 2 alpha
+        bool depthTest, depthWrite;
+        uint32_t colorMask;
+    };
+    const Case cases[] = {
+        {"1x LESS", 1, gcm::CompareFunc::LESS, kFpVarying, 0, true, true, 0x01010101},
+        {"2x LEQUAL", 2, gcm::CompareFunc::LEQUAL, kFpVarying, 0, true, true, 0x01010101},
+        {"4x GREATER no write", 4, gcm::CompareFunc::GREATER, kFpVarying, 0, true, false, 0x01010101},
+        {"2x kill", 2, gcm::CompareFunc::LESS, kFpKill, 0, true, true, 0x01010101},
+        {"1x additive, no depth", 1, gcm::CompareFunc::LESS, kFpVarying, 1, false, true, 0x01010101},
+        {"2x alpha", 2, gcm::CompareFunc::LEQUAL, kFpVarying, 2, true, true, 0x01010101},
+        {"4x partial mask", 4, gcm::CompareFunc::NOTEQUAL, kFpVarying, 0, true, true, 0x01000100},
+        {"2x depth only", 2, gcm::CompareFunc::LESS, 0, 0, true, true, 0x01010101},
+    };
+    for (const Case& c : cases) {
+        std::vector<uint8_t> image[2];
+        RsxCounters counters[2];
+        for (int general = 0; general < 2; ++general) {
+            Raster r(2);
+            r.surface(77, 45, c.samples);  // odd sizes: quads on the surface's last column and row
+            r.clear(0x20406080, 0.75f, 0x5A);
+            r.program(c.program, {0.25f, 0.5f, 0.75f, 1.0f});
+            namespace bf = gcm::BlendFactor;
+            const uint32_t src = c.blend == 2 ? bf::SRC_ALPHA : bf::ONE, dst = c.blend == 2 ? bf::ONE_MINUS_SRC_ALPHA : bf::ONE;
+            ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = c.depthTest}) &&
+                        r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = c.depthFunc}) &&
+                        r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = c.depthWrite}) &&
+                        r.w.put(a::NV4097_SET_BLEND_ENABLE{.enable = c.blend != 0}) &&
+                        r.w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = src, .alpha = src}) &&
+                        r.w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = dst, .alpha = dst}) &&
+                        r.w.putRaw(Method::NV4097_SET_COLOR_MASK, 0, c.colorMask));
+            if (general) {
+                ASSERT_TRUE(r.w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
+                            r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::ALWAYS}) &&
+                            r.w.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::KEEP}) &&
+                            r.w.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = gcm::StencilOp::KEEP}) &&
+                            r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::KEEP}));
+            }
+            std::mt19937 rng(11);
+            std::uniform_real_distribution<float> u(-1.3f, 1.3f), z(-0.9f, 0.9f), col(-0.2f, 1.2f), small(-0.08f, 0.08f);
+            std::vector<std::array<float, 8>> v;
+            for (int i = 0; i < 150; ++i) {  // large, small and sliver triangles, perspective w
+                const float cx = u(rng), cy = u(rng), cz = z(rng);
+                for (int k = 0; k < 3; ++k) {
+                    const float w = 0.6f + 0.8f * col(rng);
+                    const float dx = i % 3 == 0 ? u(rng) : small(rng), dy = i % 3 == 0 ? u(rng) : small(rng);
+                    v.push_back(V((cx + dx) * w, (cy + dy) * w, (cz + small(rng)) * w, w, col(rng), col(rng), col(rng), col(rng)));
+                }
+            }
+            r.draw(v);
+            r.run();
+            image[general] = r.surfaceBytes();
+            counters[general] = r.rsx.counters();
+        }
+        EXPECT_TRUE(image[0] == image[1]) << c.name << ": the SIMD path wrote different bits";
+        const RsxCounters& f = counters[0];
+        const RsxCounters& gp = counters[1];
+        EXPECT_EQ(f.samplesTested, gp.samplesTested) << c.name;
+        EXPECT_EQ(f.samplesPassed, gp.samplesPassed) << c.name;
+        EXPECT_EQ(f.rejectedDepth, gp.rejectedDepth) << c.name;
+        EXPECT_EQ(f.rejectedKill, gp.rejectedKill) << c.name;
+        EXPECT_EQ(f.fragmentsShaded, gp.fragmentsShaded) << c.name;
+        EXPECT_EQ(f.ropWrites, gp.ropWrites) << c.name;
+        EXPECT_GT(f.samplesPassed, 0u) << c.name;
+    }
+}
+
+// The fill rule on the SIMD path: additive blending of 1/255 counts the fragments reaching each
+// sample, which must be exactly one, at every sample count, raster thread count and on surfaces
+// with odd sizes.
+TEST(FastPath, MeshTilingTheScreenAddsToEverySampleExactlyOnce) {
+    for (uint32_t samples : {1u, 2u, 4u}) {
+        for (uint32_t threads : {1u, 3u}) {
+            Raster r(threads);
+            r.surface(97, 61, samples);  // the jittered grids of FillRule.MeshTilingTheScreen…
+            r.clear(0, 1.0f, 0);
+            r.program(kFpConstant, {1.0f / 255, 1.0f / 255, 1.0f / 255, 1.0f / 255});
+            namespace bf = gcm::BlendFactor;
+            ASSERT_TRUE(r.w.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}) &&
+                        r.w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = bf::ONE, .alpha = bf::ONE}) &&
+                        r.w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = bf::ONE, .alpha = bf::ONE}));
+            std::vector<std::array<float, 8>> v;
+            std::vector<uint32_t> idx;
+            grid(13, samples, v, idx);
+            r.draw(v, gcm::Primitive::TRIANGLES, idx);
+            r.run();
+            uint32_t wrong = 0;
+            for (uint32_t y = 0; y < r.t.height; ++y)
+                for (uint32_t x = 0; x < r.t.width; ++x)
+                    for (uint32_t s = 0; s < samples; ++s)
+                        if (r.color(x, y, s) != 0x01010101u) ++wrong;
+            EXPECT_EQ(wrong, 0u) << samples << "x, " << threads << " threads: samples not covered exactly once";
+            EXPECT_EQ(r.rsx.counters().ropWrites, uint64_t{r.t.width} * r.t.height * samples);
+        }
+    }
+}
