@@ -149,7 +149,7 @@ cellframe_cli_test(bench_alloc_bad_gpu ARGS "bench;alloc;--gpu;slow" EXIT 2 MATC
 cellframe_test(renderer_frame_test
   SOURCES renderer/frame_test.cpp
   DEPS cellframe::renderer
-  LABELS "renderer;concurrency")
+  LABELS "renderer;concurrency;memory")
 
 # `cellframe render`: the built-in level (reduced size) is bit-identical for 1 and 6 SPUs and
 # across runs, writes every output; bad input and options are clear errors with the contract's
@@ -194,4 +194,4 @@ cellframe_cli_test(render_gltf_engine_own_camera ARGS "render;--scene;/usr/share
 cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp
   DEPS cellframe::renderer
-  LABELS "renderer")
+  LABELS "renderer;memory")
