@@ -666,7 +666,13 @@ private:
                     return fail(FaultKind::kInvalidArgument, at,
                                 "transform constant " + std::to_string(slot) + " (of " + std::to_string(kTransformConstants) + ")");
                 // Copy on write: queued draws keep the constants they were issued with.
-                if (m_constants.use_count() > 1) m_constants = std::make_shared<std::vector<float>>(*m_constants);
+                // A queued draw may still read the constants it was issued with: once any draw took
+                // them, the next write copies first. (use_count() is a relaxed read; it would not
+                // order this write after the back end's last read of the old buffer.)
+                if (m_constantsShared) {
+                    m_constants = std::make_shared<std::vector<float>>(*m_constants);
+                    m_constantsShared = false;
+                }
                 (*m_constants)[slot * 4 + c.index % 4] = std::bit_cast<float>(c.value);
                 return true;
             }
@@ -692,6 +698,7 @@ private:
         auto st = std::make_shared<DrawState>();
         DrawState::decode(m_regs.data(), *st);
         st->constants = m_constants;
+        m_constantsShared = true;
         return st;
     }
 
@@ -1090,6 +1097,7 @@ private:
     std::optional<uint32_t> m_callReturn;
     std::vector<uint32_t> m_regs;
     std::shared_ptr<std::vector<float>> m_constants;
+    bool m_constantsShared = false;  // a queued draw holds m_constants (front-end thread only)
     std::unique_ptr<Rasterizer> m_raster;  // with RsxConfig::programs
     std::vector<uint32_t> m_buf;
     uint32_t m_bufBase = 0;
