@@ -13,6 +13,7 @@
 #include "common/check.h"
 #include "gpu_emu/rsx.h"
 #include "jobs/spu_pool.h"
+#include "renderer/rsx_fence_labels.h"
 
 namespace cf::app {
 
@@ -55,19 +56,6 @@ void spinFor(uint64_t ns) {  // a delay, never synchronisation
     const uint64_t end = nowNs() + ns;
     while (nowNs() < end) std::this_thread::yield();
 }
-
-class RsxLabels final : public alloc::FenceLabels {
-public:
-    explicit RsxLabels(gpu::RsxMemory& m) : m_mem(m) {}
-    uint32_t load(uint32_t i) const override { return m_mem.labelAt(i * alloc::kLabelStride).load(std::memory_order_acquire); }
-    void store(uint32_t i, uint32_t v) override { m_mem.labelAt(i * alloc::kLabelStride).store(v, std::memory_order_release); }
-    bool compareExchange(uint32_t i, uint32_t& expected, uint32_t desired) override {
-        return m_mem.labelAt(i * alloc::kLabelStride).compare_exchange_strong(expected, desired, std::memory_order_acq_rel);
-    }
-
-private:
-    gpu::RsxMemory& m_mem;
-};
 
 // Hashes the rendering commands of a fetch batch: from its first word to the first flow word
 // (where the front end leaves the batch). The allocator's own commands (semaphores, fences) and
@@ -178,7 +166,7 @@ public:
         rc.name = "RSX";
         m_rsx = std::make_unique<gpu::Rsx>(rc);
         m_observer->attach(m_rsx.get());
-        m_labels = std::make_unique<RsxLabels>(m_rsx->memory());
+        m_labels = std::make_unique<render::RsxFenceLabels>(m_rsx->memory());
         m_alloc = alloc::CommandAllocator::create(m_allocCfg, *m_labels);
         m_main.reset(static_cast<uint32_t*>(std::aligned_alloc(4096, kMainBytes)));
         std::fill_n(m_main.get(), kMainBytes / 4, 0u);
@@ -222,7 +210,7 @@ private:
     std::unique_ptr<alloc::ReuseChecker> m_checker;
     std::unique_ptr<DriverObserver> m_observer;
     std::unique_ptr<gpu::Rsx> m_rsx;
-    std::unique_ptr<RsxLabels> m_labels;
+    std::unique_ptr<render::RsxFenceLabels> m_labels;
     std::unique_ptr<alloc::CommandAllocator> m_alloc;
     struct FreeDeleter {
         void operator()(uint32_t* p) const { std::free(p); }

@@ -13,6 +13,7 @@
 #include "cmdbuf/args.h"
 #include "common/check.h"
 #include "jobs/spu_pool.h"
+#include "renderer/rsx_fence_labels.h"
 
 namespace cf::render {
 
@@ -35,19 +36,6 @@ uint64_t nowNs() {
     return static_cast<uint64_t>(
         std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
 }
-
-class RsxLabels final : public alloc::FenceLabels {
-public:
-    explicit RsxLabels(gpu::RsxMemory& m) : m_mem(m) {}
-    uint32_t load(uint32_t i) const override { return m_mem.labelAt(i * alloc::kLabelStride).load(std::memory_order_acquire); }
-    void store(uint32_t i, uint32_t v) override { m_mem.labelAt(i * alloc::kLabelStride).store(v, std::memory_order_release); }
-    bool compareExchange(uint32_t i, uint32_t& expected, uint32_t desired) override {
-        return m_mem.labelAt(i * alloc::kLabelStride).compare_exchange_strong(expected, desired, std::memory_order_acq_rel);
-    }
-
-private:
-    gpu::RsxMemory& m_mem;
-};
 
 // Which blocks a frame claimed (the stats' blocks_used).
 class BlockTally final : public alloc::ClaimListener {
@@ -79,7 +67,7 @@ public:
         rc.observer = c.observer;
         rc.trace = c.trace;
         m_rsx = std::make_unique<gpu::Rsx>(rc);
-        m_labels = std::make_unique<RsxLabels>(m_rsx->memory());
+        m_labels = std::make_unique<RsxFenceLabels>(m_rsx->memory());
 
         alloc::AllocatorConfig ac;
         ac.kind = c.allocator;
@@ -118,7 +106,7 @@ public:
 
     DisplayListConfig m_cfg;
     std::unique_ptr<gpu::Rsx> m_rsx;
-    std::unique_ptr<RsxLabels> m_labels;
+    std::unique_ptr<RsxFenceLabels> m_labels;
     BlockTally m_tally;
     std::unique_ptr<alloc::CommandAllocator> m_alloc;
     struct FreeDeleter {
