@@ -444,7 +444,7 @@ private:
         CHECK(src);
         // Acquire loads: a slot an SPU patched (release) is seen together with its sub-list.
         for (size_t i = 0; i < words; ++i) m_buf[i] = std::atomic_ref<uint32_t>(src[i]).load(std::memory_order_acquire);
-        if (m_cfg.observer) m_cfg.observer->onFetch(start, static_cast<uint32_t>(words * 4));
+        if (m_cfg.observer) m_cfg.observer->onFetchBatch(start, static_cast<uint32_t>(words * 4), m_issued);
         m_bufBase = start;
         m_failed = false;
         m_redirect = false;
@@ -878,8 +878,9 @@ private:
     // Queues back-end work. Ops collect in a local batch that is handed over once per FIFO batch,
     // before every front-end wait, or when it grows large: one lock per batch, not per op.
     bool push(size_t at, BackEndOp&& op) {
+        ++m_issued;
         if (!m_cfg.backEndThread) {
-            executeOp(op);
+            retireOp(op);
             return true;
         }
         m_pending.push_back(std::move(op));
@@ -926,7 +927,7 @@ private:
                 batch.assign(std::make_move_iterator(m_queue.begin()), std::make_move_iterator(m_queue.end()));
                 m_queue.clear();
             }
-            for (const BackEndOp& op : batch) executeOp(op);
+            for (const BackEndOp& op : batch) retireOp(op);
             {
                 std::lock_guard lk(m_mutex);
                 m_completed += batch.size();
@@ -948,6 +949,24 @@ private:
         return reportValue(c.location, c.offset) != 0;  // every earlier report has landed
     }
 
+    // Executes one op and tells the observer it is done (the op's memory reads are over).
+    void retireOp(const BackEndOp& op) {
+        executeOp(op);
+        ++m_retired;
+        if (m_cfg.observer) m_cfg.observer->onRetire(m_retired);
+    }
+
+    // The fragment program descriptor and its constants, as the draw is about to read them.
+    void reportProgramRead(const BackEndOp& op) {
+        const DrawState& s = *op.state;
+        if (!s.hasFragmentProgram) return;
+        const uint8_t* d = m_mem.translate(s.programLocation, s.programOffset, 8);
+        if (!d) return;
+        uint32_t count = 0;
+        std::memcpy(&count, d + 4, 4);
+        m_cfg.observer->onRead(s.programLocation, s.programOffset, 8 + std::min<uint32_t>(count, 4096) * 16);
+    }
+
     void executeOp(const BackEndOp& op) {
         switch (op.kind) {
             case BackEndOp::Kind::kDraw: {
@@ -957,8 +976,10 @@ private:
                 }
                 bump(m_counters.draws);
                 bump(m_counters.drawsByPrimitive[op.draw.primitive]);
-                if (m_cfg.observer)
+                if (m_cfg.observer) {
                     for (const DataRange& r : op.reads) m_cfg.observer->onRead(r.location, r.offset, r.bytes);
+                    if (op.state) reportProgramRead(op);
+                }
                 bump(m_counters.vertices, op.draw.vertexCount);
                 if (m_raster && op.state) {
                     rasterize(op);
@@ -1120,6 +1141,8 @@ private:
     std::deque<BackEndOp> m_queue;
     std::vector<BackEndOp> m_pending;  // front end's batch, not yet handed over
     uint64_t m_pushed = 0, m_completed = 0;
+    uint64_t m_issued = 0;   // ops the front end created (front-end thread)
+    uint64_t m_retired = 0;  // ops the back end finished (back-end thread)
     bool m_frontIdle = false;
     bool m_backEndWaiting = false;
     std::atomic<bool> m_stop{false};

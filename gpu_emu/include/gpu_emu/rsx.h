@@ -85,8 +85,17 @@ public:
     virtual ~RsxObserver() = default;
     // The front end fetched [ioOffset, ioOffset + bytes) of IO space (before executing it).
     virtual void onFetch(uint32_t /*ioOffset*/, uint32_t /*bytes*/) {}
-    // The back end read [offset, offset + bytes) at `location` for a draw (vertex and index data).
+    // The same event with the number of back-end operations the front end had queued before this
+    // batch (draws, clears, blits, reports, back-end labels: every op, counted from 0). A checker
+    // that must know when the back end is done with what the front end read pairs it with
+    // onRetire. The default forwards to onFetch.
+    virtual void onFetchBatch(uint32_t ioOffset, uint32_t bytes, uint64_t /*opsIssued*/) { onFetch(ioOffset, bytes); }
+    // The back end read [offset, offset + bytes) at `location` for a draw: vertex and index data,
+    // and the fragment program's descriptor with its constants (read at draw time, after the
+    // front end may have left the memory the draw's commands came from).
     virtual void onRead(Location /*location*/, uint32_t /*offset*/, uint32_t /*bytes*/) {}
+    // The back end finished its first `opsRetired` operations (back-end thread, after each op).
+    virtual void onRetire(uint64_t /*opsRetired*/) {}
     // A label was written (after the write is visible to other threads).
     virtual void onLabelWrite(uint32_t /*index*/, uint32_t /*value*/, LabelWriter /*writer*/) {}
     // A draw finished rasterizing (back-end thread; not called for skipped draws or in the
