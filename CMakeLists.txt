@@ -32,7 +32,8 @@ add_subdirectory(cmdbuf)    # <- common
 add_subdirectory(jobs)      # <- common
 add_subdirectory(allocator) # <- common, cmdbuf
 add_subdirectory(gpu_emu)   # <- common, cmdbuf
-add_subdirectory(renderer)  # <- common, cmdbuf, allocator, jobs, gpu_emu
+add_subdirectory(display)   # <- common, cmdbuf, allocator, jobs, gpu_emu
+add_subdirectory(renderer)  # <- common, cmdbuf, allocator, jobs, gpu_emu, display
 add_subdirectory(app)       # <- everything
 add_subdirectory(examples)
 add_subdirectory(bench)

@@ -17,16 +17,16 @@ target_include_directories(cellframe_bench_jobs PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(cellframe_bench_jobs PUBLIC cellframe::common
                       PRIVATE cellframe::jobs TBB::tbb nlohmann_json::nlohmann_json cellframe_warnings)
 
-# `cellframe bench alloc`: the allocator's strategies on the frame driver's synthetic workload
-# (docs/PERF.md "Allocator"). The driver is app glue, so this links cellframe::app.
+# `cellframe bench alloc`: the allocator's strategies on the display runner's synthetic workload
+# (docs/PERF.md "Allocator").
 add_library(cellframe_bench_alloc STATIC alloc_bench.cpp)
 target_include_directories(cellframe_bench_alloc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(cellframe_bench_alloc PRIVATE CELLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(cellframe_bench_alloc PUBLIC cellframe::common
-                      PRIVATE cellframe::app cellframe::allocator nlohmann_json::nlohmann_json cellframe_warnings)
+                      PRIVATE cellframe::display cellframe::allocator nlohmann_json::nlohmann_json cellframe_warnings)
 
 # `cellframe bench frame`: the built-in level through the whole frame (docs/PERF.md "Frame").
 add_library(cellframe_bench_frame STATIC frame_bench.cpp)
 target_include_directories(cellframe_bench_frame PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cellframe_bench_frame PUBLIC cellframe::common
-                      PRIVATE cellframe::app cellframe::renderer nlohmann_json::nlohmann_json cellframe_warnings)
+                      PRIVATE cellframe::renderer nlohmann_json::nlohmann_json cellframe_warnings)

@@ -18,15 +18,15 @@
 
 #include "allocator/allocator.h"
 #include "allocator/fence.h"
-#include "app/frame_driver.h"
+#include "display/labels.h"
+#include "display/testing/synthetic.h"
 
 namespace cf::bench {
 namespace {
 
 using alloc::StrategyKind;
 
-constexpr uint32_t kFirstBlockLabel = 72;  // the driver's layout: 64, 65 its own, 70 the frame fence
-constexpr uint32_t kMaxBlocks = alloc::kLabelCount - kFirstBlockLabel;
+constexpr uint32_t kMaxBlocks = display::labels::kMaxBlocks;
 constexpr size_t kKeptSamples = 64;
 constexpr const char* kPython = "/usr/bin/python3";
 
@@ -90,29 +90,29 @@ struct Case {
     uint32_t blockBytes;
 };
 
-app::FrameRunConfig caseConfig(const AllocBenchOptions& o, const Case& c, uint64_t frames, int rep, size_t& budget) {
+display::testing::SyntheticRun caseConfig(const AllocBenchOptions& o, const Case& c, uint64_t frames, int rep, size_t& budget) {
     budget = size_t{2} * o.jobsPerFrame * maxChunksPerList(o, c.blockBytes) * c.blockBytes;
-    app::FrameRunConfig f;
-    f.alloc.kind = c.kind;
-    f.alloc.blockBytes = c.blockBytes;
-    f.alloc.firstLabel = kFirstBlockLabel;
-    f.alloc.measureClaims = true;
-    f.alloc.failWhenFull = false;  // a claimer waits: that is the stall time measured
+    display::testing::SyntheticRun f;
+    f.runner.alloc.kind = c.kind;
+    f.runner.alloc.blockBytes = c.blockBytes;
+    f.runner.alloc.measureClaims = true;
+    f.runner.alloc.failWhenFull = false;  // a claimer waits: that is the stall time measured
     if (c.kind == StrategyKind::kFencedBlocks) {
-        f.alloc.blockCount = static_cast<uint32_t>(std::clamp<size_t>(o.poolBytes / c.blockBytes, 2, kMaxBlocks));
-        budget = size_t{f.alloc.blockCount} * c.blockBytes;
+        f.runner.alloc.blockCount = static_cast<uint32_t>(std::clamp<size_t>(o.poolBytes / c.blockBytes, 2, kMaxBlocks));
+        budget = size_t{f.runner.alloc.blockCount} * c.blockBytes;
     } else {
-        f.alloc.regionBytes = budget;
+        f.runner.alloc.regionBytes = budget;
     }
-    f.spus = c.spus;
-    f.jobsPerFrame = o.jobsPerFrame;
-    f.minGroups = o.minGroups;
-    f.maxGroups = o.maxGroups;
-    f.seed = o.seed;  // the same frames for every case
-    f.timingSeed = o.seed + static_cast<uint64_t>(rep);
+    f.runner.spus = c.spus;
+    f.runner.localMemoryBytes = size_t{1} << 20;
+    f.runner.noise.seed = o.seed + static_cast<uint64_t>(rep);
+    f.runner.paceRsx = o.gpu == "model";
+    f.runner.watchdogMs = 2000;
+    f.workload.jobsPerFrame = o.jobsPerFrame;
+    f.workload.minGroups = o.minGroups;
+    f.workload.maxGroups = o.maxGroups;
+    f.workload.seed = o.seed;  // the same frames for every case
     f.frames = frames;
-    f.paceRsx = o.gpu == "model";
-    f.watchdogMs = 2000;
     return f;
 }
 
@@ -120,7 +120,7 @@ struct RepFigures {
     double peak, memMean, memMax, stallMean, stallMax, spuStall, ppuWait, starvation, latMean, latMax, claimMedian, claimP99, fps;
 };
 
-RepFigures figuresOf(app::FrameRunResult& r) {
+RepFigures figuresOf(display::ChainedResult& r) {
     RepFigures f{};
     const double frames = static_cast<double>(std::max<uint64_t>(1, r.frames));
     f.peak = static_cast<double>(r.alloc.peakBytes);
@@ -178,8 +178,8 @@ std::vector<AllocBenchResult> runAllocBench(const AllocBenchOptions& o) {
     for (int rep = 0; rep < d.repetitions; ++rep) {
         for (size_t i = 0; i < cases.size(); ++i) {
             size_t budget = 0;
-            const app::FrameRunConfig cfg = caseConfig(o, cases[i], d.frames, rep, budget);
-            app::FrameRunResult r = app::runFrames(cfg);
+            const display::testing::SyntheticRun cfg = caseConfig(o, cases[i], d.frames, rep, budget);
+            display::ChainedResult r = display::testing::runSynthetic(cfg).run;
             AllocBenchResult& out = results[i];
             out.listFailures += r.listFailures;
             out.faults += r.faults;
@@ -192,7 +192,7 @@ std::vector<AllocBenchResult> runAllocBench(const AllocBenchOptions& o) {
                 out.frames = d.frames;
                 out.repetitions = d.repetitions;
                 out.budgetBytes = budget;
-                out.blockCount = cases[i].kind == StrategyKind::kFencedBlocks ? cfg.alloc.blockCount : 0;
+                out.blockCount = cases[i].kind == StrategyKind::kFencedBlocks ? cfg.runner.alloc.blockCount : 0;
                 out.claims = r.alloc.claims;
                 out.timerNs = timer;
                 const size_t n = r.memorySamples.size();

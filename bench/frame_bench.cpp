@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "app/render_command.h"
+#include "renderer/scene_spec.h"
 #include "renderer/frame.h"
 
 namespace cf::bench {
@@ -31,13 +31,13 @@ cf::Status runFrameBenchCommand(const FrameBenchCommand& c, std::ostream& out) {
     FrameBenchCommand cmd = c;
     if (cmd.quick) cmd.size = "320x180", cmd.detail = 0.25f, cmd.frames = 2;
     if (cmd.frames < 1) return Error{"bad frame count", "--frames", "at least 1", ExitCode::kUsage};
-    auto size = app::parseSize(cmd.size);
+    auto size = render::parseSize(cmd.size);
     if (!size) return size.error();
 
     const auto t0 = std::chrono::steady_clock::now();
-    auto scene = app::loadScene(cmd.scene, cmd.detail);
+    auto scene = render::loadScene(cmd.scene, cmd.detail);
     if (!scene) return scene.error();
-    auto camera = app::chooseCamera(*scene, "");
+    auto camera = render::chooseCamera(*scene, "");
     if (!camera) return camera.error();
     render::RenderOptions ro;
     ro.width = size->first;

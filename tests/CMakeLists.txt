@@ -127,7 +127,7 @@ cellframe_test(allocator_test
   LABELS "allocator;concurrency;memory")
 cellframe_test(allocator_frame_test
   SOURCES allocator/frame_test.cpp
-  DEPS cellframe::app
+  DEPS cellframe::app cellframe::display
   LABELS "allocator;concurrency")
 cellframe_cli_test(stress_none ARGS "stress;--seconds;0.5;--blocks;8;--json" EXIT 0 MATCH "\"violations\": 0")
 cellframe_cli_test(stress_early_free ARGS "stress;--seconds;0.5;--blocks;8;--inject;early-free" EXIT 5 MATCH "violations")
@@ -135,6 +135,13 @@ cellframe_cli_test(stress_skip_fence ARGS "stress;--seconds;0.5;--blocks;8;--inj
 cellframe_cli_test(stress_reuse_unfenced ARGS "stress;--seconds;0.5;--blocks;8;--inject;reuse-unfenced" EXIT 5 MATCH "violations")
 cellframe_cli_test(stress_bad_inject ARGS "stress;--inject;sometimes" EXIT 2 MATCH "unknown injection 'sometimes'")
 cellframe_cli_test(stress_bad_spus ARGS "stress;--spus;0" EXIT 2 MATCH "--spus")
+cellframe_cli_test(stress_two_small_blocks ARGS "stress;--seconds;1;--blocks;2;--block-size;512;--json" EXIT 0 MATCH "\"violations\": 0")
+cellframe_cli_test(stress_ring ARGS "stress;--seconds;0.5;--allocator;ring;--json" EXIT 0 MATCH "\"violations\": 0")
+cellframe_cli_test(stress_bad_workload ARGS "stress;--workload;game" EXIT 2 MATCH "unknown workload 'game'")
+cellframe_cli_test(stress_frame ARGS "stress;--workload;frame;--seconds;1;--size;96x64;--detail;0.1;--json" EXIT 0 MATCH "\"differing_frames\": 0")
+cellframe_cli_test(stress_frame_early_free ARGS "stress;--workload;frame;--seconds;1;--size;96x64;--detail;0.1;--blocks;8;--block-size;4096;--inject;early-free" EXIT 5 MATCH "violation")
+cellframe_cli_test(stress_frame_skip_fence ARGS "stress;--workload;frame;--seconds;1;--size;96x64;--detail;0.1;--blocks;8;--block-size;4096;--inject;skip-fence" EXIT 5 MATCH "violation")
+cellframe_cli_test(stress_frame_reuse_unfenced ARGS "stress;--workload;frame;--seconds;1;--size;96x64;--detail;0.1;--blocks;8;--block-size;4096;--inject;reuse-unfenced" EXIT 5 MATCH "violation")
 
 # `cellframe bench alloc`: the quick run's JSON carries the benchmark's keys (not under the
 # sanitizers: it measures), and bad options are usage errors naming the option.
@@ -150,6 +157,15 @@ cellframe_test(renderer_frame_test
   SOURCES renderer/frame_test.cpp
   DEPS cellframe::renderer
   LABELS "renderer;concurrency;memory")
+target_include_directories(renderer_frame_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The product's own frame with the reuse checker on (docs/ALLOCATOR.md): every allocator checked,
+# every injection caught, no deadlock with two blocks or lists longer than the pool.
+cellframe_test(renderer_display_safety_test
+  SOURCES renderer/display_safety_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer;concurrency")
+target_include_directories(renderer_display_safety_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # `cellframe render`: the built-in level (reduced size) is bit-identical for 1 and 6 SPUs and
 # across runs, writes every output; bad input and options are clear errors with the contract's
@@ -166,6 +182,14 @@ cellframe_cli_test(render_bad_msaa ARGS "render;--msaa;3;--detail;0.1;--out;rend
 cellframe_cli_test(render_bad_size ARGS "render;--size;12;--out;render_bad" EXIT 2 MATCH "WIDTHxHEIGHT")
 cellframe_cli_test(render_bad_camera ARGS "render;--camera;nope;--detail;0.1;--out;render_bad" EXIT 2 MATCH "nope")
 cellframe_cli_test(render_bad_allocator ARGS "render;--allocator;heap;--out;render_bad" EXIT 2 MATCH "heap")
+cellframe_cli_test(render_check_reuse ARGS "render;--size;96x64;--detail;0.1;--check-reuse;--json;--quiet;--out;render_check" EXIT 0 MATCH "\"violations\": 0")
+cellframe_cli_test(render_check_reuse_ring ARGS "render;--size;96x64;--detail;0.1;--allocator;ring;--check-reuse;--json;--quiet;--out;render_check_ring" EXIT 0 MATCH "\"violations\": 0")
+cellframe_cli_test(render_check_reuse_double ARGS "render;--size;96x64;--detail;0.1;--allocator;double;--check-reuse;--json;--quiet;--out;render_check_double" EXIT 0 MATCH "\"violations\": 0")
+cellframe_cli_test(render_inject_early_free ARGS "render;--size;96x64;--detail;0.1;--inject;early-free;--quiet;--out;render_inject" EXIT 5 MATCH "violation")
+cellframe_cli_test(render_inject_skip_fence ARGS "render;--size;96x64;--detail;0.1;--inject;skip-fence;--quiet;--out;render_inject" EXIT 5 MATCH "violation")
+cellframe_cli_test(render_inject_reuse_unfenced ARGS "render;--size;96x64;--detail;0.1;--inject;reuse-unfenced;--quiet;--out;render_inject" EXIT 5 MATCH "violation")
+cellframe_cli_test(render_inject_needs_blocks ARGS "render;--allocator;ring;--inject;early-free;--detail;0.1;--out;render_bad" EXIT 2 MATCH "fenced blocks")
+cellframe_cli_test(render_bad_blocks ARGS "render;--blocks;1;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--blocks")
 cellframe_cli_test(bench_frame_quick ARGS "bench;frame;--quick;--json" EXIT 0 MATCH "\"passes\"")
 
 # glTF load/export and image output: they parse untrusted files, so .ci/run repeats them under

@@ -122,19 +122,40 @@ void CommandAllocator::padToSyncWords(cmdbuf::CommandWriter& w, size_t startSize
     CHECK(w.nop(kSyncWords - used));
 }
 
+void CommandAllocator::listFinished(uint64_t sequence) {
+    std::lock_guard lk(m_headMutex);
+    uint64_t h = m_head.load(std::memory_order_relaxed);
+    if (sequence < h) return;  // already counted
+    m_finishedAhead.insert(sequence);
+    while (!m_finishedAhead.empty() && *m_finishedAhead.begin() == h) {
+        m_finishedAhead.erase(m_finishedAhead.begin());
+        ++h;
+    }
+    m_head.store(h, std::memory_order_release);
+}
+
 // --- SubListWriter ------------------------------------------------------------------------------
 
-SubListWriter::SubListWriter(CommandAllocator& allocator, WriterId writer) : m_alloc(allocator), m_id(writer) {}
+SubListWriter::SubListWriter(CommandAllocator& allocator, WriterId writer, ListSlot slot)
+    : m_alloc(allocator), m_id(writer), m_slot(slot) {}
 
 void SubListWriter::openStaging() {
     m_staging.assign(m_chunk.words, 0);
     m_writer.emplace(std::span<uint32_t>(m_staging), m_chunk.io);
 }
 
-void SubListWriter::closeChunk() {
+void SubListWriter::publishAndLink() {
     const auto words = m_writer->written();
     m_totalWords += words.size();
     CommandAllocator::publish(m_chunk.host, words);
+    // The link: a release store the RSX's acquire load pairs with — it sees the chunk's words
+    // (and, for the last chunk, the epilogue after the slot) once it sees the link.
+    if (m_prevTail) {
+        std::atomic_ref<uint32_t>(*m_prevTail).store(cmdbuf::oldJumpWord(m_chunk.io), std::memory_order_release);
+    } else if (m_slot.slot) {
+        std::atomic_ref<uint32_t>(*m_slot.slot).store(cmdbuf::callWord(m_start), std::memory_order_release);
+    }
+    m_linked = true;
 }
 
 Status SubListWriter::begin() {
@@ -150,16 +171,37 @@ Status SubListWriter::begin() {
 
 Status SubListWriter::ensure(uint32_t words) {
     CHECK(m_writer);
-    // One word is always kept for the chunk's last word: the JUMP to the next chunk or RETURN.
+    CHECK_MSG(!m_closed, "a sub-list written on after a failed chain");
+    // One word is always kept for the chunk's last word: its tail (JUMP to itself) or RETURN.
     if (m_writer->fits(size_t{words} + 1)) return {};
     const uint32_t need = words + 1 + 2 * CommandAllocator::kSyncWords;
-    CHECK_MSG(need <= m_alloc.config().blockBytes / 4, "a single command is larger than a chunk");
+    if (need > m_alloc.config().blockBytes / 4)
+        return Error{"a block is too small", "command memory",
+                     "a command group of " + std::to_string(words) + " words does not fit in a block of " +
+                         std::to_string(m_alloc.config().blockBytes) + " bytes",
+                     ExitCode::kUsage};
+    // The chunk is complete: it ends in a tail — a JUMP to itself — and goes live before the next
+    // chunk is claimed, so the RSX can execute it (and free its predecessor) while this writer
+    // waits for memory: a writer never holds more than its current chunk against the RSX
+    // (docs/ALLOCATOR.md "Progress").
+    const uint32_t tailIo = m_writer->jumpToSelf();
+    CHECK_NE(tailIo, ~0u);
+    const uint32_t used = static_cast<uint32_t>(m_writer->size());
+    publishAndLink();
+    uint32_t* tail = m_chunk.host + (tailIo - m_chunk.io) / 4;
     auto next = m_alloc.acquire(m_id, &m_chunk, need);
-    if (!next) return next.error();
+    if (!next) {
+        // No memory: the list ends here. The epilogue frees this chunk once the RSX returns, and
+        // the tail becomes the RETURN (release: after the epilogue's words).
+        writeEpilogue();
+        std::atomic_ref<uint32_t>(*tail).store(cmdbuf::kReturnWord, std::memory_order_release);
+        m_closed = true;
+        m_alloc.finishList(m_id, m_chunk, used);
+        return next.error();
+    }
+    m_prevTail = tail;
     Chunk n = *next;
     n.chain = m_chunk.chain + 1;
-    if (n.io != m_writer->offset()) CHECK(m_writer->jump(n.io));  // adjacent ring chunks run on
-    closeChunk();
     const Chunk previous = m_chunk;
     m_chunk = n;
     openStaging();
@@ -167,8 +209,16 @@ Status SubListWriter::ensure(uint32_t words) {
     return {};
 }
 
-Result<uint32_t> SubListWriter::embedData(std::span<const uint32_t> data) {
-    if (Status s = ensure(static_cast<uint32_t>(data.size()) + 1); !s) return s.error();
+void SubListWriter::writeEpilogue() {
+    if (!m_slot.epilogue) return;
+    uint32_t tail[CommandAllocator::kSyncWords] = {};
+    cmdbuf::CommandWriter tw(tail, m_slot.epilogueIo);
+    m_alloc.writeListEpilogue(tw, m_chunk);
+    CommandAllocator::publish(m_slot.epilogue, tail);
+}
+
+Result<uint32_t> SubListWriter::embedData(std::span<const uint32_t> data, uint32_t consumerWords) {
+    if (Status s = ensure(static_cast<uint32_t>(data.size()) + 1 + consumerWords); !s) return s.error();
     const uint32_t after = m_writer->offset() + 4 * static_cast<uint32_t>(data.size() + 1);
     CHECK(m_writer->jump(after));
     const uint32_t at = m_writer->offset();
@@ -179,9 +229,14 @@ Result<uint32_t> SubListWriter::embedData(std::span<const uint32_t> data) {
 
 Status SubListWriter::finish() {
     CHECK(m_writer);
+    if (m_closed) return {};  // a failed chain already ended the list
     CHECK(m_writer->ret());
     const uint32_t used = static_cast<uint32_t>(m_writer->size());
-    closeChunk();
+    // The epilogue after the slot, before the link that makes the RETURN reachable.
+    writeEpilogue();
+    publishAndLink();
+    m_prevTail = nullptr;
+    m_closed = true;
     m_alloc.finishList(m_id, m_chunk, used);
     return {};
 }

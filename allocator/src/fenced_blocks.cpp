@@ -41,7 +41,7 @@ public:
           m_everClaimed(c.blockCount) {
         CHECK_GE(c.blockBytes, 64u);
         CHECK_EQ(c.blockBytes % 16, 0u);
-        CHECK_GE(c.blockCount, 1u);
+        CHECK_GE(c.blockCount, 2u);  // the guarantee of progress needs two (docs/ALLOCATOR.md "Progress")
         CHECK_GE(c.firstLabel, kFirstUserLabel);
         CHECK_LE(c.firstLabel + c.blockCount, kLabelCount);
     }
@@ -63,7 +63,7 @@ public:
         uint64_t stallStart = 0;
         WaitBackoff backoff;
         int32_t block = -1;
-        while ((block = tryClaim(injected)) < 0) {
+        while ((block = tryClaim(injected, isHead(writer))) < 0) {
             if (m_config.failWhenFull) {
                 m_failures.fetch_add(1, std::memory_order_relaxed);
                 return Error{"no free block", where(writer), "all " + std::to_string(m_config.blockCount) +
@@ -72,6 +72,11 @@ public:
             }
             const uint64_t now = nowNs();
             if (stallStart == 0) stallStart = now;
+            if (aborted()) {
+                recordStall(now - stallStart);
+                m_failures.fetch_add(1, std::memory_order_relaxed);
+                return Error{"no free block", where(writer), "the run was stopped", ExitCode::kCheckFailed};
+            }
             if (now - stallStart > static_cast<uint64_t>(m_config.watchdog.count()) * 1'000'000) {
                 recordStall(now - stallStart);
                 m_failures.fetch_add(1, std::memory_order_relaxed);
@@ -109,7 +114,7 @@ public:
                 std::atomic_ref<uint32_t>(c.host[i]).store(kPoisonWord, std::memory_order_relaxed);
         }
         if (m_config.listener)
-            m_config.listener->onClaim(static_cast<uint32_t>(block), ClaimInfo{writer, c.chain, claimNumber});
+            m_config.listener->onClaim(ClaimInfo{writer, c.chain, claimNumber, block, c.io, m_config.blockBytes});
         return c;
     }
 
@@ -148,15 +153,17 @@ private:
     }
 
     // The walk over every block (seed notes): a block whose fence says free is taken by a CAS
-    // from free to busy, so two SPUs never get the same block. No lock.
-    int32_t tryClaim(bool injected) {
+    // from free to busy, so two SPUs never get the same block. No lock. Blocks below
+    // kHeadReserve are the head's reserve: only the sub-list the RSX will wait on next may take
+    // them (docs/ALLOCATOR.md "Progress").
+    int32_t tryClaim(bool injected, bool head) {
         const uint32_t n = m_config.blockCount;
         if (injected && m_config.inject == Injection::kReuseUnfenced) {
             const uint32_t b = static_cast<uint32_t>(m_roundRobin.fetch_add(1, std::memory_order_relaxed) % n);
             m_labels.store(label(b), kFenceBusy);
             return static_cast<int32_t>(b);
         }
-        for (uint32_t i = 0; i < n; ++i) {
+        for (uint32_t i = head ? 0 : std::min(kHeadReserve, n); i < n; ++i) {
             if (m_labels.load(label(i)) != kFenceFree) continue;
             if (injected && m_config.inject == Injection::kSkipFence) return static_cast<int32_t>(i);
             uint32_t expected = kFenceFree;

@@ -66,7 +66,7 @@ public:
         uint64_t stallStart = 0;
         WaitBackoff backoff;
         auto timedOut = [&](uint64_t now) {
-            return now - stallStart > static_cast<uint64_t>(m_config.watchdog.count()) * 1'000'000;
+            return aborted() || now - stallStart > static_cast<uint64_t>(m_config.watchdog.count()) * 1'000'000;
         };
         if (!previous) {
             while (m_turn.load(std::memory_order_acquire) != writer.sequence) {
@@ -99,6 +99,9 @@ public:
                 c.io = m_config.ioBase + at * 4;
                 c.words = want;
                 c.chain = previous ? previous->chain + 1 : 0;
+                if (m_config.poison)
+                    for (uint32_t i = 0; i < c.words; ++i) std::atomic_ref<uint32_t>(c.host[i]).store(kPoisonWord, std::memory_order_relaxed);
+                if (m_config.listener) m_config.listener->onClaim(ClaimInfo{writer, c.chain, m_claimNumber++, -1, c.io, want * 4});
                 return c;
             }
             if (m_config.failWhenFull) return fail(writer, "the ring is full", 0);
@@ -113,6 +116,7 @@ public:
         // Give back the unused end of the last chunk: the next writer continues right after.
         const uint64_t chunkStart = m_head - last.words;
         m_head = chunkStart + usedWords;
+        if (m_config.listener) m_config.listener->onTrim(last.io, usedWords * 4);
         if (writer.lastInFrame) {
             std::lock_guard lk(m_frameMutex);
             m_frameEnds.push_back({writer.frame, m_head});
@@ -149,6 +153,7 @@ private:
     const uint32_t m_words;
     alignas(64) std::atomic<uint64_t> m_turn{0};
     uint64_t m_head = 0;  // word position over the run (only the turn holder touches it)
+    uint64_t m_claimNumber = 0;  // only the turn holder touches it
     std::atomic<uint64_t> m_headPublished{0};
     std::atomic<uint64_t> m_tail{0};
     std::mutex m_frameMutex;
@@ -195,13 +200,16 @@ public:
         // Each half must hold the largest frame: the memory double buffering needs is twice that.
         notePeak(size_t{at + want} * 4 * 2);
         recordClaimCost(nowNs() - t0);
-        m_claims.fetch_add(1, std::memory_order_relaxed);
+        const uint64_t claimNumber = m_claims.fetch_add(1, std::memory_order_relaxed);
         Chunk c;
         const uint32_t word = half * m_halfWords + at;
         c.host = static_cast<uint32_t*>(regionHost()) + word;
         c.io = m_config.ioBase + word * 4;
         c.words = want;
         c.chain = previous ? previous->chain + 1 : 0;
+        if (m_config.poison)
+            for (uint32_t i = 0; i < c.words; ++i) std::atomic_ref<uint32_t>(c.host[i]).store(kPoisonWord, std::memory_order_relaxed);
+        if (m_config.listener) m_config.listener->onClaim(ClaimInfo{writer, c.chain, claimNumber, -1, c.io, want * 4});
         return c;
     }
 

@@ -103,18 +103,30 @@ int main(int argc, char** argv) {
     renderCmd->add_option("--exposure", render.exposure, "Exposure of the provisional tone map");
     renderCmd->add_option("--detail", render.detail, "builtin:street's tessellation and scatter density (1 = full)");
     renderCmd->add_option("--raster-threads", render.rasterThreads, "The RSX's tile threads (0 = one per host core)");
+    renderCmd->add_option("--blocks", render.blocks, "Fence-guarded blocks, 2..184");
+    renderCmd->add_option("--block-size", render.blockSize, "Bytes per block (chunk for ring and double)");
+    renderCmd->add_flag("--check-reuse", render.checkReuse,
+                        "Run the independent reuse checker (and block poisoning) over the frame's display lists; exit 5 on a violation");
+    renderCmd->add_option("--inject", render.inject, "A deliberate allocator bug the checker must catch: early-free, skip-fence, reuse-unfenced");
     renderCmd->add_flag("--json", render.json, "Print the stats JSON on stdout instead of the table");
     renderCmd->add_flag("--quiet", render.quiet, "No progress line");
 
     cf::app::StressOptions stress;
     CLI::App* stressCmd = cli.add_subcommand(
-        "stress", "Fence-reuse stress: the block allocator under random SPU/RSX timing, checked independently of the fences");
+        "stress", "Fence-reuse stress: the display-list runner under random SPU/RSX timing, checked independently of the fences");
+    stressCmd->add_option("--workload", stress.workload, "synthetic (state-command lists) or frame (the renderer's own display lists)");
     stressCmd->add_option("--seconds", stress.seconds, "How long to run");
     stressCmd->add_option("--spus", stress.spus, "SPU worker threads (1..6)");
-    stressCmd->add_option("--blocks", stress.blocks, "Number of fence-guarded blocks (small counts make reuse constant)");
-    stressCmd->add_option("--block-size", stress.blockSize, "Bytes per block");
+    stressCmd->add_option("--allocator", stress.allocator, "Command memory: blocks (fence-guarded), ring or double");
+    stressCmd->add_option("--blocks", stress.blocks, "Number of fence-guarded blocks, 2..184 (default: synthetic 16, frame 184)");
+    stressCmd->add_option("--block-size", stress.blockSize, "Bytes per block (default: synthetic 1024, frame 4096)");
     stressCmd->add_option("--seed", stress.seed, "Seed of the frame content and the timing");
     stressCmd->add_option("--inject", stress.inject, "A deliberate bug: none, early-free, skip-fence, reuse-unfenced");
+    stressCmd->add_option("--scene", stress.scene, "The frame workload's scene: builtin:street, FILE.gltf or FILE.glb");
+    stressCmd->add_option("--camera", stress.camera, "The frame workload's camera (name or index)");
+    stressCmd->add_option("--size", stress.size, "The frame workload's image size WIDTHxHEIGHT");
+    stressCmd->add_option("--msaa", stress.msaa, "The frame workload's samples per pixel: 1, 2 or 4");
+    stressCmd->add_option("--detail", stress.detail, "builtin:street's density for the frame workload (default 0.25)");
     stressCmd->add_flag("--json", stress.json, "Print the result as JSON on stdout");
 
     cf::bench::RasterBenchCommand benchRaster;
@@ -177,7 +189,7 @@ int main(int argc, char** argv) {
         }
         return 0;
     }
-    if (stressCmd->parsed()) return cf::app::runStress(stress, std::cout);
+    if (stressCmd->parsed()) return cf::app::runStress(stress, std::cout, std::cerr);
     if (renderCmd->parsed()) return cf::app::runRender(render, std::cout, std::cerr);
     if (benchRasterCmd->parsed()) {
         cf::Status s = cf::bench::runRasterBenchCommand(benchRaster, std::cout);

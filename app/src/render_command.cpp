@@ -13,23 +13,16 @@
 #include "renderer/bake.h"
 #include "renderer/gltf.h"
 #include "renderer/image_io.h"
+#include "renderer/scene_spec.h"
 #include "renderer/street.h"
 
 namespace cf::app {
 
+using render::chooseCamera;
+using render::loadScene;
+using render::parseSize;
+
 namespace {
-
-std::string lower(std::string s) {
-    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    return s;
-}
-
-// The bake's disk cache: $XDG_CACHE_HOME/cellframe, else ~/.cache/cellframe; none when neither is set.
-std::string bakeCacheDir() {
-    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/cellframe";
-    if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/cellframe";
-    return {};
-}
 
 std::string fmtMs(double ms) {
     char b[32];
@@ -38,46 +31,6 @@ std::string fmtMs(double ms) {
 }
 
 }  // namespace
-
-Result<std::pair<uint32_t, uint32_t>> parseSize(const std::string& s) {
-    unsigned w = 0, h = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(s.c_str(), "%u%c%u%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
-        return Error{"bad image size", "--size", "'" + s + "' is not WIDTHxHEIGHT (e.g. 1280x720)", ExitCode::kUsage};
-    return std::pair<uint32_t, uint32_t>{w, h};
-}
-
-Result<render::Scene> loadScene(const std::string& spec, float detail) {
-    render::Scene scene;
-    if (spec == "builtin:street") {
-        render::StreetOptions so;
-        so.detail = detail;
-        scene = render::buildStreet(so);
-    } else if (spec.rfind("builtin:", 0) == 0) {
-        return Error{"unknown built-in scene", spec, "the built-in scenes are: builtin:street", ExitCode::kUsage};
-    } else {
-        const std::string ext = lower(std::filesystem::path(spec).extension().string());
-        if (ext != ".gltf" && ext != ".glb")
-            return Error{"cannot load scene", spec, "not a .gltf or .glb file (or builtin:street)"};
-        auto r = render::loadGltf(spec);
-        if (!r) return r.error();
-        scene = std::move(*r);
-    }
-    render::BakeOptions bo;
-    bo.cacheDir = bakeCacheDir();
-    render::bake(scene, bo);
-    return scene;
-}
-
-Result<render::Camera> chooseCamera(const render::Scene& scene, const std::string& selector) {
-    if (!selector.empty()) {
-        auto i = render::selectCamera(scene, selector);
-        if (!i) return i.error();
-        return scene.cameras[*i];
-    }
-    if (!scene.cameras.empty()) return scene.cameras.front();
-    return render::framingCamera(scene);
-}
 
 int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& err) {
     auto fail = [&](const Error& e) {
@@ -88,6 +41,9 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     if (!size) return fail(size.error());
     const auto strategy = alloc::parseStrategy(o.allocator);
     if (!strategy) return fail(Error{"unknown allocator", "--allocator", "'" + o.allocator + "' (use blocks, ring or double)", ExitCode::kUsage});
+    const auto injection = alloc::parseInjection(o.inject);
+    if (!injection)
+        return fail(Error{"unknown injection", "--inject", "'" + o.inject + "' (none, early-free, skip-fence, reuse-unfenced)", ExitCode::kUsage});
     if (o.frames < 1 || o.frames > 100000) return fail(Error{"bad frame count", "--frames", std::to_string(o.frames) + " is not 1 … 100000", ExitCode::kUsage});
     if (o.msaa != 1 && o.msaa != 2 && o.msaa != 4)
         return fail(Error{"bad MSAA mode", "--msaa", std::to_string(o.msaa) + " is not 1, 2 or 4", ExitCode::kUsage});
@@ -115,6 +71,10 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.msaa = o.msaa;
     ro.spus = o.spus;
     ro.allocator = *strategy;
+    ro.blockCount = o.blocks;
+    ro.blockBytes = o.blockSize;
+    ro.inject = *injection;
+    ro.checkReuse = o.checkReuse || *injection != alloc::Injection::kNone;
     ro.reference = o.reference;
     ro.lights = !o.noLights;
     ro.shadows = !o.noShadows;

@@ -13,7 +13,8 @@
 
 #include "cmdbuf/args.h"
 #include "common/check.h"
-#include "display_lists.h"
+#include "display/labels.h"
+#include "display/runner.h"
 #include "gpu_emu/rsx.h"
 #include "programs.h"
 
@@ -26,8 +27,9 @@ namespace gcm = cmdbuf::gcm;
 using cmdbuf::Method;
 
 // A back-end label written at the end of each pass: the RSX's own record of when a pass ended
-// (the observer turns it into per-pass times and counters).
-constexpr uint32_t kPassLabel = 66;
+// (the observer turns it into per-pass times and counters). The label map owns its number.
+constexpr uint32_t kPassLabel = display::labels::kPassEnd;
+using display::ListJob;
 
 uint64_t nowNs() {
     return static_cast<uint64_t>(
@@ -43,6 +45,15 @@ uint64_t fnv1a(const void* data, size_t bytes, uint64_t h = 0xCBF29CE484222325ul
 uint32_t f2u(float f) { return std::bit_cast<uint32_t>(f); }
 
 uint32_t align(uint32_t v, uint32_t a) { return (v + a - 1) / a * a; }
+
+// Command words of the writers whose programs read embedded data (the data's consumer must fit in
+// its chunk, SubListWriter::embedData): a full-screen triangle, and a light's volume passes (the
+// volumes' commands, plus a full-screen triangle pair in the reference mode).
+constexpr uint32_t kFullScreenTriangleWords = 24;
+constexpr uint32_t kLightVolumeWords = 400;
+constexpr uint32_t kLightCommandWords = kLightVolumeWords + 2 * kFullScreenTriangleWords + 8;
+static_assert(kLightCommandWords + 2 * (2 + 64) + 2 + 1 + 2 * 4 <= kMinBlockBytes / 4,
+              "the smallest block must hold a light's two descriptors and its commands");
 
 enum Pass : uint32_t { kPassSetup, kPassGeometry, kPassSky, kPassLights, kPassResolve, kPassToneMap, kPassCount };
 const char* const kPassNames[kPassCount] = {"setup", "geometry", "sky", "lights", "resolve", "tonemap"};
@@ -303,7 +314,7 @@ public:
     RenderOptions opt;
     gpu::ProgramRegistry programs;
     PassObserver observer;
-    std::unique_ptr<DisplayListRunner> runner;
+    std::unique_ptr<display::DisplayRunner> runner;
     Layout layout;
     std::vector<GpuTexture> textures;
     std::vector<GpuMesh> meshes;
@@ -323,6 +334,18 @@ Status FrameRenderer::Impl::init() {
     if (opt.spus < 1 || opt.spus > 6) return Error{"bad SPU count", "--spus", std::to_string(opt.spus) + " is not 1 … 6", ExitCode::kUsage};
     if (opt.geometryJobs < 1 || opt.geometryJobs > 256)
         return Error{"bad job count", "geometry jobs", std::to_string(opt.geometryJobs) + " is not 1 … 256", ExitCode::kUsage};
+    if (opt.allocator == alloc::StrategyKind::kFencedBlocks && (opt.blockCount < 2 || opt.blockCount > display::labels::kMaxBlocks))
+        return Error{"bad block count", "--blocks", std::to_string(opt.blockCount) + " is not 2 … " + std::to_string(display::labels::kMaxBlocks),
+                     ExitCode::kUsage};
+    // A block must hold the frame's largest command group: a light's program descriptors with the
+    // volume passes that read them (kLightCommandWords and the descriptors: under 3 KiB).
+    if (opt.blockBytes < kMinBlockBytes || opt.blockBytes > (1u << 20) || opt.blockBytes % 16 != 0)
+        return Error{"bad block size", "--block-size",
+                     std::to_string(opt.blockBytes) + " is not a multiple of 16 in " + std::to_string(kMinBlockBytes) +
+                         " … 1048576 bytes (a block must hold a light's descriptors and volume passes)",
+                     ExitCode::kUsage};
+    if (opt.inject != alloc::Injection::kNone && opt.allocator != alloc::StrategyKind::kFencedBlocks)
+        return Error{"bad option", "--inject", "the injections are bugs of the fenced blocks: use --allocator blocks", ExitCode::kUsage};
     registerPrograms(programs);
 
     // Local memory: the G-buffer (super-sampled), resolve and LDR targets, then the scene.
@@ -351,17 +374,23 @@ Status FrameRenderer::Impl::init() {
         return Error{"the scene does not fit the RSX's memory", scene.source,
                      std::to_string(need >> 20) + " MiB of surfaces, textures and geometry (at most 1 GiB)"};
 
-    DisplayListConfig dc;
+    display::RunnerConfig dc;
     dc.spus = opt.spus;
-    dc.allocator = opt.allocator;
-    dc.blockBytes = opt.blockBytes;
-    dc.blockCount = opt.blockCount;
+    dc.alloc.kind = opt.allocator;
+    dc.alloc.blockBytes = opt.blockBytes;
+    dc.alloc.blockCount = opt.blockCount;
+    dc.alloc.poison = opt.checkReuse;
+    dc.alloc.inject = opt.inject;
+    dc.alloc.injectEvery = opt.injectEvery;
+    dc.checkReuse = opt.checkReuse;
+    dc.noise = opt.noise;
     dc.localMemoryBytes = localBytes;
     dc.rasterThreads = opt.rasterThreads;
+    dc.watchdogMs = opt.watchdogMs;
     dc.programs = &programs;
     dc.observer = &observer;
     dc.trace = opt.trace;
-    runner = std::make_unique<DisplayListRunner>(dc);
+    runner = std::make_unique<display::DisplayRunner>(dc);
     observer.attach(&runner->rsx());
     gpu::RsxMemory& mem = runner->rsx().memory();
 
@@ -549,6 +578,52 @@ static Status drawIndexedAndEnd(alloc::SubListWriter& w, uint32_t indexCount) {
     return {};
 }
 
+// An indexed TRIANGLES draw with its fragment program `desc` embedded in the chunk of the
+// commands that read it (docs/ALLOCATOR.md "Root cause"): the object's state (`stateWords` words
+// from `writeState`), SET_SHADER_PROGRAM, BEGIN, the DRAW_INDEX_ARRAY words, END. A draw too long
+// for one chunk is split into several draws of consecutive index ranges, each with its own copy of
+// the descriptor; the triangles and their order are the same, so is the image.
+template <typename WriteState>
+static Status drawIndexedWithProgram(alloc::SubListWriter& w, std::span<const uint32_t> desc, uint32_t indexCount,
+                                     uint32_t stateWords, const WriteState& writeState) {
+    const uint32_t chunkWords = w.lastChunk().words;
+    // What one chunk leaves for the draw words: the tail, the prologue, the data and its JUMP,
+    // SET_SHADER_PROGRAM + BEGIN + END, a packet header per 2047 words.
+    const int64_t room = int64_t{chunkWords} - 1 - 2 * alloc::CommandAllocator::kSyncWords - static_cast<int64_t>(desc.size()) - 1 - 6;
+    auto piece = [](int64_t budget) { return budget > 2 ? static_cast<uint32_t>(budget - (budget + 2047) / 2048) : 1u; };
+    uint32_t first = 0;
+    std::vector<uint32_t> words;
+    bool withState = true;
+    for (uint32_t left = (indexCount + 255) / 256; left > 0 || withState;) {
+        const uint32_t prefix = withState ? stateWords : 0;
+        const uint32_t n = std::min(left, piece(room - prefix));
+        const uint32_t drawWords = n + (n + 2046) / 2047;
+        const uint32_t consumer = prefix + 6 + drawWords;
+        auto io = w.embedData(desc, consumer);
+        if (!io) return io.error();
+        if (Status s = w.ensure(consumer); !s) return s;  // reserved with the data: never chains here
+        cmdbuf::CommandWriter& c = w.writer();
+        if (withState) CHECK(writeState(c));
+        withState = false;
+        CHECK(c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
+              c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}));
+        for (uint32_t done = 0; done < n;) {
+            const uint32_t k = std::min<uint32_t>(n - done, 2047);
+            words.clear();
+            for (uint32_t i = 0; i < k; ++i) {
+                const uint32_t count = std::min<uint32_t>(256, indexCount - first);
+                words.push_back(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = count}.pack());
+                first += count;
+            }
+            CHECK(c.putNonIncreasing(Method::NV4097_DRAW_INDEX_ARRAY, 0, words));
+            done += k;
+        }
+        CHECK(c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END}));
+        left -= n;
+    }
+    return {};
+}
+
 // The G-buffer as the light programs read it: unit 0 depth (raw, no compare), 1–3 RT1–RT3, all
 // super-sampled, nearest.
 bool FrameRenderer::Impl::bindGBuffer(cmdbuf::CommandWriter& w) const {
@@ -607,47 +682,42 @@ Status FrameRenderer::Impl::writeGeometry(alloc::SubListWriter& w, std::span<con
         desc[0] = mat.alphaMask ? kFpGBufferMasked : kFpGBuffer;
         desc[1] = kGBufferFpConstants;
         for (size_t i = 0; i < std::size(fp); ++i) desc[2 + i] = f2u(fp[i]);
-        // The program descriptor lives in this list's own block (per-frame GPU data).
-        auto descIo = w.embedData(desc);
-        if (!descIo) return descIo.error();
-
         const uint32_t stateWords = constantWords(consts.size()) + 5 * 4 + 2 * 16 + 16 + 12;
-        if (Status s = w.ensure(stateWords); !s) return s;
-        cmdbuf::CommandWriter& c = w.writer();
-        bool ok = c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{dynamic ? kVpGeometryDynamic : kVpGeometryStatic}) &&
-                  putConstants(c, 0, consts);
-        const uint32_t vb = gm.vertices;
-        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, kAttrPosition) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb}, kAttrPosition) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, kAttrNormal) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 12}, kAttrNormal) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 2, .stride = kMeshVertexStride}, kAttrUv) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 24}, kAttrUv) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = kMeshVertexStride}, kAttrTangent) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 32}, kAttrTangent);
-        if (!dynamic && baked[oi])
-            ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = 16}, kAttrBaked) &&
-                 c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = baked[oi]}, kAttrBaked);
-        else
-            ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, kAttrBaked);
-        if (mat.albedoTexture != lastAlbedo && mat.albedoTexture >= 0) {
-            ok = ok && bindTexture(c, 0, textures[static_cast<size_t>(mat.albedoTexture)], true, gcm::TextureWrap::WRAP);
-        }
-        lastAlbedo = mat.albedoTexture;
-        if (mat.normalTexture != lastNormal && mat.normalTexture >= 0) {
-            ok = ok && bindTexture(c, 1, textures[static_cast<size_t>(mat.normalTexture)], true, gcm::TextureWrap::WRAP);
-        }
-        lastNormal = mat.normalTexture;
-        const int cull = mat.doubleSided ? 0 : 1;
-        if (cull != lastCull) ok = ok && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = cull == 1});
-        lastCull = cull;
-        ok = ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *descIo}) &&
-             c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
-             c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
-             c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES});
-        CHECK(ok);
-        // DRAW_INDEX_ARRAY words (256 indices each), in packets that fit the block.
-        if (Status s = drawIndexedAndEnd(w, gm.indexCount); !s) return s;
+        // The object's state, then its program and draw (drawIndexedWithProgram places the
+        // program's descriptor in the chunk of the commands that read it).
+        auto writeState = [&](cmdbuf::CommandWriter& c) {
+            bool ok = c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{dynamic ? kVpGeometryDynamic : kVpGeometryStatic}) &&
+                      putConstants(c, 0, consts);
+            const uint32_t vb = gm.vertices;
+            ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, kAttrPosition) &&
+                 c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb}, kAttrPosition) &&
+                 c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, kAttrNormal) &&
+                 c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 12}, kAttrNormal) &&
+                 c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 2, .stride = kMeshVertexStride}, kAttrUv) &&
+                 c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 24}, kAttrUv) &&
+                 c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = kMeshVertexStride}, kAttrTangent) &&
+                 c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 32}, kAttrTangent);
+            if (!dynamic && baked[oi])
+                ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = 16}, kAttrBaked) &&
+                     c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = baked[oi]}, kAttrBaked);
+            else
+                ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, kAttrBaked);
+            if (mat.albedoTexture != lastAlbedo && mat.albedoTexture >= 0) {
+                ok = ok && bindTexture(c, 0, textures[static_cast<size_t>(mat.albedoTexture)], true, gcm::TextureWrap::WRAP);
+            }
+            lastAlbedo = mat.albedoTexture;
+            if (mat.normalTexture != lastNormal && mat.normalTexture >= 0) {
+                ok = ok && bindTexture(c, 1, textures[static_cast<size_t>(mat.normalTexture)], true, gcm::TextureWrap::WRAP);
+            }
+            lastNormal = mat.normalTexture;
+            const int cull = mat.doubleSided ? 0 : 1;
+            if (cull != lastCull) ok = ok && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = cull == 1});
+            lastCull = cull;
+            ok = ok && c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
+                 c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32});
+            return ok;
+        };
+        if (Status s = drawIndexedWithProgram(w, desc, gm.indexCount, stateWords, writeState); !s) return s;
     }
     visibleCount.fetch_add(visible, std::memory_order_relaxed);
     triangleCount.fetch_add(triangles, std::memory_order_relaxed);
@@ -655,7 +725,7 @@ Status FrameRenderer::Impl::writeGeometry(alloc::SubListWriter& w, std::span<con
 }
 
 Status FrameRenderer::Impl::fullScreenTriangle(alloc::SubListWriter& w) {
-    if (Status s = w.ensure(24); !s) return s;
+    if (Status s = w.ensure(kFullScreenTriangleWords); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
     CHECK(c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpFullScreen}) &&
           c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = 12}, 0));
@@ -672,7 +742,7 @@ Status FrameRenderer::Impl::writeSky(alloc::SubListWriter& w) {
     // A full-screen triangle at the far plane, depth LEQUAL without writes: only pixels no
     // geometry covered pass.
     const uint32_t desc[6] = {kFpSky, 1, f2u(scene.skyColor.x), f2u(scene.skyColor.y), f2u(scene.skyColor.z), 0};
-    auto io = w.embedData(desc);
+    auto io = w.embedData(desc, 24 + kFullScreenTriangleWords);
     if (!io) return io.error();
     if (Status s = w.ensure(24); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
@@ -708,7 +778,7 @@ Status FrameRenderer::Impl::writePost(alloc::SubListWriter& w) {
 
     // Tone map into the LDR target: one sample per pixel, no depth.
     const uint32_t desc[6] = {kFpToneMap, 1, f2u(opt.exposure), 0, 0, 0};
-    auto io = w.embedData(desc);
+    auto io = w.embedData(desc, 80 + kFullScreenTriangleWords + 8);
     if (!io) return io.error();
     if (Status s = w.ensure(80); !s) return s;
     const float scale[4] = {W / 2.0f, -(H / 2.0f), 0.5f, 0.0f};
@@ -889,7 +959,8 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
             // The point part (outside the cone, unshadowed) has its own descriptor.
             std::vector<uint32_t> pd = {kFpLightFrankenstein, kLightFpConstants};
             for (float f : k) pd.push_back(f2u(f));
-            auto d = w.embedData(pd);
+            // Both descriptors and the light's commands share one chunk.
+            auto d = w.embedData(pd, static_cast<uint32_t>(2 + k.size() + (shadowed ? 20 : 0)) + 1 + kLightCommandWords);
             if (!d) return d.error();
             ioPoint = *d;
         }
@@ -902,7 +973,7 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
         }
         std::vector<uint32_t> desc = {program, shadowed ? kShadowedLightFpConstants : kLightFpConstants};
         for (float f : k) desc.push_back(f2u(f));
-        auto d = w.embedData(desc);
+        auto d = w.embedData(desc, kLightCommandWords);
         if (!d) return d.error();
         io = *d;
     }
@@ -930,7 +1001,7 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
     const bool query = opt.lightQueries && (mode == LightMode::kStencil || mode == LightMode::kDepthBoundsOnly);
     const uint32_t report = (kFirstLightReport + index) * gpu::kReportStride;
 
-    if (Status s = w.ensure(400); !s) return s;
+    if (Status s = w.ensure(kLightVolumeWords); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
     auto volume = [&](uint32_t cullFace, uint32_t depthFunc) {
         bool ok = c.put(a::NV4097_SET_CULL_FACE{.face = cullFace}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = depthFunc}) &&
@@ -1246,7 +1317,12 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
 
     observer.begin();
     const gpu::RsxCounters c0 = runner->rsx().counters();
-    auto r = runner->runFrame(frame, jobs);
+    auto r = runner->runFrame(jobs);
+    // A violation comes first: a fault or a wrong list after it is its consequence (poisoned
+    // memory faults the RSX when it is executed or read as a program).
+    if (const display::ReuseReport rr = runner->reuseReport(); rr.violations > 0)
+        return Error{"the reuse checker found " + std::to_string(rr.violations) + " violation(s)", "frame " + std::to_string(frame),
+                     rr.first.front().describe(), ExitCode::kCheckFailed};
     if (!r) return r.error();
     const gpu::RsxCounters c1 = runner->rsx().counters();
     st.passes = observer.passes();
@@ -1261,6 +1337,18 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     st.chunks = r->chunks;
     st.blocksUsed = r->blocksUsed;
     st.peakCommandMemory = runner->peakCommandMemory();
+    {
+        const alloc::AllocatorStats as = runner->allocator().stats();
+        st.allocClaims = as.claims;
+        st.allocReuses = as.reuses;
+    }
+    if (const display::ReuseReport rr = runner->reuseReport(); rr.enabled) {
+        st.reuseChecked = true;
+        st.reuseClaimsChecked = rr.claimsChecked;
+        st.reuseReadsChecked = rr.readsChecked;
+        st.reuseViolations = rr.violations;
+        if (!rr.first.empty()) st.firstViolation = rr.first.front().describe();
+    }
     st.objects = order.size();
     st.objectsVisible = visible.load();
     st.trianglesSubmitted = triangles.load();
@@ -1372,6 +1460,11 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
                     {"shadow_casters", s.lights.shadowCasters}}},
         {"reference", o.reference},
     };
+    if (s.reuseChecked)
+        j["reuse_check"] = {{"blocks_checked", s.reuseClaimsChecked}, {"reads_checked", s.reuseReadsChecked},
+                            {"violations", s.reuseViolations},
+                            {"first_violation", s.firstViolation.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.firstViolation)},
+                            {"inject", std::string(alloc::injectionName(o.inject))}};
     return j.dump(2);
 }
 

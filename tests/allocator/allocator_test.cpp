@@ -106,12 +106,12 @@ TEST(SubListWriter, EmbeddedDataIsJumpedOverAndLivesInTheBlock) {
     SubListWriter w(*a, WriterId{});
     ASSERT_TRUE(w.begin().ok());
     const uint32_t data[6] = {1, 2, 3, 4, 5, 6};
-    auto at = w.embedData(data);
+    auto at = w.embedData(data, 0);
     ASSERT_TRUE(at.ok());
     // Two copies fit block 0; the third chains into block 1.
-    auto at2 = w.embedData(std::span<const uint32_t>(data, 6));
+    auto at2 = w.embedData(std::span<const uint32_t>(data, 6), 0);
     ASSERT_TRUE(at2.ok());
-    auto at3 = w.embedData(std::span<const uint32_t>(data, 6));
+    auto at3 = w.embedData(std::span<const uint32_t>(data, 6), 0);
     ASSERT_TRUE(at3.ok());
     ASSERT_TRUE(w.finish().ok());
     EXPECT_EQ(w.dataWords(), 18u);
@@ -136,9 +136,9 @@ TEST(Ring, WritersTakeTurnsInSlotOrder) {
     c.watchdog = std::chrono::milliseconds(50);
     auto a = CommandAllocator::create(c, labels);
     a->initLabels();
-    WriterId second{0, 1, 1, false, 0};
+    WriterId second{0, 1, 1, false, 0, "second"};
     EXPECT_FALSE(a->acquire(second, nullptr, 8).ok());  // slot 0 has not written yet
-    WriterId first{0, 0, 0, false, 0};
+    WriterId first{0, 0, 0, false, 0, "first"};
     auto c0 = a->acquire(first, nullptr, 8);
     ASSERT_TRUE(c0.ok());
     a->finishList(first, *c0, 10);
@@ -163,14 +163,109 @@ TEST(DoubleBuffer, FrameWaitsForTheFenceOfTheFrameTwoBefore) {
     EXPECT_TRUE(a->beginFrame(2).ok());
 }
 
+TEST(SubListWriter, EmbeddedDataSharesItsChunkWithItsConsumer) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(4, 128), labels);  // 32 words a block
+    a->initLabels();
+    SubListWriter w(*a, WriterId{});
+    ASSERT_TRUE(w.begin().ok());
+    for (int i = 0; i < 5; ++i) ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));  // 10 words
+    const uint32_t data[4] = {1, 2, 3, 4};
+    // 4 data words + JUMP + 18 consumer words + the tail do not fit the 22 words left of block 0:
+    // the data moves to block 1, beside its consumer.
+    auto at = w.embedData(data, 18);
+    ASSERT_TRUE(at.ok()) << at.error().message();
+    EXPECT_EQ((*at - a->ioBase()) / 128, 1u);
+    for (int i = 0; i < 9; ++i) {
+        ASSERT_TRUE(w.ensure(2).ok());
+        ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));
+    }
+    EXPECT_EQ(w.writer().offset() / 128, (*at) / 128) << "the consumer left the data's chunk";
+    ASSERT_TRUE(w.finish().ok());
+    EXPECT_EQ(w.chunks(), 2u);
+}
+
+TEST(SubListWriter, AGroupLargerThanABlockIsAnErrorNotACrash) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(4, 64), labels);
+    a->initLabels();
+    SubListWriter w(*a, WriterId{});
+    ASSERT_TRUE(w.begin().ok());
+    const Status s = w.ensure(100);
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.error().code, ExitCode::kUsage);
+    EXPECT_NE(s.error().message().find("does not fit in a block of 64 bytes"), std::string::npos);
+    const uint32_t data[40] = {};
+    EXPECT_FALSE(w.embedData(data, 0).ok());
+    ASSERT_TRUE(w.finish().ok());  // what was written is still closed cleanly
+}
+
+TEST(SubListWriter, LinksEachChunkBehindTheTailOfThePreviousOne) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(4, 64), labels);
+    a->initLabels();
+    std::vector<uint32_t> main(8, 0);
+    main[0] = cmdbuf::oldJumpWord(0);  // the slot: a JUMP to itself
+    SubListWriter w(*a, WriterId{}, ListSlot{&main[0], &main[1], 4});
+    ASSERT_TRUE(w.begin().ok());
+    EXPECT_EQ(main[0], cmdbuf::oldJumpWord(0)) << "linked before its first chunk was complete";
+    for (int i = 0; i < 10; ++i) {
+        ASSERT_TRUE(w.ensure(2).ok());
+        ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));
+    }
+    // Block 0 is complete: the slot calls it, and its tail still jumps to itself (block 1 is
+    // being written).
+    ASSERT_GE(w.chunks(), 2u);
+    EXPECT_EQ(main[0], cmdbuf::callWord(a->ioBase()));
+    const uint32_t* mem = static_cast<const uint32_t*>(a->regionHost());
+    bool selfTail = false;
+    for (uint32_t i = 0; i < 16; ++i) selfTail |= mem[i] == cmdbuf::oldJumpWord(a->ioBase() + 4 * i);
+    EXPECT_TRUE(selfTail);
+    ASSERT_TRUE(w.finish().ok());
+    bool linked = false;
+    for (uint32_t i = 0; i < 16; ++i) linked |= mem[i] == cmdbuf::oldJumpWord(a->ioBase() + 64);
+    EXPECT_TRUE(linked);
+    EXPECT_EQ(main[2], (72u + static_cast<uint32_t>(w.lastChunk().block)) * kLabelStride);  // the epilogue frees the last block
+}
+
+TEST(FencedBlocks, TheReserveIsTheHeadsOnly) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(4), labels);
+    a->initLabels();
+    const WriterId later{0, 3, 3, false, 0, "later"}, head{0, 0, 0, false, 1, "head"};
+    std::vector<int32_t> got;
+    for (int i = 0; i < 2; ++i) {
+        auto c = a->acquire(later, nullptr, 8);
+        ASSERT_TRUE(c.ok());
+        got.push_back(c->block);
+    }
+    EXPECT_EQ(got, (std::vector<int32_t>{2, 3}));
+    EXPECT_FALSE(a->acquire(later, nullptr, 8).ok()) << "a later list took the head's reserve";
+    auto h = a->acquire(head, nullptr, 8);
+    ASSERT_TRUE(h.ok());
+    EXPECT_EQ(h->block, 0);
+    // Lists 0..2 finish (in any order): list 3 becomes the head and may use the reserve.
+    a->listFinished(2);
+    a->listFinished(0);
+    EXPECT_EQ(a->head(), 1u);
+    a->listFinished(1);
+    EXPECT_TRUE(a->isHead(later));
+    auto r = a->acquire(later, nullptr, 8);
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(r->block, 1);
+}
+
+ClaimInfo claim(uint32_t block, uint32_t slot, uint64_t number) {
+    return ClaimInfo{WriterId{1, slot, slot, false, 0, "job"}, 0, number, static_cast<int32_t>(block), 0x100000 + block * 256, 256};
+}
+
 TEST(ReuseChecker, ClaimWhileOwnedOrBeingReadIsAViolation) {
-    ReuseChecker ch(0x100000, 256, 4);
-    ClaimInfo a{WriterId{1, 2, 0, false, 0}, 0, 10}, b{WriterId{1, 5, 0, false, 3}, 0, 11};
-    ch.onClaim(1, a);
-    ch.onClaim(1, b);  // still owned by a
+    ReuseChecker ch(0x100000, 4 * 256);
+    ch.onClaim(claim(1, 2, 10));
+    ch.onClaim(claim(1, 5, 11));  // still owned by slot 2
     EXPECT_EQ(ch.violationCount(), 1u);
-    ch.onFetch(0x100000 + 256);  // RSX enters block 1
-    ch.onClaim(1, a);            // being read
+    ch.onFetch(0x100000 + 256, 0);  // RSX enters block 1
+    ch.onClaim(claim(1, 2, 12));    // being read
     EXPECT_EQ(ch.violationCount(), 2u);
     const auto v = ch.violations();
     ASSERT_EQ(v.size(), 2u);
@@ -178,9 +273,64 @@ TEST(ReuseChecker, ClaimWhileOwnedOrBeingReadIsAViolation) {
     EXPECT_EQ(v[1].rsxIo, 0x100000u + 256);
     EXPECT_EQ(v[0].holder.writer.slot, 2u);
     EXPECT_NE(v[0].describe().find("block 1"), std::string::npos);
-    ch.onFetch(0x40);            // back in the main list: the stream is done with block 1
-    ch.onClaim(1, b);
+    EXPECT_NE(v[0].describe().find("job 'job'"), std::string::npos);
+    ch.onFetch(0x100000 + 256, 0);  // the RSX reads the new owner's list in block 1
+    ch.onFetch(0x40, 0);            // back in the main list, no back-end work queued from block 1
+    ch.onClaim(claim(1, 5, 13));
     EXPECT_EQ(ch.violationCount(), 2u);
+}
+
+TEST(ReuseChecker, ABlockIsReadableUntilTheBackEndFinishedWhatWasQueuedFromIt) {
+    ReuseChecker ch(0x100000, 4 * 256);
+    ch.onClaim(claim(0, 0, 1));
+    ch.onFetch(0x100000, 10);   // the front end enters block 0 having queued 10 ops
+    ch.onRead(0x100000 + 64, 48);  // a draw from block 0 reads its descriptor: fine
+    ch.onFetch(0x40, 14);       // it leaves; ops 10..13 came from block 0
+    ch.onRetire(12);
+    ch.onRead(0x100000 + 64, 48);  // still fine: the back end is working on block 0's draws
+    ch.onClaim(claim(0, 1, 2));    // too early: ops 12 and 13 may still read block 0
+    EXPECT_EQ(ch.violationCount(), 1u);
+    EXPECT_EQ(ch.violations().at(0).reason, Violation::Reason::kDraining);
+    ch.onFetch(0x100000, 20);
+    ch.onFetch(0x40, 20);
+    ch.onRetire(20);
+    ch.onClaim(claim(0, 2, 3));    // the back end is done: a legal reuse
+    EXPECT_EQ(ch.violationCount(), 1u);
+}
+
+TEST(ReuseChecker, ABackEndReadOfFreedOrReclaimedMemoryIsAViolation) {
+    ReuseChecker ch(0x100000, 4 * 256);
+    ch.onClaim(claim(2, 0, 1));
+    ch.onFetch(0x100000 + 512, 0);
+    ch.onFetch(0x40, 3);
+    ch.onRetire(3);
+    // A draw queued later (op 4) reads block 2: the data outlived its memory.
+    ch.onRead(0x100000 + 512 + 16, 32);
+    ASSERT_EQ(ch.violationCount(), 1u);
+    EXPECT_EQ(ch.violations()[0].reason, Violation::Reason::kReadAfterFree);
+    EXPECT_NE(ch.violations()[0].describe().find("block 2"), std::string::npos);
+    ch.onClaim(claim(2, 7, 2));
+    ch.onRead(0x100000 + 512 + 16, 32);
+    ASSERT_EQ(ch.violationCount(), 2u);
+    EXPECT_EQ(ch.violations()[1].reason, Violation::Reason::kReadReclaimed);
+    EXPECT_EQ(ch.violations()[1].claimer.writer.slot, 7u);
+    ch.onRead(0x40, 16);  // outside the allocator's memory: not its business
+    EXPECT_EQ(ch.violationCount(), 2u);
+    EXPECT_EQ(ch.readsChecked(), 2u);
+}
+
+TEST(ReuseChecker, OverlappingChunksOfARegionAreTracked) {
+    ReuseChecker ch(0x100000, 8192);
+    ClaimInfo a{WriterId{0, 0, 0, false, 0, "a"}, 0, 1, -1, 0x100000, 1024};
+    ch.onClaim(a);
+    ch.onTrim(0x100000, 40);  // the ring gives back the unused end
+    ClaimInfo b{WriterId{0, 1, 1, false, 0, "b"}, 0, 2, -1, 0x100000 + 40, 1024};
+    ch.onClaim(b);
+    EXPECT_EQ(ch.violationCount(), 0u);
+    ClaimInfo c{WriterId{0, 2, 2, false, 0, "c"}, 0, 3, -1, 0x100000 + 1000, 512};
+    ch.onClaim(c);  // overlaps b
+    EXPECT_EQ(ch.violationCount(), 1u);
+    EXPECT_NE(ch.violations()[0].describe().find("chunk at IO 0x1003e8"), std::string::npos);
 }
 
 }  // namespace

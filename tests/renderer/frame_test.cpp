@@ -6,24 +6,13 @@
 #include <gtest/gtest.h>
 
 #include "renderer/frame.h"
+#include "support/quad_mesh.h"
 
 using namespace cf::render;
 
 namespace {
 
-// A quad in the XY plane facing +Z, [-s, s]², one material.
-Mesh quad(float s, int material) {
-    Mesh m;
-    m.name = "quad";
-    m.positions = {{-s, -s, 0}, {s, -s, 0}, {s, s, 0}, {-s, s, 0}};
-    m.normals.assign(4, glm::vec3(0, 0, 1));
-    m.uvs = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
-    m.tangents.assign(4, glm::vec4(1, 0, 0, 1));
-    m.indices = {0, 1, 2, 0, 2, 3};
-    m.material = material;
-    m.computeBounds();
-    return m;
-}
+using cf::render::testing::quad;
 
 // A back wall (static, half in the sun's shadow by its baked light) and a small quad in front
 // of it moving right (dynamic); a camera at +Z looking down −Z.

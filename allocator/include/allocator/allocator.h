@@ -27,6 +27,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <mutex>
+#include <set>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -56,22 +58,28 @@ std::optional<Injection> parseInjection(std::string_view name);
 struct WriterId {
     uint64_t frame = 0;
     uint32_t slot = 0;       // slot index in the frame's main list
-    uint64_t sequence = 0;   // slot number over the whole run (frame * slots + slot)
+    uint64_t sequence = 0;   // sub-list number over the whole run, dense from 0 in slot order
     bool lastInFrame = false;
     int spu = -1;
+    std::string_view job;    // the job's name (must outlive the run's reports)
 };
 
 struct ClaimInfo {
     WriterId writer;
     uint32_t chain = 0;      // 0 = the sub-list's first block, 1 = the next, …
     uint64_t claimNumber = 0;
+    int32_t block = -1;      // fenced blocks: the block index (ring, double buffer: -1)
+    uint32_t io = 0;         // the memory handed out: [io, io + bytes) of IO space
+    uint32_t bytes = 0;
 };
 
 // Sees every claim (the checker). Called on the claiming thread right after the claim.
 class ClaimListener {
 public:
     virtual ~ClaimListener() = default;
-    virtual void onClaim(uint32_t block, const ClaimInfo& info) = 0;
+    virtual void onClaim(const ClaimInfo& info) = 0;
+    // The claim at `io` now holds only its first `bytes` (the ring gives back a list's unused end).
+    virtual void onTrim(uint32_t /*io*/, uint32_t /*bytes*/) {}
 };
 
 struct AllocatorConfig {
@@ -132,6 +140,22 @@ public:
     virtual void initLabels() = 0;
     // PPU, before frame `frame`'s jobs are submitted (double buffer: waits for frame − 2's fence).
     virtual Status beginFrame(uint64_t frame) = 0;
+
+    // The guarantee of progress (docs/ALLOCATOR.md "Progress"). The head is the oldest sub-list
+    // not finished — the one the RSX will wait on. Fenced blocks keep a reserve only the head may
+    // claim. The driver calls listFinished(sequence) for every sub-list, in any order, once its
+    // last chunk is linked into the stream (or once it was dropped): from then on the RSX frees
+    // everything the list holds without help from any SPU. Any thread.
+    void listFinished(uint64_t sequence);
+    uint64_t head() const { return m_head.load(std::memory_order_acquire); }
+    bool isHead(const WriterId& w) const { return w.sequence == head(); }
+    // Fenced blocks: how many blocks only the head may claim.
+    static constexpr uint32_t kHeadReserve = 2;
+
+    // Makes every claim that waits, now or later, fail at once (the run is being stopped: the RSX
+    // faulted or the checker found a violation). Any thread.
+    void abort() { m_aborted.store(true, std::memory_order_relaxed); }
+    bool aborted() const { return m_aborted.load(std::memory_order_relaxed); }
     // A chunk for `writer`; `previous` is the chunk it fills now (nullptr for the first).
     // minWords: the chunk must hold at least this many words.
     virtual Result<Chunk> acquire(const WriterId& writer, const Chunk* previous, uint32_t minWords) = 0;
@@ -169,6 +193,10 @@ protected:
     struct FreeDeleter { void operator()(void* p) const; };
     std::unique_ptr<uint32_t, FreeDeleter> m_region;
 
+    std::mutex m_headMutex;
+    std::set<uint64_t> m_finishedAhead;  // finished sub-lists past the head (under m_headMutex)
+    alignas(64) std::atomic<uint64_t> m_head{0};
+    std::atomic<bool> m_aborted{false};
     std::atomic<uint64_t> m_claims{0}, m_reuses{0}, m_failures{0};
     std::atomic<uint64_t> m_stallNs{0}, m_maxStallNs{0}, m_frameWaitNs{0};
     std::atomic<size_t> m_peak{0};
@@ -177,26 +205,47 @@ protected:
     std::atomic<size_t> m_claimSampleCount{0};
 };
 
+// Where a sub-list is linked into the stream: its slot in the main list (a JUMP to itself until
+// the sub-list's first chunk is complete, then a CALL of it) and the kSyncWords after the slot
+// that receive the strategy's list epilogue. Without a slot (unit tests) nothing is linked.
+struct ListSlot {
+    uint32_t* slot = nullptr;      // host address of the slot word
+    uint32_t* epilogue = nullptr;  // host address of the epilogue words (right after the slot)
+    uint32_t epilogueIo = 0;       // their IO offset
+};
+
 // Writes one sub-list through a CommandWriter, chaining chunks when one fills (DESIGN.md
-// "Threads of a frame"). Words are staged locally and published to the chunk with atomic stores
-// when the chunk is closed: the chunk's memory is complete before the slot patch that makes the
-// RSX go there (the caller patches with a release store after finish()).
+// "Threads of a frame"), and streams it to the RSX chunk by chunk (docs/ALLOCATOR.md
+// "Streaming"): every chunk ends in a tail word that is a JUMP to itself when the chunk is
+// published; the chunk is linked into the stream (the slot patched into a CALL of the first
+// chunk, or the previous chunk's tail patched into a JUMP to it) with a release store once its
+// words are published, and the RSX, which may already be spinning on that word, goes on. So the
+// RSX chases the writer, and a sub-list of any length needs at most two chunks at a time.
+// Words are staged locally (the SPU's local store) and published with relaxed atomic stores (the
+// DMA put) before the release store that links them.
 class SubListWriter {
 public:
-    SubListWriter(CommandAllocator& allocator, WriterId writer);
+    SubListWriter(CommandAllocator& allocator, WriterId writer, ListSlot slot = {});
     // Takes the first chunk.
     Status begin();
-    // Makes sure `words` more words fit in the current chunk (chaining a new one when not).
-    // A single command larger than a chunk is a programmer error (CHECK).
+    // Makes sure `words` more words fit in the current chunk (chaining a new one when not). A
+    // request larger than a chunk can hold is an error (kUsage: the block size is too small).
     Status ensure(uint32_t words);
     cmdbuf::CommandWriter& writer() { return *m_writer; }
-    // Per-frame GPU data (fragment-program descriptors, constants, dynamic vertices) in the
-    // sub-list's own memory: a JUMP over `data`, then `data`; returns the data's IO offset. The
-    // data is freed with its block, by the same fence, after every draw that read it completed
-    // (the freeing fences are back-end labels). `data` must fit in one chunk.
-    Result<uint32_t> embedData(std::span<const uint32_t> data);
-    // Ends the sub-list with RETURN and publishes the last chunk.
+    // Per-frame GPU data (fragment-program descriptors and their constants) in the sub-list's own
+    // memory: a JUMP over `data`, then `data`; returns the data's IO offset. The data and the next
+    // `consumerWords` words — the commands that read it — go into the same chunk, so the data is
+    // freed with its chunk by the fence at the start of the next chunk, which the back end
+    // executes only after those draws completed (docs/ALLOCATOR.md "Root cause"). The caller
+    // writes the consumer right after (its own ensure() calls within the reservation never chain);
+    // the reuse checker proves at run time that no draw reads data whose chunk was freed.
+    Result<uint32_t> embedData(std::span<const uint32_t> data, uint32_t consumerWords);
+    // Ends the sub-list with RETURN, writes the list epilogue after the slot and links the last
+    // chunk. Also the way out after a failed ensure(): what was written so far is closed cleanly
+    // (the caller reports the failure), so the RSX never waits on an abandoned chunk.
     Status finish();
+    bool begun() const { return m_writer.has_value(); }
+    bool linked() const { return m_linked; }  // the slot has been patched (the first chunk is live)
 
     uint32_t startOffset() const { return m_start; }  // IO offset of the sub-list (the CALL target)
     const Chunk& lastChunk() const { return m_chunk; }
@@ -206,14 +255,21 @@ public:
 
 private:
     void openStaging();
-    void closeChunk();
+    // Publishes the current chunk's staged words and links it into the stream.
+    void publishAndLink();
+    // The strategy's list epilogue into the words after the slot (frees the current chunk).
+    void writeEpilogue();
 
     CommandAllocator& m_alloc;
     WriterId m_id;
+    ListSlot m_slot;
     Chunk m_chunk;
     std::vector<uint32_t> m_staging;
     std::optional<cmdbuf::CommandWriter> m_writer;
     uint32_t m_start = 0;
+    uint32_t* m_prevTail = nullptr;  // host address of the linked chunk's tail (JUMP to itself)
+    bool m_linked = false;
+    bool m_closed = false;           // RETURN is in the stream: nothing more may be written
     uint64_t m_totalWords = 0;
     uint64_t m_dataWords = 0;
 };

@@ -1,27 +1,37 @@
-// The block-reuse checker: proves, without trusting the fences, that no block was handed out
-// while the RSX could still read it (DESIGN.md "Fence-guarded blocks", checker mode).
+// The reuse checker: proves, without trusting the fences, that no command memory was handed out
+// while the RSX could still read it (DESIGN.md "Fence-guarded blocks", checker mode;
+// docs/ALLOCATOR.md "The checker").
 //
 // It is fed plain events and knows nothing of labels:
-//   onClaim  from the allocator (ClaimListener): a writer took a block;
-//   onFetch  from the RSX front end: it starts a fetch batch at an IO offset (before executing it).
-// From them it keeps, per block, the interval during which the block may still be read:
-//   owned    claimed, the RSX has not reached it yet (the writer's words are still to be read);
-//   reading  the front end fetched a batch that starts inside it.
-// The front end is one sequential reader; a block is only ever left by its last word (a JUMP to
-// the next block or a RETURN to the main list — blocks never fall through, and poison follows the
-// written words), and the RSX prefetches ahead of get but discards the words past a JUMP, so a
-// batch is attributed to the block it starts in, and the first batch that starts elsewhere proves
-// the stream is done with the block. Command words are copied into the front end's prefetch
-// buffer and executed from there, so the back end does not read block memory afterwards.
-// A claim of a block that is owned or being read is a violation.
+//   onClaim / onTrim  from the allocator (ClaimListener): a writer took [io, io + bytes);
+//   onFetch           from the RSX front end: it starts a fetch batch at an IO offset, having
+//                     queued `opsIssued` back-end operations before it;
+//   onRetire          from the RSX back end: its first `opsRetired` operations are finished;
+//   onRead            from the RSX back end: a draw reads [io, io + bytes) (its fragment
+//                     program's descriptor and constants, vertex or index data).
+// From them it keeps, per claim, the interval during which the RSX may still read it:
+//   owned     claimed, the front end has not reached it (the writer's words are still to be read);
+//   reading   the front end fetched a batch that starts inside it;
+//   draining  the front end has left it, but the back end has not finished the operations the
+//             front end queued while it was there — a draw queued from this memory reads its
+//             descriptor and constants only when the back end executes it;
+//   then the claim is over and the memory is free.
+// The front end is one sequential reader that leaves a chunk only by its last word (a JUMP or a
+// RETURN) and discards what it prefetched past it, so a batch is attributed to the claim it starts
+// in. A claim that overlaps a live claim is a violation; so is a back-end read of memory that no
+// live claim covers or that another writer owns by then (the data outlived its memory: exactly
+// what happens when embedded data is freed before the draw that reads it).
 //
-// Threads: onClaim from any thread, onFetch from the RSX front end; a mutex orders them (checking
-// mode only — the allocator's fast path does not pay for it).
+// Threads: onClaim from any SPU thread, onFetch from the front end, onRetire and onRead from the
+// back end; one mutex orders them (checking mode only — the allocator's fast path does not pay).
 #pragma once
 
 #include <cstdint>
+#include <deque>
+#include <map>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "allocator/allocator.h"
@@ -29,44 +39,68 @@
 namespace cf::alloc {
 
 struct Violation {
-    enum class Reason : uint8_t { kOwned, kBeingRead };
-    uint32_t block = 0;
+    enum class Reason : uint8_t {
+        kOwned,           // claimed while another writer still owned it (the RSX had not read it yet)
+        kBeingRead,       // claimed while the RSX front end was reading it
+        kDraining,        // claimed while the RSX back end still had work from it to do
+        kReadAfterFree,   // the back end read memory no live claim covered
+        kReadReclaimed,   // the back end read memory another writer had claimed since
+    };
     Reason reason = Reason::kOwned;
-    ClaimInfo claimer;         // the claim that should not have happened
-    ClaimInfo holder;          // the claim that still owns the block
-    uint32_t claimIo = 0;      // IO offset of the block (the claimer's position in memory)
+    int32_t block = -1;        // fenced blocks: the block index
+    ClaimInfo claimer;         // the claim that should not have happened (or the owner at a bad read)
+    ClaimInfo holder;          // the claim that still held the memory (for a read: the one read)
+    uint32_t claimIo = 0;      // the claimer's position in memory
+    uint32_t readIo = 0, readBytes = 0;  // a bad read
     uint32_t rsxIo = 0;        // where the RSX front end was: the start of its current batch
     uint64_t rsxBatch = 0;     // how many batches it had fetched by then
+    uint64_t rsxOpsRetired = 0;  // how far the back end was
     std::string describe() const;
 };
 
 class ReuseChecker final : public ClaimListener {
 public:
-    ReuseChecker(uint32_t ioBase, uint32_t blockBytes, uint32_t blockCount);
+    // The memory the allocator hands out: [ioBase, ioBase + regionBytes).
+    ReuseChecker(uint32_t ioBase, uint64_t regionBytes);
 
-    void onClaim(uint32_t block, const ClaimInfo& info) override;
-    void onFetch(uint32_t ioOffset);
+    void onClaim(const ClaimInfo& info) override;
+    void onTrim(uint32_t io, uint32_t bytes) override;
+    void onFetch(uint32_t ioOffset, uint64_t opsIssued);
+    void onRetire(uint64_t opsRetired);
+    void onRead(uint32_t io, uint32_t bytes);
 
     uint64_t violationCount() const;
     uint64_t claims() const;
-    uint64_t blocksRead() const;               // times the RSX entered a block
+    uint64_t blocksRead() const;               // times the RSX entered a claimed chunk
+    uint64_t readsChecked() const;             // back-end reads of allocator memory
     std::vector<Violation> violations() const;  // the first kMaxKept
     static constexpr size_t kMaxKept = 64;
 
 private:
-    enum class State : uint8_t { kIdle, kOwned, kBeingRead };
-    struct Block {
-        State state = State::kIdle;
-        ClaimInfo holder;
+    enum class State : uint8_t { kOwned, kReading, kDraining };
+    struct Claim {
+        uint32_t end = 0;
+        State state = State::kOwned;
+        uint64_t drainUntil = 0;  // kDraining: over once the back end retired this many ops
+        ClaimInfo info;
     };
-    int64_t blockOf(uint32_t io) const;
+    using Map = std::map<uint32_t, Claim>;  // by start IO; live claims never overlap
+    bool inRegion(uint32_t io) const { return io >= m_ioBase && uint64_t{io} - m_ioBase < m_regionBytes; }
+    Map::iterator containing(uint32_t io);
+    void record(Violation v);
+    void retireDrained();
 
-    const uint32_t m_ioBase, m_blockBytes, m_count;
+    const uint32_t m_ioBase;
+    const uint64_t m_regionBytes;
     mutable std::mutex m_mutex;
-    std::vector<Block> m_blocks;
-    int64_t m_current = -1;
+    Map m_live;
+    std::map<uint32_t, ClaimInfo> m_lastFreed;  // by start IO: who last held memory now free
+    std::deque<std::pair<uint32_t, uint64_t>> m_draining;  // (start IO, drainUntil), in drainUntil order
+    uint32_t m_current = ~0u;         // start IO of the claim the front end is in (~0u: none)
+    bool m_inClaim = false;
     uint32_t m_rsxIo = 0;
-    uint64_t m_batches = 0, m_claims = 0, m_blocksRead = 0, m_violationCount = 0;
+    uint64_t m_batches = 0, m_retired = 0;
+    uint64_t m_claims = 0, m_blocksRead = 0, m_reads = 0, m_violationCount = 0;
     std::vector<Violation> m_kept;
 };
 

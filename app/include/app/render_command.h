@@ -20,6 +20,10 @@ struct RenderCommandOptions {
     uint32_t msaa = 2;
     int spus = 6;
     std::string allocator = "blocks";
+    uint32_t blocks = 184;
+    uint32_t blockSize = 4096;
+    bool checkReuse = false;
+    std::string inject = "none";  // implies checkReuse
     bool reference = false;
     bool noLights = false, noShadows = false, noLightStencil = false, noDepthBounds = false, noLightQueries = false;
     float smallLightFraction = 0.2f;
@@ -35,13 +39,6 @@ struct RenderCommandOptions {
     bool json = false;           // stats JSON on stdout instead of the table
     bool quiet = false;          // no progress line
 };
-
-// Loads `spec` ("builtin:street[?detail]" or a .gltf/.glb path) and bakes it.
-Result<render::Scene> loadScene(const std::string& spec, float detail);
-// The camera the options select (kUsage error for an unknown one).
-Result<render::Camera> chooseCamera(const render::Scene& scene, const std::string& selector);
-// Parses "WxH".
-Result<std::pair<uint32_t, uint32_t>> parseSize(const std::string& s);
 
 // Runs the command; returns the exit code of the contract, printing errors to `err`.
 int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& err);

@@ -1,7 +1,8 @@
 // `cellframe bench alloc`: the three command-memory strategies on one synthetic frame workload
 // (docs/PERF.md "Allocator").
 //
-// The workload is the frame driver's (app/frame_driver.h): per frame N display-list jobs, each
+// The workload is display::testing's synthetic one (display/testing/synthetic.h), run through the
+// display-list runner — the same runner `cellframe render` uses: per frame N display-list jobs, each
 // writing a sub-list of a uniformly distributed number of command groups (transform-constant
 // loads — the per-frame GPU data, carried in command memory as the RSX's inline constant loads —
 // and depth-bounds state), consumed by the emulated RSX in the modelled-GPU mode, either held to
@@ -12,9 +13,9 @@
 // never fail); their peak memory is what they actually needed of it. Fenced blocks get a pool of
 // poolBytes (2..184 blocks: each block needs its own user label), which is the point of the
 // Killzone allocator: blocks are recycled within the frame, so a pool smaller than two frames
-// suffices. The driver lets no more sub-lists be in flight than the pool holds at their worst
-// case; a small pool therefore shows up as PPU stall, never as a failed claim. Its peak is the
-// highest block ever claimed (claims are first fit).
+// suffices. The runner's guarantee of progress (docs/ALLOCATOR.md "Progress") means a small pool
+// shows up as SPU stall, never as a failed claim or a deadlock. Its peak is the highest block ever
+// claimed (claims are first fit).
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,5 @@
 // The allocator's fence labels over an emulated RSX's label area: the glue between the allocator
-// (which may not know gpu_emu) and the RSX, for every driver that owns both (the renderer's
-// display lists, the stress and bench frame driver).
+// (which may not know gpu_emu) and the RSX. The display-list runner owns the only instance.
 #pragma once
 
 #include <atomic>
@@ -9,7 +8,7 @@
 #include "allocator/fence.h"
 #include "gpu_emu/memory.h"
 
-namespace cf::render {
+namespace cf::display {
 
 class RsxFenceLabels final : public alloc::FenceLabels {
 public:
@@ -24,4 +23,4 @@ private:
     gpu::RsxMemory& m_mem;
 };
 
-}  // namespace cf::render
+}  // namespace cf::display

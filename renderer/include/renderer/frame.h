@@ -13,11 +13,15 @@
 #include <vector>
 
 #include "allocator/allocator.h"
+#include "display/runner.h"
 #include "common/error.h"
 #include "common/trace.h"
 #include "renderer/scene.h"
 
 namespace cf::render {
+
+// The smallest command block the frame can be written into (RenderOptions::blockBytes).
+inline constexpr uint32_t kMinBlockBytes = 4096;
 
 struct RenderOptions {
     uint32_t width = 1280, height = 720;
@@ -41,6 +45,15 @@ struct RenderOptions {
     bool lightQueries = true;       // occlusion query on a null-program pass, conditional shading
     bool shadows = true;            // shadow maps for shadow-casting spot and Frankenstein lights
     float smallLightFraction = 0.2f;  // below this angular size (of the diagonal FOV): no stencil pass
+    // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
+    // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes
+    // render() fail with kCheckFailed. `inject` plants one of the allocator's deliberate bugs
+    // (fenced blocks only) so the checker can be shown to catch it.
+    bool checkReuse = false;
+    alloc::Injection inject = alloc::Injection::kNone;
+    uint32_t injectEvery = 4;
+    display::TimingNoise noise;        // random SPU and RSX delays (stress runs); never changes the image
+    uint32_t watchdogMs = 20000;
     TraceRecorder* trace = nullptr;
 };
 
@@ -77,9 +90,15 @@ struct FrameStats {
     double ppuWaitMs = 0;       // the PPU holding jobs back until the RSX consumed earlier lists
     uint64_t fragmentsShaded = 0;
     uint64_t commandBytes = 0, dataBytes = 0, chunks = 0, blocksUsed = 0;
+    uint64_t allocClaims = 0, allocReuses = 0;  // the allocator's claims and reuses over the run so far
     size_t peakCommandMemory = 0;
     uint64_t objects = 0, objectsVisible = 0, trianglesSubmitted = 0;
     uint64_t displayListJobs = 0;
+    // The reuse checker (RenderOptions::checkReuse): claims checked, back-end reads checked and
+    // violations, over the renderer's whole run so far.
+    bool reuseChecked = false;
+    uint64_t reuseClaimsChecked = 0, reuseReadsChecked = 0, reuseViolations = 0;
+    std::string firstViolation;
     uint64_t imageHash = 0;     // the final LDR image
     uint64_t gbufferHash = 0;   // every G-buffer surface, all samples
 };
