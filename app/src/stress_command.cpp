@@ -153,7 +153,9 @@ int runFrameStress(const StressOptions& o, std::ostream& out, std::ostream& err)
         j["block_size"] = blockSize;
         j["seed"] = o.seed;
         j["inject"] = o.inject;
-        j["image_hash"] = r.frames ? nlohmann::json(r.firstImageHash) : nlohmann::json(nullptr);
+        char hash[20];
+        std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(r.firstImageHash));
+        j["image_hash"] = r.frames ? nlohmann::json(hash) : nlohmann::json(nullptr);
         j["first_difference"] = r.firstDifference.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.firstDifference);
         j["error"] = r.failed ? nlohmann::json(r.error.message()) : nlohmann::json(nullptr);
         out << j.dump(2) << "\n";
