@@ -25,8 +25,12 @@ void WaitBackoff::pause() {
 #if defined(__x86_64__) || defined(__i386__)
         _mm_pause();
 #endif
-    } else {
+    } else if (m_n < 128) {
         std::this_thread::yield();
+    } else {
+        // A long wait (memory is short): sleep rather than spin, so six waiting SPU threads do not
+        // take the cores from the RSX that is about to free their memory.
+        std::this_thread::sleep_for(std::chrono::microseconds(20));
     }
     ++m_n;
 }

@@ -1,5 +1,5 @@
 // Waiting without burning a core: spin briefly (the common case is a short wait), then yield,
-// then sleep with a growing period capped at 1 ms.
+// then sleep with a growing period capped at kMaxSleepUs.
 #pragma once
 
 #include <chrono>
@@ -23,7 +23,7 @@ public:
             std::this_thread::yield();
         } else {
             std::this_thread::sleep_for(std::chrono::microseconds(m_sleepUs));
-            if (m_sleepUs < 1000) m_sleepUs *= 2;
+            if (m_sleepUs < kMaxSleepUs) m_sleepUs *= 2;
         }
         ++m_step;
     }
@@ -31,6 +31,10 @@ public:
 private:
     static constexpr uint32_t kSpins = 64;
     static constexpr uint32_t kYields = 64;
+    // The longest sleep, and so the latency with which a spinning front end sees a patched slot
+    // or tail: SPU-fed lists hand the RSX a chunk at a time, and a millisecond a chunk would
+    // throttle a small block pool to the sleep (docs/ALLOCATOR.md "Streaming").
+    static constexpr uint32_t kMaxSleepUs = 64;
     uint32_t m_step = 0;
     uint32_t m_sleepUs = 10;
 };
