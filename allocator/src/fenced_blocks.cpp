@@ -20,7 +20,7 @@ uint64_t nowNs() {
         std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
 }
 
-void WaitBackoff::pause() {
+void WaitBackoff::pause(bool urgent) {
     if (m_n < 64) {
 #if defined(__x86_64__) || defined(__i386__)
         _mm_pause();
@@ -30,7 +30,9 @@ void WaitBackoff::pause() {
     } else {
         // A long wait (memory is short): sleep rather than spin, so six waiting SPU threads do not
         // take the cores from the RSX that is about to free their memory.
-        std::this_thread::sleep_for(std::chrono::microseconds(20));
+        if (urgent) m_sleepUs = 20;
+        std::this_thread::sleep_for(std::chrono::microseconds(m_sleepUs));
+        if (!urgent && m_sleepUs < kMaxSleepUs) m_sleepUs *= 2;
     }
     ++m_n;
 }
@@ -89,7 +91,7 @@ public:
                                  std::to_string(m_config.blockCount) + " blocks",
                              ExitCode::kCheckFailed};
             }
-            backoff.pause();
+            backoff.pause(isHead(writer));
         }
         const uint64_t t1 = nowNs();
         if (stallStart) recordStall(t1 - stallStart);

@@ -13,9 +13,14 @@ std::unique_ptr<CommandAllocator> makeDoubleBuffer(const AllocatorConfig& config
 // Waiting for memory: spin briefly, then yield; the caller bounds it with its watchdog.
 class WaitBackoff {
 public:
-    void pause();
+    // `urgent`: the waiter is on the critical path (the head, the ring's turn holder) and polls
+    // every 20 us once it sleeps; others back off to kMaxSleepUs, so five waiting SPU threads do
+    // not flood two cores with wake-ups.
+    void pause(bool urgent = true);
+    static constexpr uint32_t kMaxSleepUs = 160;
 private:
     uint32_t m_n = 0;
+    uint32_t m_sleepUs = 20;
 };
 uint64_t nowNs();
 }  // namespace cf::alloc::detail
