@@ -102,6 +102,9 @@ void DrawState::decode(const uint32_t* regs, DrawState& s) {
               reg(regs, Method::NV4097_SET_BACK_STENCIL_OP_FAIL), reg(regs, Method::NV4097_SET_BACK_STENCIL_OP_ZFAIL),
               reg(regs, Method::NV4097_SET_BACK_STENCIL_OP_ZPASS)};
 
+    s.zcullEnable = reg(regs, Method::NV4097_SET_ZCULL_EN) != 0;
+    s.zcullStats = reg(regs, Method::NV4097_SET_ZCULL_STATS_ENABLE) & 1;
+
     s.colorMask = reg(regs, Method::NV4097_SET_COLOR_MASK);
     s.colorMaskMrt = reg(regs, Method::NV4097_SET_COLOR_MASK_MRT);
     const auto mrt = a::NV4097_SET_BLEND_ENABLE_MRT::unpack(reg(regs, Method::NV4097_SET_BLEND_ENABLE_MRT));

@@ -73,6 +73,10 @@ struct DrawState {
     bool stencilTest = false, twoSidedStencil = false;
     StencilFace front, back;
 
+    // SET_ZCULL_EN (non-zero: ZCULL rejects) and SET_ZCULL_STATS_ENABLE (the draw's ZCULL
+    // figures count towards the ZCULL_STATS reports).
+    bool zcullEnable = true, zcullStats = false;
+
     uint32_t colorMask = 0x01010101;     // SET_COLOR_MASK (target 0)
     uint32_t colorMaskMrt = 0;           // SET_COLOR_MASK_MRT (targets 1..3)
     std::array<bool, 4> blend{};

@@ -10,6 +10,10 @@
 //   - edge functions are 64-bit (paddq), the sign bits collected with movmskpd;
 //   - depth is evaluated in double exactly as the general path does (the row start, then one
 //     addition of the quad step per quad), converted with cvttpd2dq;
+//   - depth bounds compare a sample row of stored depths at once; with stencil (or depth bounds)
+//     the stencil and depth tests run sample by sample through fragment_ops' depthStencil, the
+//     routine the general path uses; without, the depth test is a compare truth table on a row;
+//   - ZCULL's rejected blocks (zcull.h) clear their quads' coverage before any per-sample work;
 //   - the program's inputs are the planes evaluated on the quad's four pixels at once (the
 //     same multiplications and additions per pixel, so the same bits);
 //   - the ROP packs four pixels per vector, expands them to their samples and writes a sample
@@ -24,6 +28,8 @@
 #include <cstring>
 
 #include "cmdbuf/method.h"
+#include "fragment_ops.h"
+#include "zcull.h"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -35,8 +41,6 @@ namespace g = cmdbuf::gcm;
 
 bool fastPathApplies(const RasterContext& rc) {
 #if defined(__SSE2__)
-    const DrawState& s = *rc.s;
-    if (s.stencilTest || s.depthBounds) return false;
     if (!rc.program) return true;
     const bool eightBit = rc.colorFormat == g::SurfaceColorFormat::A8R8G8B8 ||
                           rc.colorFormat == g::SurfaceColorFormat::X8R8G8B8_Z8R8G8B8 ||
@@ -196,7 +200,11 @@ struct TargetPlan {
     uint32_t bytes;  // channel mask as bytes of 0xAARRGGBB
 };
 
-template <uint32_t S, bool kDepth, bool kProgram, bool kKill>
+// Which depth/stencil stage a draw needs: none, the SIMD depth test alone, or the general one
+// (depth bounds, two-sided stencil and depth through fragment_ops).
+enum class ZMode { kNone, kDepth, kGeneral };
+
+template <uint32_t S, ZMode kZ, bool kProgram, bool kKill>
 void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY, QuadTextures& textures,
           DrawStats& st) {
     using L = Layout<S>;
@@ -209,6 +217,12 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
     const __m128i t0 = _mm_set1_epi32((table & 1) ? -1 : 0), t1 = _mm_set1_epi32((table & 2) ? -1 : 0),
                   t2 = _mm_set1_epi32((table & 4) ? -1 : 0);
     const bool depthWrite = s.depthWrite;
+    constexpr bool kDepth = kZ != ZMode::kNone;
+    const bool boundsTest = kZ == ZMode::kGeneral && s.depthBounds;
+    const __m128i dbMinV = _mm_set1_epi32(static_cast<int32_t>(rc.dbMin)), dbMaxV = _mm_set1_epi32(static_cast<int32_t>(rc.dbMax));
+    const zcull::DrawPlan* zc = rc.zcull;
+    const bool zcullReject = zc && zc->reject, zcullTrack = zc && zc->writesZeta;
+    uint64_t dirty = 0, zcullRejected = 0, rejectedBounds = 0;
 
     // Sample offsets from the quad origin (1/256 px) in slot order.
     int64_t sdx[L::kSlots], sdy[L::kSlots];
@@ -244,6 +258,7 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
         const int32_t x0 = std::max(t.minX, tx0) & ~1, y0 = std::max(t.minY, ty0) & ~1;
         const int32_t x1 = std::min(t.maxX, tx1), y1 = std::min(t.maxY, ty1);
         if (x0 > x1 || y0 > y1) return;
+        const uint64_t rejected = zcullReject ? zcull::rejectedBlocks(*zc, t, x0, y0, x1, y1, tileX, tileY, st) : 0;
         const uint32_t quadsX = static_cast<uint32_t>(x1 - x0) / 2 + 1;  // ≤ 32
         int64_t off[3][L::kSlots];  // each edge at each sample slot, relative to the quad origin
         for (uint32_t k = 0; k < L::kSlots; ++k)
@@ -340,6 +355,16 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
             }
             if (rowPixels != 15)
                 for (uint32_t j = 1; j + 1 < quadsX; ++j) cov[j] &= slotsOfPixels[rowPixels];
+            // ZCULL: the quads of rejected blocks do no per-sample work.
+            if (const uint32_t rowRejected = static_cast<uint32_t>(rejected >> ((static_cast<uint32_t>(qy - ty0) / zcull::kBlockSize) * zcull::kBlocksPerTileRow)) & 0xFFu) {
+                for (uint32_t j = 0; j < quadsX; ++j) {
+                    const uint32_t bx = static_cast<uint32_t>(x0 + 2 * static_cast<int32_t>(j) - tx0) / zcull::kBlockSize;
+                    if ((rowRejected >> bx) & 1u) {
+                        zcullRejected += popcount32(cov[j]);
+                        cov[j] = 0;
+                    }
+                }
+            }
             for (uint32_t j = 0; j < quadsX; ++j) nonEmpty |= (cov[j] != 0 ? 1u : 0u) << j;
 
             // Pass 2: the covered quads, left to right.
@@ -367,13 +392,49 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
                         depth[j] = _mm_unpacklo_epi64(da, db);
                     }
                 }
-                const uint32_t live = cover & inRange;
+                uint32_t live = cover & inRange;
                 if (!live) continue;
 
                 const size_t zOffset = static_cast<size_t>(qy) * L::kSY * zPitch + static_cast<size_t>(qx) * L::kSX * 4;
+                // Depth bounds on the stored depth, before stencil and depth (and before a killing program).
+                if (boundsTest) {
+                    const uint8_t* zq0 = rc.zeta + zOffset;
+                    uint32_t ok = 0;
+                    if (inside) {
+                        for (uint32_t j = 0; j < L::kVecs; ++j) {
+                            const uint32_t bits = (live >> (4 * j)) & 15;
+                            if (!bits) continue;
+                            const __m128i sd = _mm_srli_epi32(loadSamples<S>(zq0, zPitch, j), 8);
+                            const __m128i out = _mm_or_si128(_mm_cmplt_epi32(sd, dbMinV), _mm_cmpgt_epi32(sd, dbMaxV));
+                            ok |= (~static_cast<uint32_t>(_mm_movemask_ps(_mm_castsi128_ps(out))) & bits) << (4 * j);
+                        }
+                    } else {
+                        for (uint32_t bit = live; bit; bit &= bit - 1) {
+                            const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
+                            uint32_t stored;
+                            std::memcpy(&stored, zq0 + L::offset(k, zPitch), 4);
+                            if (depthBoundsPass(rc, stored)) ok |= 1u << k;
+                        }
+                    }
+                    rejectedBounds += popcount32(live) - popcount32(ok);
+                    live = ok;
+                    if (!live) continue;
+                }
+                if (zcullTrack) dirty |= zcull::blockBit(qx, qy, tx0, ty0);
                 // Depth test (and write) of the samples in `in`; returns those that pass.
                 auto depthTest = [&](uint32_t in) -> uint32_t {
                     uint32_t pass = 0;
+                    if constexpr (kZ == ZMode::kGeneral) {  // stencil and depth, sample by sample
+                        if (!s.depthTest && !s.stencilTest) return in;  // depth bounds alone
+                        alignas(16) uint32_t dv[L::kSlots];
+                        for (uint32_t j = 0; j < L::kVecs; ++j) _mm_store_si128(reinterpret_cast<__m128i*>(dv + 4 * j), depth[j]);
+                        uint8_t* zq0 = rc.zeta + zOffset;
+                        for (uint32_t bit = in; bit; bit &= bit - 1) {
+                            const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
+                            if (depthStencil(rc, reinterpret_cast<uint32_t*>(zq0 + L::offset(k, zPitch)), dv[k], t.front, st)) pass |= 1u << k;
+                        }
+                        return pass;
+                    }
                     uint8_t* zq0 = rc.zeta + zOffset;
                     if (inside) {
                         for (uint32_t j = 0; j < L::kVecs; ++j) {
@@ -523,22 +584,26 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
     st.depthWrites += depthWrites;
     st.rejectedKill += rejectedKill;
     st.fragmentsShaded += shaded;
+    st.zcullRejected += zcullRejected;
+    st.rejectedDepthBounds += rejectedBounds;
+    if (dirty) zcull::refreshBlocks(*zc, rc.zeta, tileX, tileY, dirty);
+}
+
+template <uint32_t S, ZMode kZ>
+void tileForZ(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY, QuadTextures& textures,
+              DrawStats& st) {
+    if (!rc.program) tile<S, kZ, false, false>(rc, runs, runCount, tileX, tileY, textures, st);
+    else if (!rc.earlyZ) tile<S, kZ, true, true>(rc, runs, runCount, tileX, tileY, textures, st);
+    else tile<S, kZ, true, false>(rc, runs, runCount, tileX, tileY, textures, st);
 }
 
 template <uint32_t S>
 void tileFor(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY, QuadTextures& textures,
              DrawStats& st) {
-    const bool depth = rc.s->depthTest;
-    if (!rc.program) {
-        if (depth) tile<S, true, false, false>(rc, runs, runCount, tileX, tileY, textures, st);
-        else tile<S, false, false, false>(rc, runs, runCount, tileX, tileY, textures, st);
-    } else if (!rc.earlyZ) {
-        if (depth) tile<S, true, true, true>(rc, runs, runCount, tileX, tileY, textures, st);
-        else tile<S, false, true, true>(rc, runs, runCount, tileX, tileY, textures, st);
-    } else {
-        if (depth) tile<S, true, true, false>(rc, runs, runCount, tileX, tileY, textures, st);
-        else tile<S, false, true, false>(rc, runs, runCount, tileX, tileY, textures, st);
-    }
+    const DrawState& s = *rc.s;
+    if (s.stencilTest || s.depthBounds) tileForZ<S, ZMode::kGeneral>(rc, runs, runCount, tileX, tileY, textures, st);
+    else if (s.depthTest) tileForZ<S, ZMode::kDepth>(rc, runs, runCount, tileX, tileY, textures, st);
+    else tileForZ<S, ZMode::kNone>(rc, runs, runCount, tileX, tileY, textures, st);
 }
 
 }  // namespace

@@ -82,8 +82,15 @@ struct Target {
 
 enum class BlendMode : uint8_t { kGeneric, kAdditive, kAlpha };
 
+}  // namespace cf::gpu::raster
+namespace cf::gpu::zcull {
+struct DrawPlan;
+}
+namespace cf::gpu::raster {
+
 struct RasterContext {
     const DrawState* s;
+    const zcull::DrawPlan* zcull = nullptr;  // null: no ZCULL for the draw
     BlendMode blendMode = BlendMode::kGeneric;
     const SamplePattern* pattern;
     const FragmentProgram* program;  // null: the null program
@@ -125,10 +132,10 @@ inline uint32_t popcount32(uint32_t x) {
 // a > b (the GL values 0x200..0x207 are exactly that plus 0x200); anything else is ALWAYS.
 inline uint32_t compareTable(uint32_t func) { return func >= 0x200 && func <= 0x207 ? func & 7u : 7u; }
 
-// The SIMD tile rasterizer (raster_fast.cpp) handles: no stencil, no depth bounds, depth test
-// with any function (or none), any sample count, any program (killing or not), 8-bit colour
-// targets with full or partial masks, no blending or the additive / alpha blends. Everything
-// else takes the general path.
+// The SIMD tile rasterizer (raster_fast.cpp) handles: any depth, stencil (one- or two-sided) and
+// depth bounds state, any sample count, any program (killing or not), 8-bit colour targets with
+// full or partial masks, no blending or the additive / alpha blends. Everything else (other
+// blends, FP16 / FP32 / X32 targets) takes the general path.
 bool fastPathApplies(const RasterContext& rc);
 void rasterTileFast(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
                     QuadTextures& textures, DrawStats& stats);

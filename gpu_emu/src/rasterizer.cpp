@@ -11,8 +11,10 @@
 #include "cmdbuf/method.h"
 #include "common/check.h"
 #include "half.h"
+#include "fragment_ops.h"
 #include "raster_internal.h"
 #include "texture.h"
+#include "zcull.h"
 
 namespace cf::gpu {
 
@@ -34,6 +36,9 @@ void DrawStats::add(const DrawStats& o) {
     ropWrites += o.ropWrites;
     depthWrites += o.depthWrites;
     clearedBytes += o.clearedBytes;
+    zcullRejected += o.zcullRejected;
+    zcullPairsTested += o.zcullPairsTested;
+    zcullPairsRejected += o.zcullPairsRejected;
 }
 
 // ---- TilePool ---------------------------------------------------------------------------------
@@ -129,33 +134,6 @@ namespace {
 using namespace raster;
 
 constexpr float kGuardBand = 8192.0f;  // pixels beyond the viewport before clipping against it
-
-[[gnu::always_inline]] inline bool compareFunc(uint32_t func, uint32_t a, uint32_t b) {  // a OP b
-    switch (func) {
-        case g::CompareFunc::NEVER: return false;
-        case g::CompareFunc::LESS: return a < b;
-        case g::CompareFunc::EQUAL: return a == b;
-        case g::CompareFunc::LEQUAL: return a <= b;
-        case g::CompareFunc::GREATER: return a > b;
-        case g::CompareFunc::NOTEQUAL: return a != b;
-        case g::CompareFunc::GEQUAL: return a >= b;
-        default: return true;  // ALWAYS
-    }
-}
-
-[[gnu::always_inline]] inline uint32_t stencilOp(uint32_t op, uint32_t s, uint32_t ref) {
-    switch (op) {
-        case g::StencilOp::ZERO: return 0;
-        case g::StencilOp::REPLACE: return ref;
-        case g::StencilOp::INCR: return s < 0xFF ? s + 1 : 0xFF;
-        case g::StencilOp::DECR: return s > 0 ? s - 1 : 0;
-        case g::StencilOp::INVERT: return ~s & 0xFF;
-        case g::StencilOp::INCR_WRAP: return (s + 1) & 0xFF;
-        case g::StencilOp::DECR_WRAP: return (s - 1) & 0xFF;
-        default: return s;  // KEEP
-    }
-}
-
 
 void blendFactor(uint32_t f, const float src[4], const float dst[4], const float constant[4], float out[4]) {
     for (int c = 0; c < 4; ++c) {
@@ -566,42 +544,6 @@ void writeColor(uint32_t format, uint8_t* p, const float in[4], uint32_t mask) {
     }
 }
 
-// Stencil and depth for one sample; returns true when the sample passes both. Applies the
-// stencil ops and the depth write.
-[[gnu::always_inline]] inline bool depthStencil(const RasterContext& rc, uint32_t* zs, uint32_t depth, bool front, DrawStats& st) {
-    const DrawState& s = *rc.s;
-    uint32_t stored = *zs;
-    uint32_t stencil = stored & 0xFF;
-    const uint32_t storedDepth = stored >> 8;
-    const StencilFace& f = (!front && s.twoSidedStencil) ? s.back : s.front;
-    auto writeStencil = [&](uint32_t op) {
-        const uint32_t n = stencilOp(op, stencil, f.ref);
-        stencil = (stencil & ~f.writeMask) | (n & f.writeMask);
-    };
-    if (s.stencilTest && !compareFunc(f.func, f.ref & f.funcMask, stencil & f.funcMask)) {
-        writeStencil(f.opFail);
-        *zs = (stored & ~0xFFu) | stencil;
-        ++st.rejectedStencil;
-        return false;
-    }
-    if (s.depthTest && !compareFunc(s.depthFunc, depth, storedDepth)) {
-        if (s.stencilTest) {
-            writeStencil(f.opZfail);
-            *zs = (stored & ~0xFFu) | stencil;
-        }
-        ++st.rejectedDepth;
-        return false;
-    }
-    if (s.stencilTest) writeStencil(f.opZpass);
-    uint32_t newDepth = storedDepth;
-    if (s.depthTest && s.depthWrite) {
-        newDepth = depth;
-        ++st.depthWrites;
-    }
-    *zs = (newDepth << 8) | stencil;
-    return true;
-}
-
 void rasterTile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
                 QuadTextures& textures, DrawStats& st) {
     const DrawState& s = *rc.s;
@@ -636,11 +578,15 @@ void rasterTile(const RasterContext& rc, const BinRun* runs, size_t runCount, ui
     q.constants = rc.fpConstants;
     q.constantCount = rc.fpConstantCount;
     uint64_t tested = 0, passedCount = 0, ropWrites = 0;
+    const zcull::DrawPlan* zc = rc.zcull;
+    const bool zcullReject = zc && zc->reject, zcullTrack = zc && zc->writesZeta;
+    uint64_t dirty = 0;  // the tile's ZCULL blocks this draw may have written
 
     forEachTriangle(runs, runCount, [&](const Triangle& t, const VaryingPlanes* triPlanes) {
         const int32_t x0 = std::max(t.minX, tx0) & ~1, y0 = std::max(t.minY, ty0) & ~1;
         const int32_t x1 = std::min(t.maxX, tx1), y1 = std::min(t.maxY, ty1);
         if (x0 > x1 || y0 > y1) return;
+        const uint64_t rejected = zcullReject ? zcull::rejectedBlocks(*zc, t, x0, y0, x1, y1, tileX, tileY, st) : 0;
         // Per triangle: each edge's value at every sample slot relative to the quad origin, and
         // the depth plane's offsets.
         int64_t o0[16], o1[16], o2[16];
@@ -680,6 +626,13 @@ void rasterTile(const RasterContext& rc, const BinRun* runs, size_t runCount, ui
                     }
                     if (!cover) continue;
                 }
+                if (rejected) {
+                    const uint64_t block = zcull::blockBit(qx, qy, tx0, ty0);
+                    if (rejected & block) {
+                        st.zcullRejected += popcount32(cover);
+                        continue;
+                    }
+                }
                 uint8_t* zrow = needZeta ? rc.zeta + static_cast<size_t>(qy) * syCount * zStride + static_cast<size_t>(qx) * sxCount * 4 : nullptr;
                 auto zsAt = [&](uint32_t k) { return reinterpret_cast<uint32_t*>(zrow + srow[k] * zStride + scol[k] * 4); };
 
@@ -692,17 +645,14 @@ void rasterTile(const RasterContext& rc, const BinRun* runs, size_t runCount, ui
                     const double z = zq + dz[k];
                     if (!(z >= 0.0 && z <= 1.0)) continue;  // outside [0, 1]: the depth clip
                     depth[k] = depth24(z);
-                    if (s.depthBounds) {
-                        // Depth bounds reads the depth already stored at the sample, not the fragment's.
-                        const uint32_t stored = *zsAt(k) >> 8;
-                        if (stored < rc.dbMin || stored > rc.dbMax) {
-                            ++st.rejectedDepthBounds;
-                            continue;
-                        }
+                    if (s.depthBounds && !depthBoundsPass(rc, *zsAt(k))) {
+                        ++st.rejectedDepthBounds;
+                        continue;
                     }
                     live |= 1u << k;
                 }
                 if (!live) continue;
+                if (zcullTrack) dirty |= zcull::blockBit(qx, qy, tx0, ty0);
 
                 uint32_t pass = live;
                 if (rc.earlyZ && needZeta) {
@@ -827,6 +777,7 @@ void rasterTile(const RasterContext& rc, const BinRun* runs, size_t runCount, ui
     st.samplesTested += tested;
     st.samplesPassed += passedCount;
     st.ropWrites += ropWrites;
+    if (dirty) zcull::refreshBlocks(*zc, rc.zeta, tileX, tileY, dirty);
 }
 
 uint32_t rgbaMaskFromColorMask(uint32_t m) {  // SET_COLOR_MASK: B bit 0, G 8, R 16, A 24
@@ -926,8 +877,22 @@ struct Rasterizer::Scratch {
     std::vector<std::vector<BinRun>> runs;            // per raster worker
 };
 
-Rasterizer::Rasterizer(uint32_t threads, const std::string& name) : m_pool(threads, name), m_scratch(std::make_unique<Scratch>()) {}
+Rasterizer::Rasterizer(uint32_t threads, const std::string& name, RasterOptions options)
+    : m_pool(threads, name), m_scratch(std::make_unique<Scratch>()), m_options(options), m_zcull(std::make_unique<zcull::Zcull>()) {}
 Rasterizer::~Rasterizer() = default;
+
+void Rasterizer::invalidateZcull() { m_zcull->invalidateAll(); }
+
+void Rasterizer::memoryWritten(Location location, uint32_t offset, uint64_t bytes) { m_zcull->invalidateRange(location, offset, bytes); }
+
+namespace {
+// Colour writes into a zeta surface's memory make its ZCULL memory stale.
+void forgetColorTargets(zcull::Zcull& z, const DrawState& s, const SurfaceBinding& sb) {
+    const uint32_t rows = (s.surface.clipY + s.surface.clipH) * s.surface.samplesY();
+    for (uint32_t i = 0; i < 4; ++i)
+        if (sb.targets[i].enabled) z.invalidateRange(s.surface.colorLocation[i], s.surface.colorOffset[i], uint64_t{sb.targets[i].pitch} * rows);
+}
+}  // namespace
 
 bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry& programs, DrawStats& stats,
                       std::string* error) {
@@ -1281,7 +1246,13 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     rc.blendConstant[3] = unorm8(s.blendColor >> 24);
     rc.surfaceMaxX = static_cast<int32_t>(s.surface.clipX + s.surface.clipW) - 1;
     rc.surfaceMaxY = static_cast<int32_t>(s.surface.clipY + s.surface.clipH) - 1;
-    const bool fast = fastPathApplies(rc);
+    const bool fast = !m_options.generalOnly && fastPathApplies(rc);
+    zcull::DrawPlan zplan;
+    if (m_options.zcull) {
+        if (fp) forgetColorTargets(*m_zcull, s, sb);
+        if (needZeta) zplan = zcull::makePlan(s, m_zcull->bind(s.surface), s.zcullEnable, rc.dbMin, rc.dbMax);
+        if (zplan.any()) rc.zcull = &zplan;
+    }
 
     // Textures: validated once here, then copied per raster thread (each keeps its own tap count).
     QuadTextures bound;
@@ -1324,6 +1295,7 @@ bool Rasterizer::clear(const DrawState& s, RsxMemory& mem, DrawStats& stats, std
     if (x0 > x1 || y0 > y1) return true;
     const SurfaceState& sf = s.surface;
     const uint32_t sx = sf.samplesX(), sy = sf.samplesY();
+    if (color && m_options.zcull) forgetColorTargets(*m_zcull, s, sb);
     if (color) {
         // CLEAR_SURFACE R/G/B/A bits 4..7; the clear value is A8R8G8B8.
         const uint32_t mask = ((s.clearMask >> 4) & 1u) | (((s.clearMask >> 5) & 1u) << 1) |
@@ -1363,6 +1335,7 @@ bool Rasterizer::clear(const DrawState& s, RsxMemory& mem, DrawStats& stats, std
             for (uint32_t i = 0; i < n; ++i) p[i] = (p[i] & keep) | value;
             stats.clearedBytes += uint64_t{n} * 4;
         }
+        if (m_options.zcull) m_zcull->cleared(sf, sb.zeta, x0, y0, x1, y1, clearZ, stencilMask, value);
     }
     return true;
 }

@@ -33,6 +33,10 @@ struct DrawStats {
     uint64_t ropWrites = 0;         // sample writes to colour targets
     uint64_t depthWrites = 0;       // sample writes to the zeta buffer
     uint64_t clearedBytes = 0;
+    // ZCULL: samples of (triangle, 8×8 block) pairs rejected before per-sample work (not in
+    // samplesTested), and the pairs tested and rejected.
+    uint64_t zcullRejected = 0;
+    uint64_t zcullPairsTested = 0, zcullPairsRejected = 0;
 
     void add(const DrawStats& o);
 };
@@ -64,9 +68,18 @@ private:
     bool m_stop = false;
 };
 
+namespace zcull {
+class Zcull;
+}
+
+struct RasterOptions {
+    bool zcull = true;         // keep ZCULL memory and reject with it (RsxConfig::zcull)
+    bool generalOnly = false;  // every draw on the general per-sample path (RsxConfig::rasterPath)
+};
+
 class Rasterizer {
 public:
-    Rasterizer(uint32_t threads, const std::string& name);
+    Rasterizer(uint32_t threads, const std::string& name, RasterOptions options = {});
     ~Rasterizer();
 
     uint32_t threads() const { return m_pool.threads(); }
@@ -78,12 +91,19 @@ public:
               std::string* error);
     // CLEAR_SURFACE: colour channels, depth and stencil by mask, inside clip ∩ scissor.
     bool clear(const DrawState& s, RsxMemory& memory, DrawStats& stats, std::string* error);
+    // INVALIDATE_ZCULL: every block of every surface becomes unknown.
+    void invalidateZcull();
+    // Something other than a draw's depth/stencil stage wrote [offset, offset + bytes) (a blit):
+    // the ZCULL memory of a zeta surface there is forgotten.
+    void memoryWritten(Location location, uint32_t offset, uint64_t bytes);
 
 private:
     struct Scratch;  // per-draw buffers reused from draw to draw (rasterizer.cpp)
 
     TilePool m_pool;
     std::unique_ptr<Scratch> m_scratch;
+    RasterOptions m_options;
+    std::unique_ptr<zcull::Zcull> m_zcull;
 };
 
 }  // namespace cf::gpu

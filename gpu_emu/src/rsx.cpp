@@ -66,7 +66,7 @@ constexpr std::array<bool, cmdbuf::kMethodCount> buildSideEffects() {
                      Method::NV4097_DRAW_ARRAYS, Method::NV4097_DRAW_INDEX_ARRAY, Method::NV4097_INLINE_ARRAY,
                      Method::NV4097_ARRAY_ELEMENT16, Method::NV4097_ARRAY_ELEMENT32, Method::NV4097_CLEAR_SURFACE,
                      Method::NV4097_SET_TRANSFORM_CONSTANT, Method::NV4097_SET_INDEX_ARRAY_DMA,
-                     Method::NV4097_WAIT_FOR_IDLE, Method::NV3089_IMAGE_IN})
+                     Method::NV4097_WAIT_FOR_IDLE, Method::NV3089_IMAGE_IN, Method::NV4097_INVALIDATE_ZCULL})
         t[static_cast<size_t>(m)] = true;
     return t;
 }
@@ -102,6 +102,7 @@ struct AtomicCounters {
     std::atomic<uint64_t> trianglesSetUp{0}, trianglesCulled{0}, trianglesClipped{0}, samplesTested{0};
     std::atomic<uint64_t> rejectedDepthBounds{0}, rejectedStencil{0}, rejectedDepth{0}, rejectedKill{0};
     std::atomic<uint64_t> fragmentsShaded{0}, textureTaps{0}, ropWrites{0};
+    std::atomic<uint64_t> zcullRejected{0}, zcullPairsTested{0}, zcullPairsRejected{0};
 };
 
 // The condition a draw or clear was issued under (SET_RENDER_ENABLE).
@@ -120,7 +121,7 @@ struct DataRange {
 };
 
 struct BackEndOp {
-    enum class Kind : uint8_t { kDraw, kClear, kZpassEnable, kClearReport, kGetReport, kBackEndLabel, kTextureLabel, kBlit };
+    enum class Kind : uint8_t { kDraw, kClear, kZpassEnable, kClearReport, kGetReport, kBackEndLabel, kTextureLabel, kBlit, kInvalidateZcull };
     explicit BackEndOp(Kind k, uint32_t a_ = 0, uint32_t b_ = 0, Location loc = Location::kLocal)
         : kind(k), a(a_), b(b_), location(loc) {}
     Kind kind;
@@ -146,7 +147,10 @@ public:
         m_constants = std::make_shared<std::vector<float>>(kTransformConstants * 4, 0.0f);
         if (m_cfg.programs) {
             const uint32_t n = m_cfg.rasterThreads ? m_cfg.rasterThreads : std::max(1u, std::thread::hardware_concurrency());
-            m_raster = std::make_unique<Rasterizer>(n, m_cfg.name);
+            RasterOptions ro;
+            ro.zcull = m_cfg.zcull;
+            ro.generalOnly = m_cfg.rasterPath == RasterPath::kGeneralOnly;
+            m_raster = std::make_unique<Rasterizer>(n, m_cfg.name, ro);
         }
         m_buf.resize(kPrefetchWords);
         m_trace = m_cfg.trace;
@@ -194,6 +198,9 @@ public:
         set(Method::NV4097_SET_CLIP_MAX, std::bit_cast<uint32_t>(1.0f));
         set(Method::NV4097_SET_SCISSOR_HORIZONTAL, 4096u << 16);
         set(Method::NV4097_SET_SCISSOR_VERTICAL, 4096u << 16);
+        // cellframe has no cellGcmBindZcull: every Z24S8 zeta surface has ZCULL memory, and
+        // rejection starts enabled (SET_ZCULL_EN non-zero, as RPCS3 reads it; 0 turns it off).
+        set(Method::NV4097_SET_ZCULL_EN, 1);
     }
 
     // ---- host API -------------------------------------------------------------------------
@@ -284,6 +291,9 @@ public:
         c.fragmentsShaded = ld(a.fragmentsShaded);
         c.textureTaps = ld(a.textureTaps);
         c.ropWrites = ld(a.ropWrites);
+        c.zcullRejected = ld(a.zcullRejected);
+        c.zcullPairsTested = ld(a.zcullPairsTested);
+        c.zcullPairsRejected = ld(a.zcullPairsRejected);
         c.gpuCycles = m_cycles.load(std::memory_order_relaxed);
         return c;
     }
@@ -683,6 +693,7 @@ private:
                 return true;
             }
             case Method::NV4097_WAIT_FOR_IDLE: return drain(at, "WAIT_FOR_IDLE");
+            case Method::NV4097_INVALIDATE_ZCULL: return push(at, BackEndOp{BackEndOp::Kind::kInvalidateZcull});
             case Method::NV3089_IMAGE_IN: {
                 // Writing IMAGE_IN starts the scaled blit with the NV3089/NV3062 state as it is now.
                 BackEndOp op{BackEndOp::Kind::kBlit};
@@ -991,11 +1002,24 @@ private:
             case BackEndOp::Kind::kZpassEnable: m_zpassEnabled = op.a != 0; return;
             case BackEndOp::Kind::kClearReport:
                 if (op.a == g::ReportType::ZPASS_PIXEL_CNT) m_zpassCount = 0;
+                else m_zcullStats = {};  // any ZCULL_STATS type clears the four statistics
+                return;
+            case BackEndOp::Kind::kInvalidateZcull:
+                if (m_raster) m_raster->invalidateZcull();
                 return;
             case BackEndOp::Kind::kGetReport: {
                 addCycles(timing::kCyclesPerReportWrite);
-                // ZCULL statistics are not modelled: those report types read 0.
-                const uint64_t v = op.b == g::ReportType::ZPASS_PIXEL_CNT ? m_zpassCount : 0;
+                // ZCULL statistics (docs/GPU_EMU.md "ZCULL"): cellframe's definitions, since Sony's are
+                // not public — samples rejected, (triangle, block) pairs rejected and tested, and the
+                // samples that went on to per-sample tests, while SET_ZCULL_STATS_ENABLE was on.
+                uint64_t v = m_zpassCount;
+                switch (op.b) {
+                    case g::ReportType::ZCULL_STATS: v = m_zcullStats.rejectedSamples; break;
+                    case g::ReportType::ZCULL_STATS1: v = m_zcullStats.pairsRejected; break;
+                    case g::ReportType::ZCULL_STATS2: v = m_zcullStats.pairsTested; break;
+                    case g::ReportType::ZCULL_STATS3: v = m_zcullStats.samplesTested; break;
+                    default: break;
+                }
                 ReportEntry e{gpuTimeNs(), static_cast<uint32_t>(std::min<uint64_t>(v, UINT32_MAX)), 0};
                 if (op.location == Location::kLocal) {
                     m_mem.writeReport(op.a, e);
@@ -1011,6 +1035,11 @@ private:
                 bump(m_counters.blits);
                 if (!m_raster) return;  // the modelled-GPU mode counts blits only
                 const BlitResult r = executeBlit(*op.blit, m_mem);
+                {  // the destination may be a zeta buffer: its ZCULL memory is stale
+                    const BlitState& b = *op.blit;
+                    const uint64_t rows = std::max(b.outY + b.outH, b.clipY + b.clipH);
+                    m_raster->memoryWritten(b.dstLocation, b.dstOffset, rows * b.dstPitch);
+                }
                 if (!r.ok) setFault(FaultKind::kBadAddress, op.get, 0, "NV3089 blit: " + r.error);
                 addCycles(timing::kCyclesPerClear + static_cast<uint64_t>(static_cast<double>(r.pixels) * 8 / timing::kBytesPerCycle));
                 return;
@@ -1052,6 +1081,15 @@ private:
         bump(m_counters.fragmentsShaded, st.fragmentsShaded);
         bump(m_counters.textureTaps, st.textureTaps);
         bump(m_counters.ropWrites, st.ropWrites);
+        bump(m_counters.zcullRejected, st.zcullRejected);
+        bump(m_counters.zcullPairsTested, st.zcullPairsTested);
+        bump(m_counters.zcullPairsRejected, st.zcullPairsRejected);
+        if (op.state->zcullStats) {
+            m_zcullStats.rejectedSamples += st.zcullRejected;
+            m_zcullStats.pairsRejected += st.zcullPairsRejected;
+            m_zcullStats.pairsTested += st.zcullPairsTested;
+            m_zcullStats.samplesTested += st.samplesTested;
+        }
         const uint64_t cycles = timing::drawCycles(st);
         addCycles(cycles);
         if (m_cfg.observer) {
@@ -1071,6 +1109,7 @@ private:
             d.fragmentsShaded = st.fragmentsShaded;
             d.textureTaps = st.textureTaps;
             d.ropWrites = st.ropWrites;
+            d.zcullRejected = st.zcullRejected;
             d.gpuCycles = cycles;
             m_cfg.observer->onDraw(d);
         }
@@ -1113,6 +1152,9 @@ private:
     // Back-end state (back-end thread, or the front end when it runs inline).
     bool m_zpassEnabled = false;
     uint64_t m_zpassCount = 0;
+    struct ZcullStats {
+        uint64_t rejectedSamples = 0, pairsRejected = 0, pairsTested = 0, samplesTested = 0;
+    } m_zcullStats;
 
     // Shared state under m_mutex.
     mutable std::mutex m_mutex;

@@ -30,6 +30,9 @@ inline constexpr double kSamplesPerCycleZOnly = 16.0;   // ~8 Gsample/s depth/st
 inline constexpr double kFragmentPipes = 24.0;          // pixel shader pipes
 inline constexpr double kCyclesPerFragment = 8.0;       // a short G-buffer/light program, per pipe
 inline constexpr double kTextureUnits = 24.0;           // one bilinear tap per unit per cycle
+// ZCULL rejects a whole 8×8 block before the per-sample units: 64 samples per cycle, four times
+// the z-only rate. An assumption (NVIDIA publishes no ZCULL rate for the RSX), not a measurement.
+inline constexpr double kSamplesPerCycleZcull = 64.0;
 
 // A rasterized draw: setup, then the busiest of the parallel units (ROP, depth test, shader,
 // texture) — they overlap on the hardware.
@@ -37,7 +40,7 @@ template <typename Stats>
 uint64_t drawCycles(const Stats& s) {
     const double setup = kCyclesPerDraw + s.vertices * kCyclesPerVertex + (s.trianglesSetUp + s.trianglesCulled) * kCyclesPerTriangle;
     const double rop = s.ropWrites / kSamplesPerCycleColor;
-    const double z = s.samplesTested / kSamplesPerCycleZOnly;
+    const double z = s.samplesTested / kSamplesPerCycleZOnly + s.zcullRejected / kSamplesPerCycleZcull;
     const double shade = s.fragmentsShaded * kCyclesPerFragment / kFragmentPipes;
     const double tex = s.textureTaps / 4.0 / kTextureUnits;  // bilinear = 4 taps
     double busiest = rop;

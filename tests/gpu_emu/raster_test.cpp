@@ -66,12 +66,15 @@ struct Target {
 };
 
 struct Raster : Fifo {
-    explicit Raster(uint32_t threads = 2, RsxObserver* observer = nullptr) : Fifo(config(threads, observer)) {}
-    static RsxConfig config(uint32_t threads, RsxObserver* observer = nullptr) {
+    explicit Raster(uint32_t threads = 2, RsxObserver* observer = nullptr, RasterPath path = RasterPath::kAuto, bool zcull = true)
+        : Fifo(config(threads, observer, path, zcull)) {}
+    static RsxConfig config(uint32_t threads, RsxObserver* observer = nullptr, RasterPath path = RasterPath::kAuto, bool zcull = true) {
         RsxConfig c = smallConfig();
         c.programs = &programs();
         c.rasterThreads = threads;
         c.observer = observer;
+        c.rasterPath = path;
+        c.zcull = zcull;
         return c;
     }
 
@@ -257,28 +260,32 @@ TEST(Occlusion, ZpassCountEqualsSamplesDrawn) {
 }
 
 TEST(DepthBounds, TestsTheStoredDepthNotTheFragment) {
-    Raster r;
-    r.surface(32, 32);
-    r.clear(0, 0.3f, 0);  // stored depth 0.3
-    ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
-                r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::ALWAYS}) &&
-                r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
-                r.w.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = true}) &&
-                r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = 0.2f}) && r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = 0.4f}));
-    r.stencilCount();
-    // Fragment depth 0.9 (z = 0.8 in NDC): outside the bounds, but the stored 0.3 is inside.
-    const auto quad = std::vector<std::array<float, 8>>{V(-1, -1, 0.8f), V(1, -1, 0.8f), V(1, 1, 0.8f),
-                                                        V(-1, -1, 0.8f), V(1, 1, 0.8f), V(-1, 1, 0.8f)};
-    r.draw(quad);
-    r.run();
-    EXPECT_EQ(r.stencil(5, 5), 1u);
-    EXPECT_EQ(r.rsx.counters().rejectedDepthBounds, 0u);
-    // Bounds [0.5, 1] contain the fragment's 0.9 but not the stored 0.3: everything is rejected.
-    ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = 0.5f}) && r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = 1.0f}));
-    r.draw(quad);
-    r.run();
-    EXPECT_EQ(r.stencil(5, 5), 1u);
-    EXPECT_EQ(r.rsx.counters().rejectedDepthBounds, 32u * 32u);
+    for (bool zcull : {false, true}) {  // with ZCULL the rejected samples are rejected per 8×8 block
+        Raster r(2, nullptr, RasterPath::kAuto, zcull);
+        r.surface(32, 32);
+        r.clear(0, 0.3f, 0);  // stored depth 0.3
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::ALWAYS}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = 0.2f}) && r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = 0.4f}));
+        r.stencilCount();
+        // Fragment depth 0.9 (z = 0.8 in NDC): outside the bounds, but the stored 0.3 is inside.
+        const auto quad = std::vector<std::array<float, 8>>{V(-1, -1, 0.8f), V(1, -1, 0.8f), V(1, 1, 0.8f),
+                                                            V(-1, -1, 0.8f), V(1, 1, 0.8f), V(-1, 1, 0.8f)};
+        r.draw(quad);
+        r.run();
+        EXPECT_EQ(r.stencil(5, 5), 1u);
+        EXPECT_EQ(r.rsx.counters().rejectedDepthBounds, 0u);
+        // Bounds [0.5, 1] contain the fragment's 0.9 but not the stored 0.3: everything is rejected.
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = 0.5f}) && r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = 1.0f}));
+        r.draw(quad);
+        r.run();
+        EXPECT_EQ(r.stencil(5, 5), 1u);
+        const RsxCounters k = r.rsx.counters();
+        EXPECT_EQ(k.rejectedDepthBounds + k.zcullRejected, 32u * 32u);
+        EXPECT_EQ(k.zcullRejected, zcull ? 32u * 32u : 0u);  // the stored depth is one value: every block
+    }
 }
 
 TEST(Stencil, EveryOpOnZpass) {
@@ -343,23 +350,27 @@ TEST(Stencil, FuncsMasksAndTwoSided) {
 }
 
 TEST(Depth, FuncsAndWriteMask) {
-    Raster r;
-    r.surface(16, 16);
-    r.clear(0, 0.5f, 0);
-    r.program(kFpConstant, {1, 0, 0, 1});
-    ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
-                r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
-                r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = true}));
-    r.draw({V(-1, -1, 0.6f), V(3, -1, 0.6f), V(-1, 3, 0.6f)});   // depth 0.8: fails LESS 0.5
-    r.draw({V(-1, -1, -0.2f), V(3, -1, -0.2f), V(-1, 3, -0.2f)});  // depth 0.4: passes, writes
-    r.run();
-    EXPECT_EQ(r.zs(3, 3) >> 8, static_cast<uint32_t>(std::lround(0.4 * 0xFFFFFF)));
-    EXPECT_EQ(r.color(3, 3), 0xFFFF0000u);
-    EXPECT_EQ(r.rsx.counters().rejectedDepth, 256u);
-    ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) && r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::ALWAYS}));
-    r.draw({V(-1, -1, 0.9f), V(3, -1, 0.9f), V(-1, 3, 0.9f)});
-    r.run();
-    EXPECT_EQ(r.zs(3, 3) >> 8, static_cast<uint32_t>(std::lround(0.4 * 0xFFFFFF)));  // mask off: unchanged
+    for (bool zcull : {false, true}) {
+        Raster r(2, nullptr, RasterPath::kAuto, zcull);
+        r.surface(16, 16);
+        r.clear(0, 0.5f, 0);
+        r.program(kFpConstant, {1, 0, 0, 1});
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = true}));
+        r.draw({V(-1, -1, 0.6f), V(3, -1, 0.6f), V(-1, 3, 0.6f)});   // depth 0.8: fails LESS 0.5
+        r.draw({V(-1, -1, -0.2f), V(3, -1, -0.2f), V(-1, 3, -0.2f)});  // depth 0.4: passes, writes
+        r.run();
+        EXPECT_EQ(r.zs(3, 3) >> 8, static_cast<uint32_t>(std::lround(0.4 * 0xFFFFFF)));
+        EXPECT_EQ(r.color(3, 3), 0xFFFF0000u);
+        // The first draw's 256 samples fail LESS: per sample, or (ZCULL) per 8×8 block.
+        EXPECT_EQ(r.rsx.counters().rejectedDepth + r.rsx.counters().zcullRejected, 256u);
+        EXPECT_EQ(r.rsx.counters().zcullRejected, zcull ? 256u : 0u);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) && r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::ALWAYS}));
+        r.draw({V(-1, -1, 0.9f), V(3, -1, 0.9f), V(-1, 3, 0.9f)});
+        r.run();
+        EXPECT_EQ(r.zs(3, 3) >> 8, static_cast<uint32_t>(std::lround(0.4 * 0xFFFFFF)));  // mask off: unchanged
+    }
 }
 
 TEST(Blend, EquationsAgainstHandComputedValues) {
@@ -918,16 +929,17 @@ TEST(Counters, PerDrawCountersSumToTheTotals) {
 
 // ---- the SIMD path for the common state against the general path -------------------------------
 
-// The rasterizer takes a SIMD path when there is no stencil test, no depth bounds and only the
-// additive or alpha blend on 8-bit targets; a stencil test that always passes and keeps the
-// stencil changes nothing but sends the same draw down the general per-sample path. Both must
-// write the same bits and count the same.
+// The rasterizer takes a SIMD path for 8-bit targets with no blend or the additive or alpha
+// blend (stencil and depth bounds included); RasterPath::kGeneralOnly sends the same draw down
+// the general per-sample path. Both must write the same bits and count the same.
 TEST(FastPath, AgreesWithTheGeneralPath) {
     struct Case {
         const char* name;
         uint32_t samples, depthFunc, program, blend;  // blend: 0 off, 1 additive, 2 alpha
         bool depthTest, depthWrite;
         uint32_t colorMask;
+        uint32_t stencil = 0;  // 0 off, 1 one-sided, 2 two-sided (ops that change the value)
+        bool bounds = false;   // depth bounds [0.3, 0.8]
     };
     const Case cases[] = {
         {"1x LESS", 1, gcm::CompareFunc::LESS, kFpVarying, 0, true, true, 0x01010101},
@@ -938,12 +950,17 @@ TEST(FastPath, AgreesWithTheGeneralPath) {
         {"2x alpha", 2, gcm::CompareFunc::LEQUAL, kFpVarying, 2, true, true, 0x01010101},
         {"4x partial mask", 4, gcm::CompareFunc::NOTEQUAL, kFpVarying, 0, true, true, 0x01000100},
         {"2x depth only", 2, gcm::CompareFunc::LESS, 0, 0, true, true, 0x01010101},
+        {"1x stencil", 1, gcm::CompareFunc::LESS, kFpVarying, 0, true, true, 0x01010101, 1},
+        {"2x two-sided stencil, bounds, additive", 2, gcm::CompareFunc::LEQUAL, kFpVarying, 1, true, false, 0x01010101, 2, true},
+        {"4x bounds, no depth test", 4, gcm::CompareFunc::LESS, kFpVarying, 0, false, true, 0x01010101, 0, true},
+        {"2x stencil, kill", 2, gcm::CompareFunc::GEQUAL, kFpKill, 2, true, true, 0x01010101, 2},
+        {"2x stencil mark, null program", 2, gcm::CompareFunc::GEQUAL, 0, 0, true, false, 0x01010101, 1, true},
     };
     for (const Case& c : cases) {
         std::vector<uint8_t> image[2];
         RsxCounters counters[2];
         for (int general = 0; general < 2; ++general) {
-            Raster r(2);
+            Raster r(2, nullptr, general ? RasterPath::kGeneralOnly : RasterPath::kAuto);
             r.surface(77, 45, c.samples);  // odd sizes: quads on the surface's last column and row
             r.clear(0x20406080, 0.75f, 0x5A);
             r.program(c.program, {0.25f, 0.5f, 0.75f, 1.0f});
@@ -956,12 +973,24 @@ TEST(FastPath, AgreesWithTheGeneralPath) {
                         r.w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = src, .alpha = src}) &&
                         r.w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = dst, .alpha = dst}) &&
                         r.w.putRaw(Method::NV4097_SET_COLOR_MASK, 0, c.colorMask));
-            if (general) {
+            if (c.stencil) {
+                namespace so = gcm::StencilOp;
                 ASSERT_TRUE(r.w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
-                            r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::ALWAYS}) &&
-                            r.w.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::KEEP}) &&
-                            r.w.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = gcm::StencilOp::KEEP}) &&
-                            r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::KEEP}));
+                            r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::LEQUAL}) &&
+                            r.w.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = 0x58}) && r.w.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = 0xFC}) &&
+                            r.w.put(a::NV4097_SET_STENCIL_MASK{.mask = 0x7F}) && r.w.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = so::INVERT}) &&
+                            r.w.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = so::DECR}) && r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = so::INCR}) &&
+                            r.w.put(a::NV4097_SET_TWO_SIDED_STENCIL_TEST_ENABLE{.enable = c.stencil == 2}) &&
+                            r.w.put(a::NV4097_SET_BACK_STENCIL_FUNC{.func = gcm::CompareFunc::NOTEQUAL}) &&
+                            r.w.put(a::NV4097_SET_BACK_STENCIL_FUNC_REF{.ref = 0x5A}) &&
+                            r.w.put(a::NV4097_SET_BACK_STENCIL_FUNC_MASK{.mask = 0xFF}) && r.w.put(a::NV4097_SET_BACK_STENCIL_MASK{.mask = 0xFF}) &&
+                            r.w.put(a::NV4097_SET_BACK_STENCIL_OP_FAIL{.op = so::KEEP}) &&
+                            r.w.put(a::NV4097_SET_BACK_STENCIL_OP_ZFAIL{.op = so::INCR_WRAP}) &&
+                            r.w.put(a::NV4097_SET_BACK_STENCIL_OP_ZPASS{.op = so::REPLACE}));
+            }
+            if (c.bounds) {
+                ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = true}) &&
+                            r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = 0.3f}) && r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = 0.8f}));
             }
             std::mt19937 rng(11);
             std::uniform_real_distribution<float> u(-1.3f, 1.3f), z(-0.9f, 0.9f), col(-0.2f, 1.2f), small(-0.08f, 0.08f);
@@ -975,6 +1004,7 @@ TEST(FastPath, AgreesWithTheGeneralPath) {
                 }
             }
             r.draw(v);
+            r.draw(v);  // again, over what the first wrote (stencil, depth, ZCULL blocks)
             r.run();
             image[general] = r.surfaceBytes();
             counters[general] = r.rsx.counters();
@@ -986,6 +1016,9 @@ TEST(FastPath, AgreesWithTheGeneralPath) {
         EXPECT_EQ(f.samplesPassed, gp.samplesPassed) << c.name;
         EXPECT_EQ(f.rejectedDepth, gp.rejectedDepth) << c.name;
         EXPECT_EQ(f.rejectedKill, gp.rejectedKill) << c.name;
+        EXPECT_EQ(f.rejectedStencil, gp.rejectedStencil) << c.name;
+        EXPECT_EQ(f.rejectedDepthBounds, gp.rejectedDepthBounds) << c.name;
+        EXPECT_EQ(f.zcullRejected, gp.zcullRejected) << c.name;
         EXPECT_EQ(f.fragmentsShaded, gp.fragmentsShaded) << c.name;
         EXPECT_EQ(f.ropWrites, gp.ropWrites) << c.name;
         EXPECT_GT(f.samplesPassed, 0u) << c.name;
@@ -1019,5 +1052,248 @@ TEST(FastPath, MeshTilingTheScreenAddsToEverySampleExactlyOnce) {
             EXPECT_EQ(wrong, 0u) << samples << "x, " << threads << " threads: samples not covered exactly once";
             EXPECT_EQ(r.rsx.counters().ropWrites, uint64_t{r.t.width} * r.t.height * samples);
         }
+    }
+}
+
+// ---- ZCULL --------------------------------------------------------------------------------------
+
+namespace {
+
+// A random scene of many draws over one surface, each with random depth, stencil (one- or
+// two-sided, every op), depth bounds, program and blend state, with scissored partial clears and
+// INVALIDATE_ZCULL between them: the draws read and write depth and stencil that earlier draws
+// left, so the ZCULL memory is kept across draws with every kind of update.
+void randomZetaScene(Raster& r, uint32_t samples, uint32_t seed) {
+    std::mt19937 rng(seed);
+    auto pick = [&](uint32_t n) { return static_cast<uint32_t>(rng() % n); };
+    std::uniform_real_distribution<float> u(-1.2f, 1.2f), z01(0.0f, 1.0f), col(0.0f, 1.0f), small(-0.3f, 0.3f);
+    r.surface(77, 45, samples);  // odd: blocks the surface only partly covers
+    r.clear(0x10203040, 0.7f, 2);
+    namespace cfn = gcm::CompareFunc;
+    namespace so = gcm::StencilOp;
+    const uint32_t funcs[8] = {cfn::NEVER, cfn::LESS, cfn::EQUAL, cfn::LEQUAL, cfn::GREATER, cfn::NOTEQUAL, cfn::GEQUAL, cfn::ALWAYS};
+    const uint32_t ops[8] = {so::KEEP, so::ZERO, so::REPLACE, so::INCR, so::DECR, so::INVERT, so::INCR_WRAP, so::DECR_WRAP};
+    const uint32_t masks[4] = {0xFF, 0x01, 0x03, 0x00};
+    for (int d = 0; d < 30; ++d) {
+        const uint32_t kind = pick(10);
+        if (kind == 0) {  // a partial clear under a scissor
+            const uint32_t x = pick(60), y = pick(30);
+            ASSERT_TRUE(r.w.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = x, .width = 1 + pick(40)}) &&
+                        r.w.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = y, .height = 1 + pick(30)}));
+            r.clear(0x01020304, z01(rng), pick(4), pick(2) ? 0xF3u : (pick(2) ? 0x01u : 0x02u));
+            ASSERT_TRUE(r.w.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = 77}) &&
+                        r.w.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = 45}));
+            continue;
+        }
+        if (kind == 1) {
+            ASSERT_TRUE(r.w.put(a::NV4097_INVALIDATE_ZCULL{}));
+        }
+        // Depth.
+        const bool depthTest = pick(5) != 0;
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = depthTest}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = pick(3) ? funcs[1 + pick(6) % 6] : funcs[pick(8)]}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = pick(2) != 0}));
+        // Stencil: the light passes' EQUAL / ALWAYS with KEEP, ZERO and REPLACE most of the time.
+        const bool stencil = pick(2) != 0;
+        auto func = [&] { return pick(2) ? (pick(2) ? cfn::EQUAL : cfn::ALWAYS) : funcs[pick(8)]; };
+        auto op = [&] { return pick(2) ? ops[pick(3)] : ops[pick(8)]; };
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = stencil}) && r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = func()}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = pick(4)}) && r.w.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = masks[pick(3)]}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_MASK{.mask = masks[pick(4)]}) && r.w.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = op()}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = op()}) && r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = op()}) &&
+                    r.w.put(a::NV4097_SET_TWO_SIDED_STENCIL_TEST_ENABLE{.enable = pick(3) == 0}) &&
+                    r.w.put(a::NV4097_SET_BACK_STENCIL_FUNC{.func = func()}) && r.w.put(a::NV4097_SET_BACK_STENCIL_FUNC_REF{.ref = pick(4)}) &&
+                    r.w.put(a::NV4097_SET_BACK_STENCIL_FUNC_MASK{.mask = masks[pick(3)]}) &&
+                    r.w.put(a::NV4097_SET_BACK_STENCIL_MASK{.mask = masks[pick(4)]}) && r.w.put(a::NV4097_SET_BACK_STENCIL_OP_FAIL{.op = op()}) &&
+                    r.w.put(a::NV4097_SET_BACK_STENCIL_OP_ZFAIL{.op = op()}) && r.w.put(a::NV4097_SET_BACK_STENCIL_OP_ZPASS{.op = op()}));
+        // Depth bounds.
+        const float b0 = z01(rng), b1 = z01(rng);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = pick(5) < 2}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = std::min(b0, b1)}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = std::max(b0, b1)}));
+        // Program, blend, culling.
+        const uint32_t programs[3] = {0, kFpVarying, kFpKill};
+        r.program(programs[pick(3)], {0.25f, 0.5f, 0.75f, 1.0f});
+        namespace bf = gcm::BlendFactor;
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_BLEND_ENABLE{.enable = pick(3) == 0}) &&
+                    r.w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = bf::ONE, .alpha = bf::ONE}) &&
+                    r.w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = bf::ONE, .alpha = bf::ONE}) &&
+                    r.w.put(a::NV4097_SET_ZCULL_EN{.value = pick(8) ? 1u : 0u}));
+        // Triangles: large ones (whole blocks) and small ones, flat or sloped in depth.
+        std::vector<std::array<float, 8>> v;
+        const int count = 1 + static_cast<int>(pick(12));
+        for (int i = 0; i < count; ++i) {
+            const float cx = u(rng), cy = u(rng), cz = z01(rng) * 2 - 1, slope = pick(2) ? 0.0f : 0.4f;
+            const bool large = pick(2) != 0;
+            for (int k = 0; k < 3; ++k) {
+                const float dx = large ? u(rng) * 1.5f : small(rng), dy = large ? u(rng) * 1.5f : small(rng);
+                v.push_back(V(cx + dx, cy + dy, std::clamp(cz + slope * dx, -1.0f, 1.0f), 1, col(rng), col(rng), col(rng), col(rng)));
+            }
+        }
+        r.draw(v);
+    }
+    r.run();
+}
+
+}  // namespace
+
+// ZCULL is conservative: with it on or off, on either tile path, every byte of colour, depth and
+// stencil is the same, and the samples it rejects are exactly those the per-sample tests reject
+// without it.
+TEST(Zcull, ImagesAreTheSameBitsWithAndWithout) {
+    uint64_t rejectedOverall = 0;
+    for (uint32_t samples : {1u, 2u, 4u}) {
+        for (uint32_t seed = 1; seed <= 6; ++seed) {
+            std::vector<uint8_t> reference;
+            RsxCounters off{};
+            for (int variant = 0; variant < 4; ++variant) {
+                const bool zcull = variant & 1;
+                const RasterPath path = variant & 2 ? RasterPath::kGeneralOnly : RasterPath::kAuto;
+                Raster r(2, nullptr, path, zcull);
+                randomZetaScene(r, samples, seed * 7 + samples);
+                const std::vector<uint8_t> bytes = r.surfaceBytes();
+                const RsxCounters k = r.rsx.counters();
+                if (variant == 0) {
+                    reference = bytes;
+                    off = k;
+                    EXPECT_EQ(k.zcullRejected, 0u);
+                    continue;
+                }
+                EXPECT_TRUE(bytes == reference) << samples << "x seed " << seed << " variant " << variant;
+                EXPECT_EQ(k.samplesPassed, off.samplesPassed) << samples << "x seed " << seed << " variant " << variant;
+                EXPECT_EQ(k.ropWrites, off.ropWrites) << samples << "x seed " << seed << " variant " << variant;
+                EXPECT_EQ(k.samplesTested + k.zcullRejected, off.samplesTested) << samples << "x seed " << seed << " variant " << variant;
+                EXPECT_LE(k.rejectedDepthBounds + k.rejectedStencil + k.rejectedDepth, off.rejectedDepthBounds + off.rejectedStencil + off.rejectedDepth);
+                if (zcull) rejectedOverall += k.zcullRejected;
+            }
+        }
+    }
+    EXPECT_GT(rejectedOverall, 0u) << "the scenes must exercise ZCULL's rejection";
+}
+
+// What ZCULL rejects and when, on a surface of whole blocks: depth bounds against the stored
+// depth, a stencil value that fails, a depth that fails; a draw that writes depth updates the
+// blocks it wrote; INVALIDATE_ZCULL and SET_ZCULL_EN 0 stop the rejection (per-sample tests
+// still reject); ZCULL_STATS reports what was rejected while the statistics were enabled.
+TEST(Zcull, RejectsBlocksAndReportsIt) {
+    struct PerDraw : RsxObserver {
+        std::vector<DrawCounters> draws;
+        void onDraw(const DrawCounters& d) override { draws.push_back(d); }
+    } log;
+    for (uint32_t samples : {1u, 2u}) {
+        log.draws.clear();
+        Raster r(2, &log);
+        r.surface(64, 32, samples);
+        r.clear(0, 0.9f, 0);
+        r.program(kFpConstant, {1, 0, 0, 1});
+        const uint64_t all = 64u * 32u * samples;
+        // Window depth = z / 2 + 0.5.
+        auto fullScreen = [&](float windowDepth) {
+            const float z = windowDepth * 2 - 1;
+            r.draw({V(-1, -1, z), V(3, -1, z), V(-1, 3, z)});
+        };
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_ZCULL_STATS_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_CLEAR_REPORT_VALUE{.type = gcm::ReportType::ZCULL_STATS}));
+        // 0: bounds [0.1, 0.5] miss the stored 0.9.
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = 0.1f}) && r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = 0.5f}));
+        fullScreen(0.3f);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}));
+        // 1: stencil EQUAL 1 against the cleared 0 (fail op KEEP).
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::EQUAL}) && r.w.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = 1}) &&
+                    r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::ZERO}));
+        fullScreen(0.3f);
+        // 2: the same with a fail op that writes: ZCULL must not reject (the per-sample test does).
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::INCR}));
+        fullScreen(0.3f);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}));
+        // 3: depth 0.95 fails LESS against 0.9 everywhere.
+        fullScreen(0.95f);
+        // 4: depth 0.5 passes and writes; 5: then 0.7 fails against the blocks' new z max 0.5.
+        fullScreen(0.5f);
+        fullScreen(0.7f);
+        // 6: after INVALIDATE_ZCULL the blocks are unknown: the per-sample test rejects, and the
+        // blocks the draw could have written are described again from memory, so 7 is rejected.
+        ASSERT_TRUE(r.w.put(a::NV4097_INVALIDATE_ZCULL{}));
+        fullScreen(0.7f);
+        // 8 writes 0.4; 9 fails against it with SET_ZCULL_EN 0: no ZCULL rejection; 10 with it on.
+        fullScreen(0.7f);
+        fullScreen(0.4f);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_ZCULL_EN{.value = 0}));
+        fullScreen(0.6f);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_ZCULL_EN{.value = 1}) && r.w.put(a::NV4097_SET_ZCULL_STATS_ENABLE{.enable = false}));
+        fullScreen(0.6f);  // not counted in the statistics
+        ASSERT_TRUE(r.w.put(a::NV4097_GET_REPORT{.offset = 0x20, .type = gcm::ReportType::ZCULL_STATS}) &&
+                    r.w.put(a::NV4097_GET_REPORT{.offset = 0x30, .type = gcm::ReportType::ZCULL_STATS3}));
+        r.run();
+        ASSERT_EQ(log.draws.size(), 11u);
+        const bool rejectedExpected[11] = {true, true, false, true, false, true, false, true, false, false, true};
+        uint64_t statsRejected = 0, statsTested = 0;
+        for (size_t i = 0; i < 11; ++i) {
+            const DrawCounters& d = log.draws[i];
+            EXPECT_EQ(d.zcullRejected, rejectedExpected[i] ? all : 0u) << samples << "x draw " << i;
+            EXPECT_EQ(d.samplesTested + d.zcullRejected, all) << samples << "x draw " << i;
+            if (i < 10) statsRejected += d.zcullRejected, statsTested += d.samplesTested;
+        }
+        EXPECT_EQ(log.draws[0].rejectedDepthBounds, 0u);
+        EXPECT_EQ(log.draws[2].rejectedStencil, all);
+        EXPECT_EQ(log.draws[6].rejectedDepth, all);
+        EXPECT_EQ(log.draws[9].rejectedDepth, all);
+        EXPECT_EQ(r.zs(5, 5) >> 8, static_cast<uint32_t>(std::lround(0.4 * 0xFFFFFF)));
+        EXPECT_EQ(r.stencil(5, 5), 1u);  // draw 2's INCR on fail
+        EXPECT_EQ(r.rsx.memory().readReport(0x20).value, statsRejected);
+        EXPECT_EQ(r.rsx.memory().readReport(0x30).value, statsTested);
+        EXPECT_GT(r.rsx.counters().zcullPairsRejected, 0u);
+    }
+}
+
+// Writes ZCULL cannot see from a draw's depth stage make its blocks stale: a blit into the zeta
+// buffer forgets them; a host write needs INVALIDATE_ZCULL (as on the hardware).
+TEST(Zcull, BlitIntoTheZetaBufferAndInvalidate) {
+    for (int how = 0; how < 2; ++how) {
+        Raster r;
+        r.surface(32, 32);
+        r.clear(0, 0.0f, 0);  // nearest depth: a LESS draw is ZCULL-rejected everywhere
+        r.program(kFpConstant, {0, 1, 0, 1});
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+                    r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}));
+        r.draw({V(-1, -1, 0), V(3, -1, 0), V(-1, 3, 0)});
+        r.run();
+        ASSERT_EQ(r.color(3, 3), 0u);
+        // Far depth (0xFFFFFF, stencil 0) into the zeta buffer: by a blit, or by the host.
+        constexpr uint32_t kSource = 0xE00000;
+        const std::vector<uint32_t> far(32 * 32, 0xFFFFFF00u);
+        if (how == 0) {
+            ASSERT_TRUE(r.rsx.memory().writeLocal(kSource, std::as_bytes(std::span(far))));
+            auto set = [&](Method m, uint32_t v) { return r.w.putRaw(m, 0, v); };
+            ASSERT_TRUE(set(Method::NV3089_SET_CONTEXT_DMA_IMAGE, gcm::ContextDma::MEMORY_FRAME_BUFFER) &&
+                        set(Method::NV3089_SET_CONTEXT_SURFACE, gcm::ContextSurface::SURFACE2D) &&
+                        set(Method::NV3089_SET_COLOR_FORMAT, gcm::TransferScaleFormat::A8R8G8B8) &&
+                        set(Method::NV3089_SET_OPERATION, gcm::TransferOperation::SRCCOPY) &&
+                        set(Method::NV3089_CLIP_POINT, a::NV3089_CLIP_POINT{.x = 0, .y = 0}.pack()) &&
+                        set(Method::NV3089_CLIP_SIZE, a::NV3089_CLIP_SIZE{.width = 32, .height = 32}.pack()) &&
+                        set(Method::NV3089_IMAGE_OUT_POINT, a::NV3089_IMAGE_OUT_POINT{.x = 0, .y = 0}.pack()) &&
+                        set(Method::NV3089_IMAGE_OUT_SIZE, a::NV3089_IMAGE_OUT_SIZE{.width = 32, .height = 32}.pack()) &&
+                        set(Method::NV3089_DS_DX, 1u << 20) && set(Method::NV3089_DT_DY, 1u << 20) &&
+                        set(Method::NV3089_IMAGE_IN_SIZE, a::NV3089_IMAGE_IN_SIZE{.width = 32, .height = 32}.pack()) &&
+                        set(Method::NV3089_IMAGE_IN_FORMAT, a::NV3089_IMAGE_IN_FORMAT{.pitch = 32 * 4, .origin = gcm::TransferOrigin::CORNER,
+                                                                                     .interpolator = gcm::TransferInterpolator::ZOH}.pack()) &&
+                        set(Method::NV3089_IMAGE_IN_OFFSET, kSource) &&
+                        set(Method::NV3062_SET_CONTEXT_DMA_IMAGE_DESTIN, gcm::ContextDma::MEMORY_FRAME_BUFFER) &&
+                        set(Method::NV3062_SET_COLOR_FORMAT, gcm::Surface2dFormat::A8R8G8B8) &&
+                        set(Method::NV3062_SET_PITCH, a::NV3062_SET_PITCH{.source = 32 * 4, .destin = r.t.zpitch()}.pack()) &&
+                        set(Method::NV3062_SET_OFFSET_DESTIN, kZetaOffset) &&
+                        set(Method::NV3089_IMAGE_IN, a::NV3089_IMAGE_IN{.x = 0, .y = 0}.pack()));
+        } else {
+            ASSERT_TRUE(r.rsx.memory().writeLocal(kZetaOffset, std::as_bytes(std::span(far))));
+            ASSERT_TRUE(r.w.put(a::NV4097_INVALIDATE_ZCULL{}));
+        }
+        r.draw({V(-1, -1, 0), V(3, -1, 0), V(-1, 3, 0)});
+        r.run();
+        EXPECT_EQ(r.zs(3, 3) >> 8, static_cast<uint32_t>(std::lround(0.5 * 0xFFFFFF)));
+        EXPECT_EQ(r.color(3, 3), 0xFF00FF00u) << (how == 0 ? "blit" : "host write + INVALIDATE_ZCULL");
     }
 }

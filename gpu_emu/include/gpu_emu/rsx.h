@@ -74,6 +74,7 @@ struct DrawCounters {
     uint64_t vertices = 0, trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
     uint64_t samplesTested = 0, rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
     uint64_t samplesPassed = 0, fragmentsShaded = 0, textureTaps = 0, ropWrites = 0;
+    uint64_t zcullRejected = 0;  // samples ZCULL rejected before per-sample work (not in samplesTested)
     uint64_t gpuCycles = 0;  // the timing model's cost of the draw
 };
 
@@ -100,6 +101,8 @@ enum class ConditionalEvaluation : uint8_t {
     kFrontEnd,  // by the front end when it reaches the draw, reading report memory as it is then
 };
 
+enum class RasterPath : uint8_t { kAuto, kGeneralOnly };
+
 struct RsxConfig {
     size_t localMemoryBytes = size_t{256} << 20;
     std::chrono::milliseconds watchdog{2000};  // a wait longer than this is a kHang fault
@@ -112,6 +115,14 @@ struct RsxConfig {
     // one the RSX only counts them (samples come from sampleCounter): the modelled-GPU mode.
     const ProgramRegistry* programs = nullptr;  // must outlive the Rsx
     uint32_t rasterThreads = 0;                 // tile threads; 0 = one per host core
+    // ZCULL (docs/GPU_EMU.md "ZCULL"): coarse per-block depth/stencil rejection before per-sample
+    // work. Images are the same bits either way; off, no ZCULL memory is kept and nothing is
+    // rejected early (the counters and the timing model then show the per-sample cost).
+    bool zcull = true;
+    // Which tile rasterizer runs a draw: kAuto picks the SIMD path whenever it applies,
+    // kGeneralOnly sends every draw down the general per-sample path (a test hook: both write the
+    // same bits).
+    RasterPath rasterPath = RasterPath::kAuto;
     std::string name = "RSX";       // thread and trace names
 };
 
@@ -132,6 +143,8 @@ struct RsxCounters {
     uint64_t trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
     uint64_t samplesTested = 0, rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
     uint64_t fragmentsShaded = 0, textureTaps = 0, ropWrites = 0;
+    uint64_t zcullRejected = 0;     // samples rejected by ZCULL before per-sample work (not in samplesTested)
+    uint64_t zcullPairsTested = 0, zcullPairsRejected = 0;  // (triangle, 8×8 block) pairs
     uint64_t acquireStallNs = 0;    // front end waiting in SEMAPHORE_ACQUIRE
     uint64_t starvationNs = 0;      // front end spinning on a JUMP to itself (an unpatched slot)
     uint64_t drainNs = 0;           // front end waiting for the back end (SET_REFERENCE, WAIT_FOR_IDLE, full queue)

@@ -1,0 +1,250 @@
+#include "zcull.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "cmdbuf/method.h"
+#include "fragment_ops.h"
+
+namespace cf::gpu::zcull {
+
+namespace g = cmdbuf::gcm;
+using raster::compareFunc;
+using raster::kDepthMax;
+using raster::stencilAfter;
+
+namespace {
+
+inline bool bit(const uint64_t (&set)[4], uint32_t v) { return (set[v >> 6] >> (v & 63)) & 1u; }
+inline void setBit(uint64_t (&set)[4], uint32_t v) { set[v >> 6] |= uint64_t{1} << (v & 63); }
+
+bool fails(const StencilFace& f, uint32_t v) { return !compareFunc(f.func, f.ref & f.funcMask, v & f.funcMask); }
+
+// Scans one block's samples: exact z min / max and whether the stencil is uniform.
+void scan(const Surface& sf, const uint8_t* zeta, uint32_t gx, uint32_t gy, Block& b) {
+    const uint32_t cols = kBlockSize * sf.samplesX, rows = kBlockSize * sf.samplesY;
+    const uint8_t* base = zeta + static_cast<size_t>(gy) * rows * sf.pitch + static_cast<size_t>(gx) * cols * 4;
+    uint32_t first;
+    std::memcpy(&first, base, 4);
+    uint32_t zmin = first >> 8, zmax = zmin, diff = 0;
+    const uint32_t s0 = first & 0xFF;
+    for (uint32_t r = 0; r < rows; ++r) {
+        const uint8_t* row = base + static_cast<size_t>(r) * sf.pitch;
+        for (uint32_t c = 0; c < cols; ++c) {
+            uint32_t v;
+            std::memcpy(&v, row + c * 4, 4);
+            const uint32_t z = v >> 8;
+            zmin = std::min(zmin, z);
+            zmax = std::max(zmax, z);
+            diff |= (v & 0xFF) ^ s0;
+        }
+    }
+    b.zmin = zmin;
+    b.zmax = zmax;
+    b.stencil = static_cast<uint8_t>(s0);
+    b.flags = static_cast<uint8_t>(kDepthKnown | (diff == 0 ? kStencilUniform : 0));
+}
+
+}  // namespace
+
+DrawPlan makePlan(const DrawState& s, Surface* surface, bool reject, uint32_t dbMin, uint32_t dbMax) {
+    DrawPlan p;
+    p.surface = surface;
+    if (!surface) return p;
+    p.reject = reject;
+    // A draw's own depth writes keep the blocks' bounds valid for what it rejects: under LESS or
+    // LEQUAL stored depths only fall (z max stays an upper bound; GREATER, GEQUAL likewise), and
+    // a sample outside the depth bounds is never written, so a block wholly outside stays so.
+    const bool depthWrites = s.depthTest && s.depthWrite && s.depthFunc != g::CompareFunc::NEVER && s.depthFunc != g::CompareFunc::EQUAL;
+    p.bounds = s.depthBounds;
+    p.dbMin = dbMin;
+    p.dbMax = dbMax;
+    if (s.depthTest) {
+        switch (s.depthFunc) {
+            case g::CompareFunc::LESS: p.depth = DepthReject::kLess; break;
+            case g::CompareFunc::LEQUAL: p.depth = DepthReject::kLequal; break;
+            case g::CompareFunc::GREATER: p.depth = DepthReject::kGreater; break;
+            case g::CompareFunc::GEQUAL: p.depth = DepthReject::kGequal; break;
+            case g::CompareFunc::EQUAL: p.depth = DepthReject::kEqual; break;
+            case g::CompareFunc::NEVER: p.depth = DepthReject::kNever; break;
+            default: p.depth = DepthReject::kNone; break;
+        }
+    }
+    p.stencilTest = s.stencilTest;
+    bool stencilWrites = false;
+    if (s.stencilTest) {
+        const StencilFace* faces[2] = {&s.front, &s.back};
+        const uint32_t faceCount = s.twoSidedStencil ? 2 : 1;
+        for (uint32_t v = 0; v < 256; ++v) {
+            bool failsQuietly = true, stable = true, depthQuiet = true;
+            for (uint32_t i = 0; i < faceCount; ++i) {
+                const StencilFace& f = *faces[i];
+                if (fails(f, v)) {
+                    const bool keeps = stencilAfter(f, f.opFail, v) == v;
+                    stable &= keeps;
+                    depthQuiet &= keeps;
+                    failsQuietly &= keeps;
+                } else {
+                    failsQuietly = false;
+                    const bool zfailKeeps = stencilAfter(f, f.opZfail, v) == v;
+                    stable &= zfailKeeps && stencilAfter(f, f.opZpass, v) == v;
+                    depthQuiet &= zfailKeeps;
+                }
+            }
+            if (failsQuietly) setBit(p.stencilReject, v);
+            if (stable) setBit(p.stencilStable, v);
+            else stencilWrites = true;
+            p.depthQuietAll &= depthQuiet;
+        }
+    }
+    p.writesZeta = depthWrites || stencilWrites;
+    return p;
+}
+
+uint64_t rejectedBlocks(const DrawPlan& plan, const raster::Triangle& t, int32_t x0, int32_t y0, int32_t x1, int32_t y1,
+                        uint32_t tileX, uint32_t tileY, DrawStats& stats) {
+    const Surface& sf = *plan.surface;
+    const int32_t tx0 = static_cast<int32_t>(tileX * raster::kTileSize), ty0 = static_cast<int32_t>(tileY * raster::kTileSize);
+    const int32_t bs = static_cast<int32_t>(kBlockSize);
+    uint64_t rejected = 0;
+    const double a0 = t.z.a0, ax = t.z.ax, ay = t.z.ay;
+    for (int32_t by = (y0 - ty0) / bs; by <= (y1 - ty0) / bs; ++by) {
+        const uint32_t gy = tileY * kBlocksPerTileRow + static_cast<uint32_t>(by);
+        if (gy >= sf.fullY) break;
+        const int32_t py0 = std::max(y0, ty0 + by * bs), py1 = std::min(y1, ty0 + by * bs + bs - 1);
+        for (int32_t bx = (x0 - tx0) / bs; bx <= (x1 - tx0) / bs; ++bx) {
+            const uint32_t gx = tileX * kBlocksPerTileRow + static_cast<uint32_t>(bx);
+            if (gx >= sf.fullX) break;
+            const Block& b = sf.blocks[size_t{gy} * sf.blocksX + gx];
+            ++stats.zcullPairsTested;
+            const uint64_t mask = uint64_t{1} << (static_cast<uint32_t>(by) * kBlocksPerTileRow + static_cast<uint32_t>(bx));
+            const bool known = b.flags & kDepthKnown, uniform = b.flags & kStencilUniform;
+            bool reject = false;
+            // Depth bounds: every stored depth of the block is outside the range.
+            if (plan.bounds && known)
+                reject = b.zmax < plan.dbMin || b.zmin > plan.dbMax;
+            // Stencil: the block's one value fails, and keeps failing, for every face.
+            if (!reject && plan.stencilTest && uniform) reject = bit(plan.stencilReject, b.stencil);
+            // Depth: the triangle's depth range over the block against the stored range, when a
+            // failure changes no stencil.
+            if (!reject && plan.depth != DepthReject::kNone && known &&
+                (!plan.stencilTest || plan.depthQuietAll || (uniform && bit(plan.stencilStable, b.stencil)))) {
+                if (plan.depth == DepthReject::kNever) {
+                    reject = true;
+                } else {
+                    // The depth plane at the corners of the covered pixels (samples lie inside
+                    // them), widened by far more than the rasterizer's rounding in double.
+                    const double cx[2] = {static_cast<double>(std::max(x0, tx0 + bx * bs)),
+                                          static_cast<double>(std::min(x1, tx0 + bx * bs + bs - 1) + 1)};
+                    const double cy[2] = {static_cast<double>(py0), static_cast<double>(py1 + 1)};
+                    double lo = 0, hi = 0;
+                    for (int c = 0; c < 4; ++c) {
+                        const double z = a0 + ax * cx[c & 1] + ay * cy[c >> 1];
+                        lo = c == 0 ? z : std::min(lo, z);
+                        hi = c == 0 ? z : std::max(hi, z);
+                    }
+                    const double margin = 1e-9 * (1.0 + std::fabs(a0) + std::fabs(ax) * cx[1] + std::fabs(ay) * cy[1]);
+                    lo -= margin;
+                    hi += margin;
+                    // The depths the covered samples can have (samples outside [0, 1] are clipped).
+                    const uint32_t dmin = lo <= 0.0 ? 0u : lo >= 1.0 ? kDepthMax : raster::depth24(lo);
+                    const uint32_t dmax = hi >= 1.0 ? kDepthMax : hi <= 0.0 ? 0u : raster::depth24(hi);
+                    switch (plan.depth) {
+                        case DepthReject::kLess: reject = dmin >= b.zmax; break;
+                        case DepthReject::kLequal: reject = dmin > b.zmax; break;
+                        case DepthReject::kGreater: reject = dmax <= b.zmin; break;
+                        case DepthReject::kGequal: reject = dmax < b.zmin; break;
+                        case DepthReject::kEqual: reject = dmin > b.zmax || dmax < b.zmin; break;
+                        default: break;
+                    }
+                }
+            }
+            if (reject) {
+                rejected |= mask;
+                ++stats.zcullPairsRejected;
+            }
+        }
+    }
+    return rejected;
+}
+
+void refreshBlocks(const DrawPlan& plan, const uint8_t* zeta, uint32_t tileX, uint32_t tileY, uint64_t dirty) {
+    Surface& sf = *plan.surface;
+    for (uint64_t d = dirty; d; d &= d - 1) {
+        const uint32_t i = static_cast<uint32_t>(__builtin_ctzll(d));
+        const uint32_t gx = tileX * kBlocksPerTileRow + i % kBlocksPerTileRow, gy = tileY * kBlocksPerTileRow + i / kBlocksPerTileRow;
+        if (gx >= sf.fullX || gy >= sf.fullY) continue;
+        scan(sf, zeta, gx, gy, sf.blocks[size_t{gy} * sf.blocksX + gx]);
+    }
+}
+
+Surface* Zcull::bind(const SurfaceState& st) {
+    const uint32_t width = st.clipX + st.clipW, height = st.clipY + st.clipH;
+    for (size_t i = 0; i < m_surfaces.size(); ++i) {
+        Surface& sf = *m_surfaces[i];
+        if (sf.location == st.zetaLocation && sf.offset == st.zetaOffset && sf.pitch == st.zetaPitch &&
+            sf.antialias == st.antialias && sf.width == width && sf.height == height) {
+            if (i + 1 != m_surfaces.size()) std::rotate(m_surfaces.begin() + static_cast<std::ptrdiff_t>(i), m_surfaces.begin() + static_cast<std::ptrdiff_t>(i) + 1, m_surfaces.end());
+            return m_surfaces.back().get();
+        }
+    }
+    auto sf = std::make_unique<Surface>();
+    sf->location = st.zetaLocation;
+    sf->offset = st.zetaOffset;
+    sf->pitch = st.zetaPitch;
+    sf->antialias = st.antialias;
+    sf->width = width;
+    sf->height = height;
+    sf->samplesX = st.samplesX();
+    sf->samplesY = st.samplesY();
+    sf->blocksX = (width + kBlockSize - 1) / kBlockSize;
+    sf->blocksY = (height + kBlockSize - 1) / kBlockSize;
+    sf->fullX = width / kBlockSize;
+    sf->fullY = height / kBlockSize;
+    sf->blocks.assign(size_t{sf->blocksX} * sf->blocksY, Block{});
+    invalidateRange(sf->location, sf->offset, sf->bytes());  // another layout over the same memory
+    constexpr size_t kMaxSurfaces = 64;                       // forgetting one only loses rejections
+    if (m_surfaces.size() >= kMaxSurfaces) m_surfaces.erase(m_surfaces.begin());
+    m_surfaces.push_back(std::move(sf));
+    return m_surfaces.back().get();
+}
+
+void Zcull::cleared(const SurfaceState& st, const uint8_t* zeta, int32_t x0, int32_t y0, int32_t x1, int32_t y1, bool depth,
+                    uint32_t stencilMask, uint32_t value) {
+    Surface& sf = *bind(st);
+    const int32_t bs = static_cast<int32_t>(kBlockSize);
+    for (int32_t by = y0 / bs; by <= y1 / bs && by < static_cast<int32_t>(sf.fullY); ++by) {
+        for (int32_t bx = x0 / bs; bx <= x1 / bs && bx < static_cast<int32_t>(sf.fullX); ++bx) {
+            Block& b = sf.blocks[static_cast<size_t>(by) * sf.blocksX + static_cast<size_t>(bx)];
+            const bool whole = bx * bs >= x0 && bx * bs + bs - 1 <= x1 && by * bs >= y0 && by * bs + bs - 1 <= y1;
+            if (!whole) {  // partly cleared: describe it from memory
+                scan(sf, zeta, static_cast<uint32_t>(bx), static_cast<uint32_t>(by), b);
+                continue;
+            }
+            if (depth) {
+                b.zmin = b.zmax = value >> 8;
+                b.flags |= kDepthKnown;
+            }
+            if (stencilMask == 0xFF) {
+                b.stencil = static_cast<uint8_t>(value & 0xFF);
+                b.flags |= kStencilUniform;
+            } else if (stencilMask != 0 && (b.flags & kStencilUniform)) {
+                b.stencil = static_cast<uint8_t>((b.stencil & ~stencilMask) | (value & stencilMask));
+            }
+        }
+    }
+}
+
+void Zcull::invalidateAll() {
+    for (auto& sf : m_surfaces) std::fill(sf->blocks.begin(), sf->blocks.end(), Block{});
+}
+
+void Zcull::invalidateRange(Location location, uint32_t offset, uint64_t bytes) {
+    const uint64_t lo = offset, hi = uint64_t{offset} + bytes;
+    std::erase_if(m_surfaces, [&](const std::unique_ptr<Surface>& sf) {
+        return sf->location == location && sf->offset < hi && lo < uint64_t{sf->offset} + sf->bytes();
+    });
+}
+
+}  // namespace cf::gpu::zcull
