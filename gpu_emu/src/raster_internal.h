@@ -1,10 +1,9 @@
-// What setup hands to the tile rasterizers: the general per-sample path (rasterizer.cpp) and the
-// SIMD path for the common state (raster_fast.cpp). Private to gpu_emu/src.
+// What setup hands to the tile rasterizer (raster_tile.cpp). Private to gpu_emu/src.
 //
-// Both paths visit a tile's triangles in bin order and each triangle's quads row by row, left to
-// right, and evaluate every value with the same operations in the same order per pixel and per
-// sample, so they write the same bits (the SIMD path only computes several pixels or samples at
-// once); tests/gpu_emu and the 1-vs-many thread test hold them to that.
+// The tile rasterizer visits a tile's triangles in bin order; every specialisation of its chain
+// evaluates each value with the same operations in the same order per pixel and per sample, so
+// they write the same bits (a SIMD stage only computes several pixels or samples at once);
+// tests/gpu_emu and the 1-vs-many thread test hold them to that.
 #pragma once
 
 #include <array>
@@ -132,12 +131,14 @@ inline uint32_t popcount32(uint32_t x) {
 // a > b (the GL values 0x200..0x207 are exactly that plus 0x200); anything else is ALWAYS.
 inline uint32_t compareTable(uint32_t func) { return func >= 0x200 && func <= 0x207 ? func & 7u : 7u; }
 
-// The SIMD tile rasterizer (raster_fast.cpp) handles: any depth, stencil (one- or two-sided) and
-// depth bounds state, any sample count, any program (killing or not), 8-bit colour targets with
-// full or partial masks, no blending or the additive / alpha blends. Everything else (other
-// blends, FP16 / FP32 / X32 targets) takes the general path.
-bool fastPathApplies(const RasterContext& rc);
-void rasterTileFast(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
-                    QuadTextures& textures, DrawStats& stats);
+// The tile rasterizer (raster_tile.cpp): coverage, ZCULL, the depth/stencil stage
+// (fragment_ops.h), the fragment program and the ROP (rop.h) on a tile's triangles in draw order —
+// one per-quad chain, specialised by template flags for what the draw needs. The SIMD ROP for
+// 8-bit targets applies without blending or with the additive / alpha blends (any channel mask);
+// other blends and FP16 / FP32 / X32 targets go sample by sample through rop.h. `generalOnly`
+// runs the least specialised chain (every stage sample by sample): a test hook, same bits.
+bool simdRopApplies(const RasterContext& rc);
+void rasterTile(const RasterContext& rc, bool generalOnly, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
+                QuadTextures& textures, DrawStats& stats);
 
 }  // namespace cf::gpu::raster

@@ -1,7 +1,5 @@
 #include "rasterizer.h"
 
-#include <pthread.h>
-
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -11,8 +9,11 @@
 #include "cmdbuf/method.h"
 #include "common/check.h"
 #include "half.h"
+#include "bin.h"
 #include "fragment_ops.h"
 #include "raster_internal.h"
+#include "rop.h"
+#include "setup.h"
 #include "texture.h"
 #include "zcull.h"
 
@@ -39,67 +40,6 @@ void DrawStats::add(const DrawStats& o) {
     zcullRejected += o.zcullRejected;
     zcullPairsTested += o.zcullPairsTested;
     zcullPairsRejected += o.zcullPairsRejected;
-}
-
-// ---- TilePool ---------------------------------------------------------------------------------
-
-TilePool::TilePool(uint32_t threads, const std::string& name) {
-    const uint32_t n = std::max<uint32_t>(threads, 1);
-    for (uint32_t w = 1; w < n; ++w) {
-        m_workers.emplace_back([this, w, name] {
-            pthread_setname_np(pthread_self(), (name + " tile" + std::to_string(w)).substr(0, 15).c_str());
-            workerLoop(w);
-        });
-    }
-}
-
-TilePool::~TilePool() {
-    {
-        std::lock_guard lk(m_mutex);
-        m_stop = true;
-    }
-    m_start.notify_all();
-    for (auto& t : m_workers) t.join();
-}
-
-void TilePool::run(uint32_t tasks, const std::function<void(uint32_t, uint32_t)>& fn) {
-    if (tasks == 0) return;
-    if (m_workers.empty() || tasks == 1) {
-        for (uint32_t t = 0; t < tasks; ++t) fn(t, 0);
-        return;
-    }
-    {
-        std::lock_guard lk(m_mutex);
-        m_fn = &fn;
-        m_tasks = tasks;
-        m_next.store(0);
-        m_running = static_cast<uint32_t>(m_workers.size());
-        ++m_generation;
-    }
-    m_start.notify_all();
-    for (uint32_t t; (t = m_next.fetch_add(1)) < tasks;) fn(t, 0);
-    std::unique_lock lk(m_mutex);
-    m_done.wait(lk, [&] { return m_running == 0; });
-    m_fn = nullptr;
-}
-
-void TilePool::workerLoop(uint32_t worker) {
-    uint64_t seen = 0;
-    while (true) {
-        const std::function<void(uint32_t, uint32_t)>* fn;
-        uint32_t tasks;
-        {
-            std::unique_lock lk(m_mutex);
-            m_start.wait(lk, [&] { return m_stop || m_generation != seen; });
-            if (m_stop) return;
-            seen = m_generation;
-            fn = m_fn;
-            tasks = m_tasks;
-        }
-        for (uint32_t t; (t = m_next.fetch_add(1)) < tasks;) (*fn)(t, worker);
-        std::lock_guard lk(m_mutex);
-        if (--m_running == 0) m_done.notify_all();
-    }
 }
 
 // ---- the fragment program's texture access ----------------------------------------------------
@@ -132,44 +72,6 @@ void quadCompare(FragmentQuad& q, uint32_t unit, const float u[4], const float v
 namespace {
 
 using namespace raster;
-
-constexpr float kGuardBand = 8192.0f;  // pixels beyond the viewport before clipping against it
-
-void blendFactor(uint32_t f, const float src[4], const float dst[4], const float constant[4], float out[4]) {
-    for (int c = 0; c < 4; ++c) {
-        const bool alpha = c == 3;
-        float v;
-        switch (f) {
-            case g::BlendFactor::ZERO: v = 0; break;
-            case g::BlendFactor::ONE: v = 1; break;
-            case g::BlendFactor::SRC_COLOR: v = src[c]; break;
-            case g::BlendFactor::ONE_MINUS_SRC_COLOR: v = 1 - src[c]; break;
-            case g::BlendFactor::SRC_ALPHA: v = src[3]; break;
-            case g::BlendFactor::ONE_MINUS_SRC_ALPHA: v = 1 - src[3]; break;
-            case g::BlendFactor::DST_ALPHA: v = dst[3]; break;
-            case g::BlendFactor::ONE_MINUS_DST_ALPHA: v = 1 - dst[3]; break;
-            case g::BlendFactor::DST_COLOR: v = dst[c]; break;
-            case g::BlendFactor::ONE_MINUS_DST_COLOR: v = 1 - dst[c]; break;
-            case g::BlendFactor::SRC_ALPHA_SATURATE: v = alpha ? 1 : std::min(src[3], 1 - dst[3]); break;
-            case g::BlendFactor::CONSTANT_COLOR: v = constant[c]; break;
-            case g::BlendFactor::ONE_MINUS_CONSTANT_COLOR: v = 1 - constant[c]; break;
-            case g::BlendFactor::CONSTANT_ALPHA: v = constant[3]; break;
-            case g::BlendFactor::ONE_MINUS_CONSTANT_ALPHA: v = 1 - constant[3]; break;
-            default: v = 1; break;
-        }
-        out[c] = v;
-    }
-}
-
-float blendEquation(uint32_t eq, float s, float sf, float d, float df) {
-    switch (eq) {
-        case g::BlendEquation::MIN: return std::min(s, d);
-        case g::BlendEquation::MAX: return std::max(s, d);
-        case g::BlendEquation::FUNC_SUBTRACT: return s * sf - d * df;
-        case g::BlendEquation::FUNC_REVERSE_SUBTRACT: return d * df - s * sf;
-        default: return s * sf + d * df;  // FUNC_ADD (and the signed variants, unmodelled)
-    }
-}
 
 // ---- vertex fetch -----------------------------------------------------------------------------
 
@@ -243,550 +145,7 @@ void decodeAttribute(const BoundArray& a, const uint8_t* p, float out[4]) {
     }
 }
 
-// ---- setup ------------------------------------------------------------------------------------
-
-struct ClipVertex {
-    float pos[4];
-    float var[kMaxVaryings][4];
-};
-
-// Four planes through the same three window positions at once, one per lane: lane i of the
-// result is the plane of the values v0[i], v1[i], v2[i]. Each lane runs the scalar formula's
-// operations in its order (the division stays a division), so the planes are bit for bit the
-// ones a plane-at-a-time setup would make.
-using Float4 = float __attribute__((vector_size(16)));
-struct Planes4 {
-    Float4 a0, ax, ay;
-};
-inline Planes4 makePlanes4(const float x[3], const float y[3], Float4 v0, Float4 v1, Float4 v2) {
-    const float det = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
-    const float x10 = x[1] - x[0], x20 = x[2] - x[0], y10 = y[1] - y[0], y20 = y[2] - y[0];
-    const Float4 d10 = v1 - v0, d20 = v2 - v0;
-    const Float4 ax = (d10 * y20 - d20 * y10) / det;
-    const Float4 ay = (d20 * x10 - d10 * x20) / det;
-    return {v0 - ax * x[0] - ay * y[0], ax, ay};
-}
-
-// Clips a polygon against one plane (dist ≥ 0 is inside): Sutherland–Hodgman.
-template <typename Dist>
-uint32_t clipPolygon(const ClipVertex* in, uint32_t n, ClipVertex* out, uint32_t varyings, Dist dist) {
-    uint32_t m = 0;
-    for (uint32_t i = 0; i < n; ++i) {
-        const ClipVertex& a = in[i];
-        const ClipVertex& b = in[(i + 1) % n];
-        const float da = dist(a), db = dist(b);
-        if (da >= 0) out[m++] = a;
-        if ((da >= 0) != (db >= 0)) {
-            const float t = da / (da - db);
-            ClipVertex& v = out[m++];
-            for (int c = 0; c < 4; ++c) v.pos[c] = a.pos[c] + t * (b.pos[c] - a.pos[c]);
-            for (uint32_t k = 0; k < varyings; ++k)
-                for (int c = 0; c < 4; ++c) v.var[k][c] = a.var[k][c] + t * (b.var[k][c] - a.var[k][c]);
-        }
-    }
-    return m;
-}
-
-struct SetupContext {
-    const DrawState* s;
-    uint32_t varyings;
-    int32_t clipMinX, clipMinY, clipMaxX, clipMaxY;  // inclusive pixel bounds: surface clip ∩ scissor
-    float gbx, gby;                                   // guard band in clip space (× w)
-    std::vector<Triangle>* out;
-    std::vector<VaryingPlanes>* planes;
-    DrawStats* stats;
-};
-
-// What setup needs of a vertex after the perspective divide and the viewport: window x, y, z,
-// 1/w, the window position in fixed point and the varyings divided by w. A function of the
-// vertex alone, so an unclipped triangle reads it from the transformed vertex (computed once per
-// vertex); a clipped polygon's vertices are projected when they are made.
-struct WindowVertex {
-    float wx, wy, wz, iw;
-    int64_t X, Y;
-    const float (*varW)[4];  // varyings / w
-};
-
-// Projects clip-space `pos` and writes `varyings` varyings / w to varW.
-inline void project(const DrawState& s, const float* pos, const float (*var)[4], uint32_t varyings, WindowVertex& out,
-                    float (*varW)[4]) {
-    out.iw = 1.0f / pos[3];
-    out.wx = pos[0] * out.iw * s.viewportScale[0] + s.viewportOffset[0];
-    out.wy = pos[1] * out.iw * s.viewportScale[1] + s.viewportOffset[1];
-    out.wz = pos[2] * out.iw * s.viewportScale[2] + s.viewportOffset[2];
-    out.X = std::llrint(static_cast<double>(out.wx) * kOne);  // round to nearest (even): cvtsd2si
-    out.Y = std::llrint(static_cast<double>(out.wy) * kOne);
-    for (uint32_t k = 0; k < varyings; ++k)
-        for (int c = 0; c < 4; ++c) varW[k][c] = var[k][c] * out.iw;
-    out.varW = varW;
-}
-
-void setupTriangle(SetupContext& ctx, const WindowVertex* v) {
-    const DrawState& s = *ctx.s;
-    const float wx[3] = {v[0].wx, v[1].wx, v[2].wx}, wy[3] = {v[0].wy, v[1].wy, v[2].wy};
-    const float wz[3] = {v[0].wz, v[1].wz, v[2].wz}, iw[3] = {v[0].iw, v[1].iw, v[2].iw};
-    const int64_t X[3] = {v[0].X, v[1].X, v[2].X}, Y[3] = {v[0].Y, v[1].Y, v[2].Y};
-    const int64_t area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
-    if (area == 0) {
-        ++ctx.stats->trianglesCulled;
-        return;
-    }
-    // Orientation is judged in NDC (x right, y up): window area times the viewport's flips.
-    const float flip = (s.viewportScale[0] < 0) != (s.viewportScale[1] < 0) ? -1.0f : 1.0f;
-    const bool ccw = (static_cast<float>(area) * flip) > 0;
-    const bool front = (s.frontFace == g::FrontFace::CW) ? !ccw : ccw;
-    if (s.cullEnable) {
-        const bool cull = s.cullFace == g::CullFace::FRONT_AND_BACK || (s.cullFace == g::CullFace::FRONT && front) ||
-                          (s.cullFace == g::CullFace::BACK && !front);
-        if (cull) {
-            ++ctx.stats->trianglesCulled;
-            return;
-        }
-    }
-    auto floorDiv = [](int64_t a) { return static_cast<int32_t>(a >= 0 ? a >> kSubPixelBits : -((-a + kOne - 1) >> kSubPixelBits)); };
-    Triangle t;
-    t.minX = std::max(ctx.clipMinX, floorDiv(std::min({X[0], X[1], X[2]})));
-    t.minY = std::max(ctx.clipMinY, floorDiv(std::min({Y[0], Y[1], Y[2]})));
-    t.maxX = std::min(ctx.clipMaxX, floorDiv(std::max({X[0], X[1], X[2]})));
-    t.maxY = std::min(ctx.clipMaxY, floorDiv(std::max({Y[0], Y[1], Y[2]})));
-    if (t.minX > t.maxX || t.minY > t.maxY) {
-        ++ctx.stats->trianglesCulled;
-        return;
-    }
-    int o[3] = {0, 1, 2};
-    if (area < 0) std::swap(o[1], o[2]);  // positive orientation: inside is E ≥ 0
-    t.front = front;
-    for (int e = 0; e < 3; ++e) {
-        const int i0 = o[e], i1 = o[(e + 1) % 3];
-        const int64_t dx = X[i1] - X[i0], dy = Y[i1] - Y[i0];
-        t.A[e] = -dy;
-        t.B[e] = dx;
-        t.C[e] = dy * X[i0] - dx * Y[i0];
-        // Top-left rule (rows grow downward): a left edge goes up, a top edge goes right and is
-        // horizontal. Samples exactly on other edges are outside.
-        const bool topLeft = dy < 0 || (dy == 0 && dx > 0);
-        if (!topLeft) t.C[e] -= 1;
-    }
-    // Depth and 1/w in lanes 0 and 1 of one plane computation, the varyings (attribute / w) four
-    // components at a time.
-    {
-        const Planes4 p = makePlanes4(wx, wy, Float4{wz[0], iw[0], 0, 0}, Float4{wz[1], iw[1], 0, 0}, Float4{wz[2], iw[2], 0, 0});
-        t.z = {p.a0[0], p.ax[0], p.ay[0]};
-        t.invW = {p.a0[1], p.ax[1], p.ay[1]};
-    }
-    t.planes = static_cast<uint32_t>(ctx.planes->size());
-    for (uint32_t k = 0; k < ctx.varyings; ++k) {
-        Float4 a[3];
-        for (int i = 0; i < 3; ++i) std::memcpy(&a[i], v[i].varW[k], sizeof a[i]);
-        const Planes4 p = makePlanes4(wx, wy, a[0], a[1], a[2]);
-        VaryingPlanes& vp = ctx.planes->emplace_back();
-        std::memcpy(vp.a0, &p.a0, sizeof vp.a0);
-        std::memcpy(vp.ax, &p.ax, sizeof vp.ax);
-        std::memcpy(vp.ay, &p.ay, sizeof vp.ay);
-    }
-    ++ctx.stats->trianglesSetUp;
-    ctx.out->push_back(t);
-}
-
-// Clip (near plane and guard band), project, set up.
-// The transformed vertices of a draw, one record of `floats` floats each (TransformedVertex).
-struct TransformedLayout {
-    uint32_t count;  // varyings
-    size_t floats;
-    static TransformedLayout of(uint32_t varyings) { return {varyings, 12 + 8 * size_t{varyings}}; }
-    // position (clip space) | wx wy wz 1/w | X, Y (int64) | varyings | varyings / w
-    static const float* position(const float* v) { return v; }
-    const float (*varyings(const float* v) const)[4] { return reinterpret_cast<const float(*)[4]>(v + 12); }
-    float (*varyingsW(float* v) const)[4] { return reinterpret_cast<float(*)[4]>(v + 12 + 4 * count); }
-    WindowVertex window(const float* v) const {
-        WindowVertex w;
-        w.wx = v[4], w.wy = v[5], w.wz = v[6], w.iw = v[7];
-        std::memcpy(&w.X, v + 8, 8);
-        std::memcpy(&w.Y, v + 10, 8);
-        w.varW = reinterpret_cast<const float(*)[4]>(v + 12 + 4 * count);
-        return w;
-    }
-    // Fills everything after the position and varyings the program wrote.
-    void complete(const DrawState& s, float* v) const {
-        WindowVertex w;
-        project(s, v, varyings(v), count, w, varyingsW(v));
-        v[4] = w.wx, v[5] = w.wy, v[6] = w.wz, v[7] = w.iw;
-        std::memcpy(v + 8, &w.X, 8);
-        std::memcpy(v + 10, &w.Y, 8);
-    }
-};
-
-// v[i]: a transformed vertex (TransformedLayout).
-void processTriangle(SetupContext& ctx, const TransformedLayout& layout, const float* const v[3]) {
-    // Trivial reject: all three outside one frustum plane.
-    auto outside = [&](auto f) { return f(v[0]) && f(v[1]) && f(v[2]); };
-    if (outside([](const float* p) { return p[0] > p[3]; }) || outside([](const float* p) { return p[0] < -p[3]; }) ||
-        outside([](const float* p) { return p[1] > p[3]; }) || outside([](const float* p) { return p[1] < -p[3]; }) ||
-        outside([](const float* p) { return p[2] < -p[3]; }) || outside([](const float* p) { return p[2] > p[3]; })) {
-        ++ctx.stats->trianglesCulled;
-        return;
-    }
-    const float gx = ctx.gbx, gy = ctx.gby;
-    bool needClip = false;
-    for (int i = 0; i < 3; ++i) {
-        const float* p = v[i];
-        const float w = p[3];
-        if (p[2] < -w || std::fabs(p[0]) > gx * w || std::fabs(p[1]) > gy * w || !(w > 0)) needClip = true;
-    }
-    if (!needClip) {
-        const WindowVertex wv[3] = {layout.window(v[0]), layout.window(v[1]), layout.window(v[2])};
-        setupTriangle(ctx, wv);
-        return;
-    }
-    ClipVertex bufA[12], bufB[12];
-    for (int i = 0; i < 3; ++i) {
-        std::memcpy(bufA[i].pos, v[i], sizeof bufA[i].pos);
-        std::memcpy(bufA[i].var, layout.varyings(v[i]), ctx.varyings * sizeof bufA[i].var[0]);
-    }
-    ++ctx.stats->trianglesClipped;
-    uint32_t n = 3;
-    const uint32_t vars = ctx.varyings;
-    n = clipPolygon(bufA, n, bufB, vars, [](const ClipVertex& p) { return p.pos[2] + p.pos[3]; });  // near: z ≥ −w
-    n = clipPolygon(bufB, n, bufA, vars, [](const ClipVertex& p) { return p.pos[3] - 1e-6f; });     // w > 0
-    n = clipPolygon(bufA, n, bufB, vars, [](const ClipVertex& p) { return p.pos[3] - 1e-6f; });     // (keeps the ping-pong even)
-    n = clipPolygon(bufB, n, bufA, vars, [gx](const ClipVertex& p) { return gx * p.pos[3] - p.pos[0]; });
-    n = clipPolygon(bufA, n, bufB, vars, [gx](const ClipVertex& p) { return gx * p.pos[3] + p.pos[0]; });
-    n = clipPolygon(bufB, n, bufA, vars, [gy](const ClipVertex& p) { return gy * p.pos[3] - p.pos[1]; });
-    n = clipPolygon(bufA, n, bufB, vars, [gy](const ClipVertex& p) { return gy * p.pos[3] + p.pos[1]; });
-    WindowVertex window[12];
-    float varW[12][kMaxVaryings][4];
-    for (uint32_t i = 0; i < n; ++i) project(*ctx.s, bufB[i].pos, bufB[i].var, vars, window[i], varW[i]);
-    for (uint32_t i = 1; i + 1 < n; ++i) {
-        const WindowVertex tri[3] = {window[0], window[i], window[i + 1]};
-        setupTriangle(ctx, tri);
-    }
-}
-
 // ---- raster -----------------------------------------------------------------------------------
-
-inline uint32_t* zetaAt(const RasterContext& rc, uint32_t x, uint32_t y, uint32_t s) {
-    const SamplePattern& p = *rc.pattern;
-    const uint32_t sxCount = p.count >= 2 ? 2 : 1, syCount = p.count == 4 ? 2 : 1;
-    return reinterpret_cast<uint32_t*>(rc.zeta + static_cast<size_t>(y * syCount + p.sy[s]) * rc.zetaPitch +
-                                       static_cast<size_t>(x * sxCount + p.sx[s]) * 4);
-}
-
-inline uint8_t* colorAt(const RasterContext& rc, const Target& t, uint32_t x, uint32_t y, uint32_t s) {
-    const SamplePattern& p = *rc.pattern;
-    const uint32_t sxCount = p.count >= 2 ? 2 : 1, syCount = p.count == 4 ? 2 : 1;
-    return t.base + static_cast<size_t>(y * syCount + p.sy[s]) * t.pitch +
-           static_cast<size_t>(x * sxCount + p.sx[s]) * rc.colorBytes;
-}
-
-void readColor(uint32_t format, const uint8_t* p, float out[4]) {
-    switch (format) {
-        case g::SurfaceColorFormat::F_W16Z16Y16X16: {
-            uint16_t h[4];
-            std::memcpy(h, p, 8);
-            for (int c = 0; c < 4; ++c) out[c] = halfToFloat(h[c]);
-            return;
-        }
-        case g::SurfaceColorFormat::F_W32Z32Y32X32: std::memcpy(out, p, 16); return;
-        case g::SurfaceColorFormat::F_X32:
-            std::memcpy(out, p, 4);
-            out[1] = out[2] = 0;
-            out[3] = 1;
-            return;
-        default: {
-            uint32_t v;
-            std::memcpy(&v, p, 4);
-            out[0] = unorm8(v >> 16);
-            out[1] = unorm8(v >> 8);
-            out[2] = unorm8(v);
-            out[3] = unorm8(v >> 24);
-            return;
-        }
-    }
-}
-
-void writeColor(uint32_t format, uint8_t* p, const float in[4], uint32_t mask) {
-    switch (format) {
-        case g::SurfaceColorFormat::F_W16Z16Y16X16: {
-            uint16_t h[4];
-            std::memcpy(h, p, 8);
-            for (int c = 0; c < 4; ++c)
-                if (mask & (1u << c)) h[c] = floatToHalf(in[c]);
-            std::memcpy(p, h, 8);
-            return;
-        }
-        case g::SurfaceColorFormat::F_W32Z32Y32X32: {
-            float f[4];
-            std::memcpy(f, p, 16);
-            for (int c = 0; c < 4; ++c)
-                if (mask & (1u << c)) f[c] = in[c];
-            std::memcpy(p, f, 16);
-            return;
-        }
-        case g::SurfaceColorFormat::F_X32:
-            if (mask & 1u) std::memcpy(p, &in[0], 4);
-            return;
-        default: {
-            if (mask == 0xF) {  // the common case: one packed store
-                const uint32_t v = (toUnorm8(in[3]) << 24) | (toUnorm8(in[0]) << 16) | (toUnorm8(in[1]) << 8) | toUnorm8(in[2]);
-                std::memcpy(p, &v, 4);
-                return;
-            }
-            uint32_t v;
-            std::memcpy(&v, p, 4);
-            const uint32_t shift[4] = {16, 8, 0, 24};
-            for (int c = 0; c < 4; ++c) {
-                if (!(mask & (1u << c))) continue;
-                v = (v & ~(0xFFu << shift[c])) | (toUnorm8(in[c]) << shift[c]);
-            }
-            std::memcpy(p, &v, 4);
-            return;
-        }
-    }
-}
-
-void rasterTile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
-                QuadTextures& textures, DrawStats& st) {
-    const DrawState& s = *rc.s;
-    const SamplePattern& pat = *rc.pattern;
-    const uint32_t S = pat.count;
-    const uint32_t sxCount = S >= 2 ? 2 : 1, syCount = S == 4 ? 2 : 1;
-    const bool needZeta = s.depthTest || s.stencilTest || s.depthBounds;
-    // Only depth, LESS-style, no stencil or bounds: the common G-buffer case gets a short path.
-    const bool plainDepth = s.depthTest && !s.stencilTest && !s.depthBounds;
-    const int32_t tx0 = static_cast<int32_t>(tileX * kTileSize), ty0 = static_cast<int32_t>(tileY * kTileSize);
-    const int32_t tx1 = tx0 + static_cast<int32_t>(kTileSize) - 1, ty1 = ty0 + static_cast<int32_t>(kTileSize) - 1;
-
-    // Sample slots of a quad: position relative to the quad's origin (1/256 px) and its place in
-    // the super-sampled surfaces (row within the quad's sample rows, column in samples).
-    const uint32_t slots = 4 * S;
-    int64_t sdx[16], sdy[16];
-    uint32_t srow[16], scol[16];
-    for (uint32_t p = 0; p < 4; ++p) {
-        for (uint32_t si = 0; si < S; ++si) {
-            const uint32_t k = p * 4 + si;
-            sdx[k] = int64_t{p & 1} * kOne + pat.x[si];
-            sdy[k] = int64_t{p >> 1} * kOne + pat.y[si];
-            srow[k] = (p >> 1) * syCount + pat.sy[si];
-            scol[k] = (p & 1) * sxCount + pat.sx[si];
-        }
-    }
-    (void)slots;
-    const size_t zStride = rc.zetaPitch;
-
-    FragmentQuad q;
-    q.textures = &textures;
-    q.constants = rc.fpConstants;
-    q.constantCount = rc.fpConstantCount;
-    uint64_t tested = 0, passedCount = 0, ropWrites = 0;
-    const zcull::DrawPlan* zc = rc.zcull;
-    const bool zcullReject = zc && zc->reject, zcullTrack = zc && zc->writesZeta;
-    uint64_t dirty = 0;  // the tile's ZCULL blocks this draw may have written
-
-    forEachTriangle(runs, runCount, [&](const Triangle& t, const VaryingPlanes* triPlanes) {
-        const int32_t x0 = std::max(t.minX, tx0) & ~1, y0 = std::max(t.minY, ty0) & ~1;
-        const int32_t x1 = std::min(t.maxX, tx1), y1 = std::min(t.maxY, ty1);
-        if (x0 > x1 || y0 > y1) return;
-        const uint64_t rejected = zcullReject ? zcull::rejectedBlocks(*zc, t, x0, y0, x1, y1, tileX, tileY, st) : 0;
-        // Per triangle: each edge's value at every sample slot relative to the quad origin, and
-        // the depth plane's offsets.
-        int64_t o0[16], o1[16], o2[16];
-        double dz[16];
-        for (uint32_t p = 0; p < 4; ++p) {
-            for (uint32_t si = 0; si < S; ++si) {
-                const uint32_t k = p * 4 + si;
-                o0[k] = t.A[0] * sdx[k] + t.B[0] * sdy[k];
-                o1[k] = t.A[1] * sdx[k] + t.B[1] * sdy[k];
-                o2[k] = t.A[2] * sdx[k] + t.B[2] * sdy[k];
-                dz[k] = static_cast<double>(t.z.ax) * (sdx[k] / 256.0) + static_cast<double>(t.z.ay) * (sdy[k] / 256.0);
-            }
-        }
-        const int64_t stepX0 = t.A[0] * 2 * kOne, stepX1 = t.A[1] * 2 * kOne, stepX2 = t.A[2] * 2 * kOne;
-        const double zStepX = 2.0 * t.z.ax;
-        for (int32_t qy = y0; qy <= y1; qy += 2) {
-            const int64_t ox = int64_t{x0} * kOne, oy = int64_t{qy} * kOne;
-            int64_t e0 = t.A[0] * ox + t.B[0] * oy + t.C[0];
-            int64_t e1 = t.A[1] * ox + t.B[1] * oy + t.C[1];
-            int64_t e2 = t.A[2] * ox + t.B[2] * oy + t.C[2];
-            double zq = static_cast<double>(t.z.a0) + static_cast<double>(t.z.ax) * x0 + static_cast<double>(t.z.ay) * qy;
-            const bool rowEdge = qy < t.minY || qy + 1 > t.maxY;
-            for (int32_t qx = x0; qx <= x1; qx += 2, e0 += stepX0, e1 += stepX1, e2 += stepX2, zq += zStepX) {
-                uint32_t cover = 0;
-                for (uint32_t p = 0; p < 4; ++p) {
-                    for (uint32_t si = 0; si < S; ++si) {
-                        const uint32_t k = p * 4 + si;
-                        if (((e0 + o0[k]) | (e1 + o1[k]) | (e2 + o2[k])) >= 0) cover |= 1u << k;
-                    }
-                }
-                if (!cover) continue;
-                // Pixels outside the triangle's (scissored) bounds are not covered.
-                if (rowEdge || qx < t.minX || qx + 1 > t.maxX) {
-                    for (uint32_t p = 0; p < 4; ++p) {
-                        const int32_t px = qx + static_cast<int32_t>(p & 1), py = qy + static_cast<int32_t>(p >> 1);
-                        if (px < t.minX || px > t.maxX || py < t.minY || py > t.maxY) cover &= ~(0xFu << (p * 4));
-                    }
-                    if (!cover) continue;
-                }
-                if (rejected) {
-                    const uint64_t block = zcull::blockBit(qx, qy, tx0, ty0);
-                    if (rejected & block) {
-                        st.zcullRejected += popcount32(cover);
-                        continue;
-                    }
-                }
-                uint8_t* zrow = needZeta ? rc.zeta + static_cast<size_t>(qy) * syCount * zStride + static_cast<size_t>(qx) * sxCount * 4 : nullptr;
-                auto zsAt = [&](uint32_t k) { return reinterpret_cast<uint32_t*>(zrow + srow[k] * zStride + scol[k] * 4); };
-
-                // Per-sample depth and the early tests in hardware order.
-                uint32_t depth[16];
-                uint32_t live = 0;
-                for (uint32_t bit = cover; bit; bit &= bit - 1) {
-                    const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
-                    ++tested;
-                    const double z = zq + dz[k];
-                    if (!(z >= 0.0 && z <= 1.0)) continue;  // outside [0, 1]: the depth clip
-                    depth[k] = depth24(z);
-                    if (s.depthBounds && !depthBoundsPass(rc, *zsAt(k))) {
-                        ++st.rejectedDepthBounds;
-                        continue;
-                    }
-                    live |= 1u << k;
-                }
-                if (!live) continue;
-                if (zcullTrack) dirty |= zcull::blockBit(qx, qy, tx0, ty0);
-
-                uint32_t pass = live;
-                if (rc.earlyZ && needZeta) {
-                    pass = 0;
-                    if (plainDepth) {
-                        for (uint32_t bit = live; bit; bit &= bit - 1) {
-                            const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
-                            uint32_t* zs = zsAt(k);
-                            const uint32_t stored = *zs;
-                            if (compareFunc(s.depthFunc, depth[k], stored >> 8)) {
-                                if (s.depthWrite) *zs = (depth[k] << 8) | (stored & 0xFF), ++st.depthWrites;
-                                pass |= 1u << k;
-                            } else {
-                                ++st.rejectedDepth;
-                            }
-                        }
-                    } else {
-                        for (uint32_t bit = live; bit; bit &= bit - 1) {
-                            const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
-                            if (depthStencil(rc, zsAt(k), depth[k], t.front, st)) pass |= 1u << k;
-                        }
-                    }
-                    if (!pass) continue;
-                }
-
-                if (rc.program) {
-                    q.covered = 0;
-                    const VaryingPlanes* pl = triPlanes + t.planes;
-                    for (uint32_t p = 0; p < 4; ++p) {
-                        if ((pass >> (p * 4)) & 0xF) q.covered |= static_cast<uint8_t>(1u << p);
-                        const float fx = static_cast<float>(qx + static_cast<int32_t>(p & 1)) + 0.5f;
-                        const float fy = static_cast<float>(qy + static_cast<int32_t>(p >> 1)) + 0.5f;
-                        q.x[p] = fx;
-                        q.y[p] = fy;
-                        q.z[p] = t.z.at(fx, fy);
-                        const float w = 1.0f / t.invW.at(fx, fy);
-                        for (uint32_t k = 0; k < rc.varyings; ++k)
-                            for (int c = 0; c < 4; ++c) q.varyings[k][c][p] = pl[k].at(c, fx, fy) * w;
-                    }
-                    q.frontFacing = t.front;
-                    q.kill = 0;
-                    rc.program->fn(q);
-                    st.fragmentsShaded += 4;
-                    if (q.kill) {
-                        for (uint32_t p = 0; p < 4; ++p) {
-                            if (!(q.kill & (1u << p))) continue;
-                            for (uint32_t b = (pass >> (p * 4)) & 0xFu; b; b &= b - 1) ++st.rejectedKill;
-                            pass &= ~(0xFu << (p * 4));
-                        }
-                    }
-                }
-
-                if (!rc.earlyZ && needZeta) {
-                    const uint32_t before = pass;
-                    pass = 0;
-                    for (uint32_t bit = before; bit; bit &= bit - 1) {
-                        const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
-                        if (depthStencil(rc, zsAt(k), depth[k], t.front, st)) pass |= 1u << k;
-                    }
-                }
-                if (!pass) continue;
-                for (uint32_t b = pass; b; b &= b - 1) ++passedCount;
-
-                if (!rc.program) continue;  // the null program writes no colour
-                for (uint32_t tgi = 0; tgi < 4; ++tgi) {
-                    const Target& tg = rc.targets[tgi];
-                    if (!tg.enabled || !tg.mask) continue;
-                    uint8_t* crow = tg.base + static_cast<size_t>(qy) * syCount * tg.pitch + static_cast<size_t>(qx) * sxCount * rc.colorBytes;
-                    const bool fast = !tg.blend && tg.mask == 0xF && rc.colorBytes == 4 &&
-                                      (rc.colorFormat == g::SurfaceColorFormat::A8R8G8B8 ||
-                                       rc.colorFormat == g::SurfaceColorFormat::X8R8G8B8_Z8R8G8B8 ||
-                                       rc.colorFormat == g::SurfaceColorFormat::X8R8G8B8_O8R8G8B8);
-                    uint32_t packed[4];
-                    if (fast) {
-                        for (uint32_t p = 0; p < 4; ++p) {
-                            if (!((pass >> (p * 4)) & 0xF)) continue;
-                            const float c[4] = {q.color[tgi][0][p], q.color[tgi][1][p], q.color[tgi][2][p], q.color[tgi][3][p]};
-                            packed[p] = packArgb8(c);
-                        }
-                    }
-                    for (uint32_t bit = pass; bit; bit &= bit - 1) {
-                        const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
-                        const uint32_t p = k >> 2;
-                        uint8_t* dst = crow + srow[k] * tg.pitch + scol[k] * rc.colorBytes;
-                        ++ropWrites;
-                        if (fast) {
-                            std::memcpy(dst, &packed[p], 4);
-                            continue;
-                        }
-                        float src[4] = {q.color[tgi][0][p], q.color[tgi][1][p], q.color[tgi][2][p], q.color[tgi][3][p]};
-                        if (tg.blend && rc.blendMode != BlendMode::kGeneric && rc.colorBytes == 4 && rc.colorFormat != g::SurfaceColorFormat::F_X32) {
-                            // Additive light accumulation and alpha blending on 8-bit targets: the frame's common cases.
-                            uint32_t dv;
-                            std::memcpy(&dv, dst, 4);
-                            const float d[4] = {unorm8(dv >> 16), unorm8(dv >> 8), unorm8(dv), unorm8(dv >> 24)};
-                            float r[4];
-                            if (rc.blendMode == BlendMode::kAdditive) {
-                                for (int c = 0; c < 4; ++c) r[c] = src[c] + d[c];
-                            } else {
-                                const float al = src[3];
-                                for (int c = 0; c < 4; ++c) r[c] = src[c] * al + d[c] * (1 - al);
-                            }
-                            writeColor(rc.colorFormat, dst, r, tg.mask);
-                        } else if (tg.blend) {
-                            float d[4], sf[4], df[4], sfa[4], dfa[4], r[4];
-                            readColor(rc.colorFormat, dst, d);
-                            blendFactor(s.blendSrcRgb, src, d, rc.blendConstant, sf);
-                            blendFactor(s.blendDstRgb, src, d, rc.blendConstant, df);
-                            blendFactor(s.blendSrcA, src, d, rc.blendConstant, sfa);
-                            blendFactor(s.blendDstA, src, d, rc.blendConstant, dfa);
-                            for (int c = 0; c < 3; ++c) r[c] = blendEquation(s.blendEqRgb, src[c], sf[c], d[c], df[c]);
-                            r[3] = blendEquation(s.blendEqA, src[3], sfa[3], d[3], dfa[3]);
-                            writeColor(rc.colorFormat, dst, r, tg.mask);
-                        } else {
-                            writeColor(rc.colorFormat, dst, src, tg.mask);
-                        }
-                    }
-                }
-            }
-        }
-    });
-    st.samplesTested += tested;
-    st.samplesPassed += passedCount;
-    st.ropWrites += ropWrites;
-    if (dirty) zcull::refreshBlocks(*zc, rc.zeta, tileX, tileY, dirty);
-}
-
-uint32_t rgbaMaskFromColorMask(uint32_t m) {  // SET_COLOR_MASK: B bit 0, G 8, R 16, A 24
-    return ((m >> 16) & 1u) | (((m >> 8) & 1u) << 1) | ((m & 1u) << 2) | (((m >> 24) & 1u) << 3);
-}
-uint32_t rgbaMaskFromMrt(uint32_t m, uint32_t target) {  // SET_COLOR_MASK_MRT: A R G B per target from bit 4
-    const uint32_t b = m >> (4 * target);
-    return ((b >> 1) & 1u) | (((b >> 2) & 1u) << 1) | (((b >> 3) & 1u) << 2) | ((b & 1u) << 3);
-}
 
 struct SurfaceBinding {
     std::array<Target, 4> targets{};
@@ -851,17 +210,6 @@ void clipRect(const DrawState& s, int32_t& x0, int32_t& y0, int32_t& x1, int32_t
 }
 
 }  // namespace
-
-// One chunk of a draw's triangles, set up and binned by one task. A tile's triangles are its
-// entries in every chunk, taken in chunk order: draw order without merging the chunks.
-struct SetupChunk {
-    std::vector<Triangle> tris;
-    std::vector<VaryingPlanes> planes;
-    std::vector<uint32_t> binStart;  // per tile, its first entry in binItems (tiles + 1 entries)
-    std::vector<uint32_t> binItems;  // indices into tris, grouped by tile, in triangle order
-    std::vector<uint32_t> binCursor;
-    DrawStats stats;
-};
 
 // Per-draw buffers kept from draw to draw: their capacity is reused, so a draw allocates and
 // first-touches (page-faults) nothing once the buffers have grown. Only the back end draws.
@@ -1171,22 +519,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
             for (int k = 0; k < 3; ++k) v[k] = verts + triples[i][k] * vertexFloats;
             processTriangle(local, layout, v);
         }
-        // Counting sort of the triangles by tile (stable: triangle order within a tile).
-        std::vector<uint32_t>& first = chunk.binStart;
-        first.assign(size_t{tiles} + 1, 0);
-        for (const Triangle& t : chunk.tris)
-            for (uint32_t ty = static_cast<uint32_t>(t.minY) / kTileSize; ty <= static_cast<uint32_t>(t.maxY) / kTileSize; ++ty)
-                for (uint32_t tx = static_cast<uint32_t>(t.minX) / kTileSize; tx <= static_cast<uint32_t>(t.maxX) / kTileSize; ++tx)
-                    ++first[ty * tilesX + tx + 1];
-        for (uint32_t i = 0; i < tiles; ++i) first[i + 1] += first[i];
-        chunk.binCursor.assign(first.begin(), first.end() - 1);
-        chunk.binItems.resize(first[tiles]);
-        for (uint32_t i = 0; i < chunk.tris.size(); ++i) {
-            const Triangle& t = chunk.tris[i];
-            for (uint32_t ty = static_cast<uint32_t>(t.minY) / kTileSize; ty <= static_cast<uint32_t>(t.maxY) / kTileSize; ++ty)
-                for (uint32_t tx = static_cast<uint32_t>(t.minX) / kTileSize; tx <= static_cast<uint32_t>(t.maxX) / kTileSize; ++tx)
-                    chunk.binItems[chunk.binCursor[ty * tilesX + tx]++] = i;
-        }
+        binChunk(chunk, tilesX, tiles);
     };
     if (chunks <= 1) {
         for (uint32_t c = 0; c < chunks; ++c) setupChunk(c, 0);
@@ -1201,16 +534,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     if (totalTris == 0) return true;
 
     std::vector<uint32_t>& work = scratch.work;
-    work.clear();
-    for (uint32_t i = 0; i < tiles; ++i) {
-        for (size_t c = 0; c < chunks; ++c) {
-            const SetupChunk& chunk = scratch.chunks[c];
-            if (chunk.binStart[i + 1] != chunk.binStart[i]) {
-                work.push_back(i);
-                break;
-            }
-        }
-    }
+    tilesWithTriangles(scratch.chunks.data(), chunks, tiles, work);
 
     RasterContext rc;
     rc.s = &s;
@@ -1246,7 +570,6 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     rc.blendConstant[3] = unorm8(s.blendColor >> 24);
     rc.surfaceMaxX = static_cast<int32_t>(s.surface.clipX + s.surface.clipW) - 1;
     rc.surfaceMaxY = static_cast<int32_t>(s.surface.clipY + s.surface.clipH) - 1;
-    const bool fast = !m_options.generalOnly && fastPathApplies(rc);
     zcull::DrawPlan zplan;
     if (m_options.zcull) {
         if (fp) forgetColorTargets(*m_zcull, s, sb);
@@ -1269,14 +592,9 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     m_pool.run(static_cast<uint32_t>(work.size()), [&](uint32_t task, uint32_t worker) {
         const uint32_t tile = work[task];
         std::vector<BinRun>& runs = scratch.runs[worker];
-        runs.clear();
-        for (size_t c = 0; c < chunks; ++c) {
-            const SetupChunk& chunk = scratch.chunks[c];
-            const uint32_t b = chunk.binStart[tile], e = chunk.binStart[tile + 1];
-            if (b != e) runs.push_back({chunk.tris.data(), chunk.planes.data(), chunk.binItems.data() + b, chunk.binItems.data() + e});
-        }
-        if (fast) rasterTileFast(rc, runs.data(), runs.size(), tile % tilesX, tile / tilesX, perWorker[worker], perWorkerStats[worker]);
-        else rasterTile(rc, runs.data(), runs.size(), tile % tilesX, tile / tilesX, perWorker[worker], perWorkerStats[worker]);
+        binRuns(scratch.chunks.data(), chunks, tile, runs);
+        rasterTile(rc, m_options.generalOnly, runs.data(), runs.size(), tile % tilesX, tile / tilesX, perWorker[worker],
+                   perWorkerStats[worker]);
     });
     for (uint32_t w = 0; w < workers; ++w) {
         stats.add(perWorkerStats[w]);

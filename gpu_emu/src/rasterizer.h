@@ -19,6 +19,7 @@
 #include "draw_state.h"
 #include "gpu_emu/memory.h"
 #include "gpu_emu/programs.h"
+#include "tile_pool.h"
 
 namespace cf::gpu {
 
@@ -39,33 +40,6 @@ struct DrawStats {
     uint64_t zcullPairsTested = 0, zcullPairsRejected = 0;
 
     void add(const DrawStats& o);
-};
-
-// A pool of host threads that rasterizes tiles: the RSX's own parallelism, separate from the SPU
-// workers. run() blocks until every task ran; the calling thread takes part.
-class TilePool {
-public:
-    explicit TilePool(uint32_t threads, const std::string& name);
-    ~TilePool();
-    TilePool(const TilePool&) = delete;
-    TilePool& operator=(const TilePool&) = delete;
-
-    uint32_t threads() const { return static_cast<uint32_t>(m_workers.size()) + 1; }
-    // fn(task, worker): worker is 0 for the caller, 1.. for pool threads.
-    void run(uint32_t tasks, const std::function<void(uint32_t, uint32_t)>& fn);
-
-private:
-    void workerLoop(uint32_t worker);
-
-    std::vector<std::thread> m_workers;
-    std::mutex m_mutex;
-    std::condition_variable m_start, m_done;
-    const std::function<void(uint32_t, uint32_t)>* m_fn = nullptr;
-    uint32_t m_tasks = 0;
-    std::atomic<uint32_t> m_next{0};
-    uint32_t m_running = 0;
-    uint64_t m_generation = 0;
-    bool m_stop = false;
 };
 
 namespace zcull {

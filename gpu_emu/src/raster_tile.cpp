@@ -29,18 +29,16 @@
 
 #include "cmdbuf/method.h"
 #include "fragment_ops.h"
+#include "rop.h"
 #include "zcull.h"
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+#include <emmintrin.h>  // SSE2: the x86-64 baseline
 
 namespace cf::gpu::raster {
 
 namespace g = cmdbuf::gcm;
 
-bool fastPathApplies(const RasterContext& rc) {
-#if defined(__SSE2__)
+bool simdRopApplies(const RasterContext& rc) {
     if (!rc.program) return true;
     const bool eightBit = rc.colorFormat == g::SurfaceColorFormat::A8R8G8B8 ||
                           rc.colorFormat == g::SurfaceColorFormat::X8R8G8B8_Z8R8G8B8 ||
@@ -51,13 +49,7 @@ bool fastPathApplies(const RasterContext& rc) {
         if (t.blend && rc.blendMode == BlendMode::kGeneric) return false;
     }
     return true;
-#else
-    (void)rc;
-    return false;
-#endif
 }
-
-#if defined(__SSE2__)
 
 namespace {
 
@@ -170,27 +162,6 @@ uint32_t channelBytes(uint32_t mask) {  // bit 0 R, 1 G, 2 B, 3 A → bytes of 0
            ((mask & 8u) ? 0xFF000000u : 0u);
 }
 
-// One sample of the ROP, scalar: the general path's arithmetic for 8-bit targets.
-inline void ropSample(uint8_t* dst, const float src[4], BlendMode mode, bool blend, uint32_t mask) {
-    uint32_t old;
-    std::memcpy(&old, dst, 4);
-    float r[4];
-    if (blend) {
-        const float d[4] = {unorm8(old >> 16), unorm8(old >> 8), unorm8(old), unorm8(old >> 24)};
-        if (mode == BlendMode::kAdditive) {
-            for (int c = 0; c < 4; ++c) r[c] = src[c] + d[c];
-        } else {
-            const float al = src[3];
-            for (int c = 0; c < 4; ++c) r[c] = src[c] * al + d[c] * (1 - al);
-        }
-    } else {
-        for (int c = 0; c < 4; ++c) r[c] = src[c];
-    }
-    const uint32_t keep = ~channelBytes(mask);
-    const uint32_t v = (old & keep) | (packArgb8(r) & ~keep);
-    std::memcpy(dst, &v, 4);
-}
-
 struct TargetPlan {
     uint32_t index;  // colour target 0..3
     uint32_t mask;   // bit 0 R, 1 G, 2 B, 3 A
@@ -204,7 +175,9 @@ struct TargetPlan {
 // (depth bounds, two-sided stencil and depth through fragment_ops).
 enum class ZMode { kNone, kDepth, kGeneral };
 
-template <uint32_t S, ZMode kZ, bool kProgram, bool kKill>
+// kGenericRop: every sample through rop.h's ropSample (any format and blend); otherwise 8-bit
+// targets four pixels at a time.
+template <uint32_t S, ZMode kZ, bool kProgram, bool kKill, bool kGenericRop>
 void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY, QuadTextures& textures,
           DrawStats& st) {
     using L = Layout<S>;
@@ -524,14 +497,15 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
                     for (uint32_t ti2 = 0; ti2 < targetCount; ++ti2) {
                         const TargetPlan& tg = targets[ti2];
                         ropWrites += popcount32((pass));
-                        uint8_t* origin = tg.base + static_cast<size_t>(qy) * L::kSY * tg.pitch + static_cast<size_t>(qx) * L::kSX * 4;
+                        const uint32_t bpp = rc.colorBytes;
+                        uint8_t* origin = tg.base + static_cast<size_t>(qy) * L::kSY * tg.pitch + static_cast<size_t>(qx) * L::kSX * bpp;
                         const float(*col)[4] = q.color[tg.index];
-                        if (!inside) {
+                        if (kGenericRop || !inside) {
                             for (uint32_t bit = pass; bit; bit &= bit - 1) {
                                 const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
                                 const uint32_t p = L::pixel(k);
                                 const float src[4] = {col[0][p], col[1][p], col[2][p], col[3][p]};
-                                ropSample(origin + L::offset(k, tg.pitch), src, blendMode, tg.blend, tg.mask);
+                                ropSample(rc, rc.targets[tg.index], origin + L::row(k) * tg.pitch + L::col(k) * bpp, src);
                             }
                             continue;
                         }
@@ -589,38 +563,40 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
     if (dirty) zcull::refreshBlocks(*zc, rc.zeta, tileX, tileY, dirty);
 }
 
-template <uint32_t S, ZMode kZ>
+template <uint32_t S, ZMode kZ, bool kGenericRop>
 void tileForZ(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY, QuadTextures& textures,
               DrawStats& st) {
-    if (!rc.program) tile<S, kZ, false, false>(rc, runs, runCount, tileX, tileY, textures, st);
-    else if (!rc.earlyZ) tile<S, kZ, true, true>(rc, runs, runCount, tileX, tileY, textures, st);
-    else tile<S, kZ, true, false>(rc, runs, runCount, tileX, tileY, textures, st);
+    if (!rc.program) tile<S, kZ, false, false, kGenericRop>(rc, runs, runCount, tileX, tileY, textures, st);
+    else if (!rc.earlyZ) tile<S, kZ, true, true, kGenericRop>(rc, runs, runCount, tileX, tileY, textures, st);
+    else tile<S, kZ, true, false, kGenericRop>(rc, runs, runCount, tileX, tileY, textures, st);
 }
 
 template <uint32_t S>
-void tileFor(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY, QuadTextures& textures,
-             DrawStats& st) {
+void tileFor(const RasterContext& rc, bool generalOnly, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
+             QuadTextures& textures, DrawStats& st) {
     const DrawState& s = *rc.s;
-    if (s.stencilTest || s.depthBounds) tileForZ<S, ZMode::kGeneral>(rc, runs, runCount, tileX, tileY, textures, st);
-    else if (s.depthTest) tileForZ<S, ZMode::kDepth>(rc, runs, runCount, tileX, tileY, textures, st);
-    else tileForZ<S, ZMode::kNone>(rc, runs, runCount, tileX, tileY, textures, st);
+    const bool zeta = s.depthTest || s.stencilTest || s.depthBounds;
+    if (generalOnly || !simdRopApplies(rc)) {  // the least specialised chain: every stage per sample
+        if (zeta) tileForZ<S, ZMode::kGeneral, true>(rc, runs, runCount, tileX, tileY, textures, st);
+        else tileForZ<S, ZMode::kNone, true>(rc, runs, runCount, tileX, tileY, textures, st);
+    } else if (s.stencilTest || s.depthBounds) {
+        tileForZ<S, ZMode::kGeneral, false>(rc, runs, runCount, tileX, tileY, textures, st);
+    } else if (s.depthTest) {
+        tileForZ<S, ZMode::kDepth, false>(rc, runs, runCount, tileX, tileY, textures, st);
+    } else {
+        tileForZ<S, ZMode::kNone, false>(rc, runs, runCount, tileX, tileY, textures, st);
+    }
 }
 
 }  // namespace
 
-void rasterTileFast(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
-                    QuadTextures& textures, DrawStats& st) {
+void rasterTile(const RasterContext& rc, bool generalOnly, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
+                QuadTextures& textures, DrawStats& st) {
     switch (rc.pattern->count) {
-        case 4: tileFor<4>(rc, runs, runCount, tileX, tileY, textures, st); break;
-        case 2: tileFor<2>(rc, runs, runCount, tileX, tileY, textures, st); break;
-        default: tileFor<1>(rc, runs, runCount, tileX, tileY, textures, st); break;
+        case 4: tileFor<4>(rc, generalOnly, runs, runCount, tileX, tileY, textures, st); break;
+        case 2: tileFor<2>(rc, generalOnly, runs, runCount, tileX, tileY, textures, st); break;
+        default: tileFor<1>(rc, generalOnly, runs, runCount, tileX, tileY, textures, st); break;
     }
 }
-
-#else
-
-void rasterTileFast(const RasterContext&, const BinRun*, size_t, uint32_t, uint32_t, QuadTextures&, DrawStats&) {}
-
-#endif
 
 }  // namespace cf::gpu::raster
