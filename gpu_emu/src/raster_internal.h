@@ -137,8 +137,17 @@ inline uint32_t compareTable(uint32_t func) { return func >= 0x200 && func <= 0x
 // 8-bit targets applies without blending or with the additive / alpha blends (any channel mask);
 // other blends and FP16 / FP32 / X32 targets go sample by sample through rop.h. `generalOnly`
 // runs the least specialised chain (every stage sample by sample): a test hook, same bits.
+// One build of it per instruction set, picked at run time (RsxConfig::rasterIsa).
 bool simdRopApplies(const RasterContext& rc);
+using RasterTileFn = void (*)(const RasterContext& rc, bool generalOnly, const BinRun* runs, size_t runCount, uint32_t tileX,
+                              uint32_t tileY, QuadTextures& textures, DrawStats& stats);
+namespace sse2 {
 void rasterTile(const RasterContext& rc, bool generalOnly, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
                 QuadTextures& textures, DrawStats& stats);
+}
+namespace avx2 {
+void rasterTile(const RasterContext& rc, bool generalOnly, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
+                QuadTextures& textures, DrawStats& stats);
+}
 
 }  // namespace cf::gpu::raster

@@ -33,11 +33,26 @@
 #include "zcull.h"
 
 #include <emmintrin.h>  // SSE2: the x86-64 baseline
+#include <immintrin.h>  // AVX2, for the AVX2 build's own code
+
+// The file is compiled once per instruction set (raster_tile_avx2.cpp includes it with
+// CF_RASTER_ISA = avx2); rasterizer.cpp picks one at run time. The AVX2 build's own code is
+// compiled for AVX2 by a target pragma *after* the headers, so the inline functions the headers
+// define (one definition the linker may pick from either file) stay baseline code. Every build
+// runs the same operations in the same order (no FMA: -ffp-contract=off, and no FMA target), so
+// all write the same bits; tests/gpu_emu renders with each forced.
+#ifndef CF_RASTER_ISA
+#define CF_RASTER_ISA sse2
+#define CF_RASTER_BASELINE 1
+#else
+#pragma GCC target("avx2")
+#endif
 
 namespace cf::gpu::raster {
 
 namespace g = cmdbuf::gcm;
 
+#ifdef CF_RASTER_BASELINE
 bool simdRopApplies(const RasterContext& rc) {
     if (!rc.program) return true;
     const bool eightBit = rc.colorFormat == g::SurfaceColorFormat::A8R8G8B8 ||
@@ -50,7 +65,9 @@ bool simdRopApplies(const RasterContext& rc) {
     }
     return true;
 }
+#endif
 
+namespace CF_RASTER_ISA {
 namespace {
 
 // The sample layout of a quad with S samples per pixel.
@@ -598,5 +615,7 @@ void rasterTile(const RasterContext& rc, bool generalOnly, const BinRun* runs, s
         default: tileFor<1>(rc, generalOnly, runs, runCount, tileX, tileY, textures, st); break;
     }
 }
+
+}  // namespace CF_RASTER_ISA
 
 }  // namespace cf::gpu::raster

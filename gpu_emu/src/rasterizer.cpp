@@ -589,12 +589,13 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     std::vector<QuadTextures> perWorker(workers, bound);
     std::vector<DrawStats> perWorkerStats(workers);
     if (scratch.runs.size() < workers) scratch.runs.resize(workers);
+    const RasterTileFn tileFn = m_options.avx2 ? &avx2::rasterTile : &sse2::rasterTile;
     m_pool.run(static_cast<uint32_t>(work.size()), [&](uint32_t task, uint32_t worker) {
         const uint32_t tile = work[task];
         std::vector<BinRun>& runs = scratch.runs[worker];
         binRuns(scratch.chunks.data(), chunks, tile, runs);
-        rasterTile(rc, m_options.generalOnly, runs.data(), runs.size(), tile % tilesX, tile / tilesX, perWorker[worker],
-                   perWorkerStats[worker]);
+        tileFn(rc, m_options.generalOnly, runs.data(), runs.size(), tile % tilesX, tile / tilesX, perWorker[worker],
+               perWorkerStats[worker]);
     });
     for (uint32_t w = 0; w < workers; ++w) {
         stats.add(perWorkerStats[w]);

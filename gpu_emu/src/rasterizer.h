@@ -49,6 +49,7 @@ class Zcull;
 struct RasterOptions {
     bool zcull = true;         // keep ZCULL memory and reject with it (RsxConfig::zcull)
     bool generalOnly = false;  // every draw on the general per-sample path (RsxConfig::rasterPath)
+    bool avx2 = false;         // the tile rasterizer's AVX2 build (the CPU must have AVX2)
 };
 
 class Rasterizer {

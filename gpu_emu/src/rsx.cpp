@@ -150,6 +150,8 @@ public:
             RasterOptions ro;
             ro.zcull = m_cfg.zcull;
             ro.generalOnly = m_cfg.rasterPath == RasterPath::kGeneralOnly;
+            ro.avx2 = m_cfg.rasterIsa != RasterIsa::kSse2 && __builtin_cpu_supports("avx2");
+            m_isa = ro.avx2 ? RasterIsa::kAvx2 : RasterIsa::kSse2;
             m_raster = std::make_unique<Rasterizer>(n, m_cfg.name, ro);
         }
         m_buf.resize(kPrefetchWords);
@@ -253,6 +255,8 @@ public:
     }
 
     void raiseHang(const std::string& message) { setFault(FaultKind::kHang, m_get.load(), 0, message); }
+
+    RasterIsa rasterIsa() const { return m_isa; }
 
     RsxCounters counters() const {
         RsxCounters c;
@@ -1138,6 +1142,7 @@ private:
     std::shared_ptr<std::vector<float>> m_constants;
     bool m_constantsShared = false;  // a queued draw holds m_constants (front-end thread only)
     std::unique_ptr<Rasterizer> m_raster;  // with RsxConfig::programs
+    RasterIsa m_isa = RasterIsa::kSse2;    // the tile rasterizer's build in use
     std::vector<uint32_t> m_buf;
     uint32_t m_bufBase = 0;
     bool m_redirect = false, m_failed = false;
@@ -1188,6 +1193,7 @@ bool Rsx::idle() const { return m_impl->idle(); }
 std::optional<Fault> Rsx::fault() const { return m_impl->fault(); }
 void Rsx::raiseHang(const std::string& message) { m_impl->raiseHang(message); }
 RsxCounters Rsx::counters() const { return m_impl->counters(); }
+RasterIsa Rsx::rasterIsa() const { return m_impl->rasterIsa(); }
 uint64_t Rsx::gpuTimeNs() const { return m_impl->gpuTimeNs(); }
 uint32_t Rsx::registerValue(uint32_t address) const { return m_impl->registerValue(address); }
 float Rsx::transformConstant(uint32_t index, uint32_t component) const {

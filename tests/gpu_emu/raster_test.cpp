@@ -66,10 +66,13 @@ struct Target {
 };
 
 struct Raster : Fifo {
-    explicit Raster(uint32_t threads = 2, RsxObserver* observer = nullptr, RasterPath path = RasterPath::kAuto, bool zcull = true)
-        : Fifo(config(threads, observer, path, zcull)) {}
-    static RsxConfig config(uint32_t threads, RsxObserver* observer = nullptr, RasterPath path = RasterPath::kAuto, bool zcull = true) {
+    explicit Raster(uint32_t threads = 2, RsxObserver* observer = nullptr, RasterPath path = RasterPath::kAuto, bool zcull = true,
+                    RasterIsa isa = RasterIsa::kAuto)
+        : Fifo(config(threads, observer, path, zcull, isa)) {}
+    static RsxConfig config(uint32_t threads, RsxObserver* observer = nullptr, RasterPath path = RasterPath::kAuto, bool zcull = true,
+                            RasterIsa isa = RasterIsa::kAuto) {
         RsxConfig c = smallConfig();
+        c.rasterIsa = isa;
         c.programs = &programs();
         c.rasterThreads = threads;
         c.observer = observer;
@@ -1296,4 +1299,36 @@ TEST(Zcull, BlitIntoTheZetaBufferAndInvalidate) {
         EXPECT_EQ(r.zs(3, 3) >> 8, static_cast<uint32_t>(std::lround(0.5 * 0xFFFFFF)));
         EXPECT_EQ(r.color(3, 3), 0xFF00FF00u) << (how == 0 ? "blit" : "host write + INVALIDATE_ZCULL");
     }
+}
+
+// The tile rasterizer's builds (SSE2, AVX2) write the same bits and count the same, on scenes
+// that reach every specialisation of its chain: the random depth/stencil/bounds scenes at every
+// sample count, on both raster paths.
+TEST(Isa, EveryBuildWritesTheSameBits) {
+    if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2: only the SSE2 build can run";
+    for (uint32_t samples : {1u, 2u, 4u}) {
+        for (RasterPath path : {RasterPath::kAuto, RasterPath::kGeneralOnly}) {
+            std::vector<uint8_t> bytes[2];
+            RsxCounters k[2];
+            for (int i = 0; i < 2; ++i) {
+                const RasterIsa isa = i == 0 ? RasterIsa::kSse2 : RasterIsa::kAvx2;
+                Raster r(2, nullptr, path, true, isa);
+                ASSERT_EQ(r.rsx.rasterIsa(), isa);
+                randomZetaScene(r, samples, 40 + samples);
+                bytes[i] = r.surfaceBytes();
+                k[i] = r.rsx.counters();
+            }
+            EXPECT_TRUE(bytes[0] == bytes[1]) << samples << "x: the AVX2 build wrote different bits";
+            EXPECT_EQ(k[0].samplesTested, k[1].samplesTested) << samples << "x";
+            EXPECT_EQ(k[0].samplesPassed, k[1].samplesPassed) << samples << "x";
+            EXPECT_EQ(k[0].zcullRejected, k[1].zcullRejected) << samples << "x";
+            EXPECT_EQ(k[0].ropWrites, k[1].ropWrites) << samples << "x";
+            EXPECT_GT(k[0].samplesPassed, 0u) << samples << "x";
+        }
+    }
+}
+
+TEST(Isa, AutoPicksAvx2WhenTheCpuHasIt) {
+    Raster r;
+    EXPECT_EQ(r.rsx.rasterIsa(), __builtin_cpu_supports("avx2") ? RasterIsa::kAvx2 : RasterIsa::kSse2);
 }

@@ -102,6 +102,10 @@ enum class ConditionalEvaluation : uint8_t {
 };
 
 enum class RasterPath : uint8_t { kAuto, kGeneralOnly };
+// The instruction set of the tile rasterizer's build: kAuto is AVX2 when the CPU has it, else
+// SSE2 (the x86-64 baseline). Every build writes the same bits; forcing one is a test hook
+// (kAvx2 on a CPU without AVX2 runs SSE2: Rsx::rasterIsa() says which runs).
+enum class RasterIsa : uint8_t { kAuto, kSse2, kAvx2 };
 
 struct RsxConfig {
     size_t localMemoryBytes = size_t{256} << 20;
@@ -123,6 +127,7 @@ struct RsxConfig {
     // kGeneralOnly sends every draw down the general per-sample path (a test hook: both write the
     // same bits).
     RasterPath rasterPath = RasterPath::kAuto;
+    RasterIsa rasterIsa = RasterIsa::kAuto;
     std::string name = "RSX";       // thread and trace names
 };
 
@@ -186,6 +191,8 @@ public:
     void raiseHang(const std::string& message);
 
     RsxCounters counters() const;
+    // The tile rasterizer's build in use: kSse2 or kAvx2 (kSse2 without a rasterizer).
+    RasterIsa rasterIsa() const;
     // The timing model's clock in ns (report timestamps use it).
     uint64_t gpuTimeNs() const;
 
