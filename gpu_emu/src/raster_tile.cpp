@@ -46,6 +46,7 @@
 #define CF_RASTER_BASELINE 1
 #else
 #pragma GCC target("avx2")
+#define CF_RASTER_AVX2 1  // this build's own 8-wide kernels (same lanes, same operations)
 #endif
 
 namespace cf::gpu::raster {
@@ -310,6 +311,29 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
                     E[k] = _mm_set1_epi32(static_cast<int32_t>(e[k]));
                     step[k] = _mm_set1_epi32(static_cast<int32_t>(stepX[k]));
                 }
+#if defined(CF_RASTER_AVX2)
+                if constexpr (L::kVecs >= 2) {  // a quad's samples eight per vector
+                    __m256i O[3][L::kVecs / 2];
+                    for (int k = 0; k < 3; ++k)
+                        for (uint32_t v = 0; v < L::kVecs / 2; ++v) O[k][v] = _mm256_set_m128i(o32[k][2 * v + 1], o32[k][2 * v]);
+                    __m256i E8[3];
+                    const __m256i step8[3] = {_mm256_set1_epi32(static_cast<int32_t>(stepX[0])), _mm256_set1_epi32(static_cast<int32_t>(stepX[1])),
+                                              _mm256_set1_epi32(static_cast<int32_t>(stepX[2]))};
+                    for (int k = 0; k < 3; ++k) E8[k] = _mm256_set1_epi32(static_cast<int32_t>(e[k]));
+                    for (uint32_t j = 0; j < quadsX; ++j) {
+                        uint32_t outside = 0;
+                        for (uint32_t v = 0; v < L::kVecs / 2; ++v) {
+                            const __m256i sum = _mm256_or_si256(_mm256_or_si256(_mm256_add_epi32(E8[0], O[0][v]), _mm256_add_epi32(E8[1], O[1][v])),
+                                                                _mm256_add_epi32(E8[2], O[2][v]));
+                            outside |= static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(sum))) << (8 * v);
+                        }
+                        for (int k = 0; k < 3; ++k) E8[k] = _mm256_add_epi32(E8[k], step8[k]);
+                        cov[j] = ~outside & L::kFull;
+                        zqs[j] = zRow;
+                        zRow += zStepX;
+                    }
+                } else
+#endif
                 for (uint32_t j = 0; j < quadsX; ++j) {
                     uint32_t outside = 0;
                     for (uint32_t v = 0; v < L::kVecs; ++v) {
@@ -369,6 +393,19 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
                 // The depth clip and the fragment depths (24-bit), per sample.
                 uint32_t inRange = 0;
                 __m128i depth[L::kVecs];
+#if defined(CF_RASTER_AVX2)
+                {  // four samples per double vector
+                    const __m256d zqv = _mm256_set1_pd(zq), zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+                    const __m256d scale = _mm256_set1_pd(static_cast<double>(kDepthMax)), round = _mm256_set1_pd(0.5);
+                    for (uint32_t j = 0; j < L::kVecs; ++j) {
+                        const __m256d z = _mm256_add_pd(zqv, _mm256_set_m128d(dz[2 * j + 1], dz[2 * j]));
+                        const int m = _mm256_movemask_pd(_mm256_and_pd(_mm256_cmp_pd(z, zero, _CMP_GE_OQ), _mm256_cmp_pd(z, one, _CMP_LE_OQ)));
+                        inRange |= static_cast<uint32_t>(m) << (4 * j);
+                        depth[j] = _mm256_cvttpd_epi32(_mm256_add_pd(_mm256_mul_pd(z, scale), round));
+                    }
+                }
+                if constexpr (false)
+#endif
                 {
                     const __m128d zqv = _mm_set1_pd(zq), zero = _mm_setzero_pd(), one = _mm_set1_pd(1.0);
                     const __m128d scale = _mm_set1_pd(static_cast<double>(kDepthMax)), round = _mm_set1_pd(0.5);
