@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 
+#include <emmintrin.h>  // SSE2: the x86-64 baseline
+
 #include "cmdbuf/method.h"
 #include "fragment_ops.h"
 
@@ -21,29 +23,35 @@ inline void setBit(uint64_t (&set)[4], uint32_t v) { set[v >> 6] |= uint64_t{1} 
 
 bool fails(const StencilFace& f, uint32_t v) { return !compareFunc(f.func, f.ref & f.funcMask, v & f.funcMask); }
 
-// Scans one block's samples: exact z min / max and whether the stencil is uniform.
+// Scans one block's samples: exact z min / max and whether the stencil is uniform. Four samples
+// per SSE2 vector (a block row is 8, 16 or 32 samples); depths are 24-bit, so signed compares
+// order them.
 void scan(const Surface& sf, const uint8_t* zeta, uint32_t gx, uint32_t gy, Block& b) {
     const uint32_t cols = kBlockSize * sf.samplesX, rows = kBlockSize * sf.samplesY;
     const uint8_t* base = zeta + static_cast<size_t>(gy) * rows * sf.pitch + static_cast<size_t>(gx) * cols * 4;
     uint32_t first;
     std::memcpy(&first, base, 4);
-    uint32_t zmin = first >> 8, zmax = zmin, diff = 0;
-    const uint32_t s0 = first & 0xFF;
+    const __m128i s0 = _mm_set1_epi32(static_cast<int32_t>(first & 0xFF)), low = _mm_set1_epi32(0xFF);
+    __m128i zmin = _mm_set1_epi32(static_cast<int32_t>(first >> 8)), zmax = zmin, diff = _mm_setzero_si128();
     for (uint32_t r = 0; r < rows; ++r) {
         const uint8_t* row = base + static_cast<size_t>(r) * sf.pitch;
-        for (uint32_t c = 0; c < cols; ++c) {
-            uint32_t v;
-            std::memcpy(&v, row + c * 4, 4);
-            const uint32_t z = v >> 8;
-            zmin = std::min(zmin, z);
-            zmax = std::max(zmax, z);
-            diff |= (v & 0xFF) ^ s0;
+        for (uint32_t c = 0; c < cols; c += 4) {
+            const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + c * 4));
+            const __m128i z = _mm_srli_epi32(v, 8);
+            const __m128i lt = _mm_cmplt_epi32(z, zmin), gt = _mm_cmpgt_epi32(z, zmax);
+            zmin = _mm_or_si128(_mm_and_si128(lt, z), _mm_andnot_si128(lt, zmin));
+            zmax = _mm_or_si128(_mm_and_si128(gt, z), _mm_andnot_si128(gt, zmax));
+            diff = _mm_or_si128(diff, _mm_xor_si128(_mm_and_si128(v, low), s0));
         }
     }
-    b.zmin = zmin;
-    b.zmax = zmax;
-    b.stencil = static_cast<uint8_t>(s0);
-    b.flags = static_cast<uint8_t>(kDepthKnown | (diff == 0 ? kStencilUniform : 0));
+    alignas(16) uint32_t lo[4], hi[4], d[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(lo), zmin);
+    _mm_store_si128(reinterpret_cast<__m128i*>(hi), zmax);
+    _mm_store_si128(reinterpret_cast<__m128i*>(d), diff);
+    b.zmin = std::min(std::min(lo[0], lo[1]), std::min(lo[2], lo[3]));
+    b.zmax = std::max(std::max(hi[0], hi[1]), std::max(hi[2], hi[3]));
+    b.stencil = static_cast<uint8_t>(first & 0xFF);
+    b.flags = static_cast<uint8_t>(kDepthKnown | ((d[0] | d[1] | d[2] | d[3]) == 0 ? kStencilUniform : 0));
 }
 
 }  // namespace
@@ -109,6 +117,28 @@ uint64_t rejectedBlocks(const DrawPlan& plan, const raster::Triangle& t, int32_t
     const int32_t bs = static_cast<int32_t>(kBlockSize);
     uint64_t rejected = 0;
     const double a0 = t.z.a0, ax = t.z.ax, ay = t.z.ay;
+    // The depths the covered samples of pixels [px0, px1] × [py0, py1] can have: the depth plane
+    // at the corners of the pixels (samples lie inside them), widened by far more than the
+    // rasterizer's rounding in double; samples outside [0, 1] are clipped.
+    auto depthRange = [&](int32_t px0, int32_t py0, int32_t px1, int32_t py1, uint32_t& dmin, uint32_t& dmax) {
+        const double cx[2] = {static_cast<double>(px0), static_cast<double>(px1 + 1)};
+        const double cy[2] = {static_cast<double>(py0), static_cast<double>(py1 + 1)};
+        double lo = 0, hi = 0;
+        for (int c = 0; c < 4; ++c) {
+            const double z = a0 + ax * cx[c & 1] + ay * cy[c >> 1];
+            lo = c == 0 ? z : std::min(lo, z);
+            hi = c == 0 ? z : std::max(hi, z);
+        }
+        const double margin = 1e-9 * (1.0 + std::fabs(a0) + std::fabs(ax) * cx[1] + std::fabs(ay) * cy[1]);
+        lo -= margin;
+        hi += margin;
+        dmin = lo <= 0.0 ? 0u : lo >= 1.0 ? kDepthMax : raster::depth24(lo);
+        dmax = hi >= 1.0 ? kDepthMax : hi <= 0.0 ? 0u : raster::depth24(hi);
+    };
+    // A triangle over at most 2 × 2 blocks (most of them) uses one range for all its blocks.
+    const bool perBlock = (x1 - x0) >= 2 * bs || (y1 - y0) >= 2 * bs;
+    uint32_t triMin = 0, triMax = kDepthMax;
+    if (!perBlock && plan.depth != DepthReject::kNone) depthRange(x0, y0, x1, y1, triMin, triMax);
     for (int32_t by = (y0 - ty0) / bs; by <= (y1 - ty0) / bs; ++by) {
         const uint32_t gy = tileY * kBlocksPerTileRow + static_cast<uint32_t>(by);
         if (gy >= sf.fullY) break;
@@ -133,23 +163,8 @@ uint64_t rejectedBlocks(const DrawPlan& plan, const raster::Triangle& t, int32_t
                 if (plan.depth == DepthReject::kNever) {
                     reject = true;
                 } else {
-                    // The depth plane at the corners of the covered pixels (samples lie inside
-                    // them), widened by far more than the rasterizer's rounding in double.
-                    const double cx[2] = {static_cast<double>(std::max(x0, tx0 + bx * bs)),
-                                          static_cast<double>(std::min(x1, tx0 + bx * bs + bs - 1) + 1)};
-                    const double cy[2] = {static_cast<double>(py0), static_cast<double>(py1 + 1)};
-                    double lo = 0, hi = 0;
-                    for (int c = 0; c < 4; ++c) {
-                        const double z = a0 + ax * cx[c & 1] + ay * cy[c >> 1];
-                        lo = c == 0 ? z : std::min(lo, z);
-                        hi = c == 0 ? z : std::max(hi, z);
-                    }
-                    const double margin = 1e-9 * (1.0 + std::fabs(a0) + std::fabs(ax) * cx[1] + std::fabs(ay) * cy[1]);
-                    lo -= margin;
-                    hi += margin;
-                    // The depths the covered samples can have (samples outside [0, 1] are clipped).
-                    const uint32_t dmin = lo <= 0.0 ? 0u : lo >= 1.0 ? kDepthMax : raster::depth24(lo);
-                    const uint32_t dmax = hi >= 1.0 ? kDepthMax : hi <= 0.0 ? 0u : raster::depth24(hi);
+                    uint32_t dmin = triMin, dmax = triMax;
+                    if (perBlock) depthRange(std::max(x0, tx0 + bx * bs), py0, std::min(x1, tx0 + bx * bs + bs - 1), py1, dmin, dmax);
                     switch (plan.depth) {
                         case DepthReject::kLess: reject = dmin >= b.zmax; break;
                         case DepthReject::kLequal: reject = dmin > b.zmax; break;
