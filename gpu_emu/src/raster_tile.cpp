@@ -214,6 +214,7 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
     const zcull::DrawPlan* zc = rc.zcull;
     const bool zcullReject = zc && zc->reject, zcullTrack = zc && zc->writesZeta;
     uint64_t dirty = 0, zcullRejected = 0, rejectedBounds = 0;
+    const zcull::TileView zview = zcullReject ? zcull::tileView(*zc, tileX, tileY) : zcull::TileView{};
 
     // Sample offsets from the quad origin (1/256 px) in slot order.
     int64_t sdx[L::kSlots], sdy[L::kSlots];
@@ -249,7 +250,7 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
         const int32_t x0 = std::max(t.minX, tx0) & ~1, y0 = std::max(t.minY, ty0) & ~1;
         const int32_t x1 = std::min(t.maxX, tx1), y1 = std::min(t.maxY, ty1);
         if (x0 > x1 || y0 > y1) return;
-        const uint64_t rejected = zcullReject ? zcull::rejectedBlocks(*zc, t, x0, y0, x1, y1, tileX, tileY, st) : 0;
+        const uint64_t rejected = zcullReject ? zcull::rejectedBlocks(*zc, zview, t, x0, y0, x1, y1, tileX, tileY, st) : 0;
         const uint32_t quadsX = static_cast<uint32_t>(x1 - x0) / 2 + 1;  // ≤ 32
         int64_t off[3][L::kSlots];  // each edge at each sample slot, relative to the quad origin
         for (uint32_t k = 0; k < L::kSlots; ++k)

@@ -110,8 +110,27 @@ DrawPlan makePlan(const DrawState& s, Surface* surface, bool reject, uint32_t db
     return p;
 }
 
-uint64_t rejectedBlocks(const DrawPlan& plan, const raster::Triangle& t, int32_t x0, int32_t y0, int32_t x1, int32_t y1,
-                        uint32_t tileX, uint32_t tileY, DrawStats& stats) {
+TileView tileView(const DrawPlan& plan, uint32_t tileX, uint32_t tileY) {
+    const Surface& sf = *plan.surface;
+    TileView v;
+    for (uint32_t by = 0; by < kBlocksPerTileRow; ++by) {
+        const uint32_t gy = tileY * kBlocksPerTileRow + by;
+        if (gy >= sf.fullY) break;
+        for (uint32_t bx = 0; bx < kBlocksPerTileRow; ++bx) {
+            const uint32_t gx = tileX * kBlocksPerTileRow + bx;
+            if (gx >= sf.fullX) break;
+            const Block& b = sf.blocks[size_t{gy} * sf.blocksX + gx];
+            if (!(b.flags & kDepthKnown)) continue;
+            v.anyKnown = true;
+            v.minZmax = std::min(v.minZmax, b.zmax);
+            v.maxZmin = std::max(v.maxZmin, b.zmin);
+        }
+    }
+    return v;
+}
+
+uint64_t rejectedBlocks(const DrawPlan& plan, const TileView& view, const raster::Triangle& t, int32_t x0, int32_t y0, int32_t x1,
+                        int32_t y1, uint32_t tileX, uint32_t tileY, DrawStats& stats) {
     const Surface& sf = *plan.surface;
     const int32_t tx0 = static_cast<int32_t>(tileX * raster::kTileSize), ty0 = static_cast<int32_t>(tileY * raster::kTileSize);
     const int32_t bs = static_cast<int32_t>(kBlockSize);
@@ -139,6 +158,27 @@ uint64_t rejectedBlocks(const DrawPlan& plan, const raster::Triangle& t, int32_t
     const bool perBlock = (x1 - x0) >= 2 * bs || (y1 - y0) >= 2 * bs;
     uint32_t triMin = 0, triMax = kDepthMax;
     if (!perBlock && plan.depth != DepthReject::kNone) depthRange(x0, y0, x1, y1, triMin, triMax);
+    // Depth alone (the G-buffer's case): when the triangle's range fails against no block of the
+    // tile, no block is tested one by one (the pairs still count as tested).
+    if (!plan.bounds && !plan.stencilTest) {
+        bool hopeless = !view.anyKnown || plan.depth == DepthReject::kNone;
+        if (!hopeless && !perBlock) {
+            switch (plan.depth) {
+                case DepthReject::kLess: hopeless = triMin < view.minZmax; break;
+                case DepthReject::kLequal: hopeless = triMin <= view.minZmax; break;
+                case DepthReject::kGreater: hopeless = triMax > view.maxZmin; break;
+                case DepthReject::kGequal: hopeless = triMax >= view.maxZmin; break;
+                default: break;
+            }
+        }
+        if (hopeless) {
+            const int32_t bx0 = (x0 - tx0) / bs, by0 = (y0 - ty0) / bs;
+            const int32_t bx1 = std::min((x1 - tx0) / bs, static_cast<int32_t>(sf.fullX) - 1 - static_cast<int32_t>(tileX * kBlocksPerTileRow));
+            const int32_t by1 = std::min((y1 - ty0) / bs, static_cast<int32_t>(sf.fullY) - 1 - static_cast<int32_t>(tileY * kBlocksPerTileRow));
+            if (bx1 >= bx0 && by1 >= by0) stats.zcullPairsTested += static_cast<uint64_t>((bx1 - bx0 + 1) * (by1 - by0 + 1));
+            return 0;
+        }
+    }
     for (int32_t by = (y0 - ty0) / bs; by <= (y1 - ty0) / bs; ++by) {
         const uint32_t gy = tileY * kBlocksPerTileRow + static_cast<uint32_t>(by);
         if (gy >= sf.fullY) break;

@@ -75,11 +75,19 @@ struct DrawPlan {
 
 DrawPlan makePlan(const DrawState& s, Surface* surface, bool reject, uint32_t dbMin, uint32_t dbMax);
 
+// What a tile's blocks hold, summarised once per tile and draw: a triangle whose depth range
+// cannot fail against any of them skips the per-block tests.
+struct TileView {
+    bool anyKnown = false;
+    uint32_t minZmax = raster::kDepthMax, maxZmin = 0;  // over the tile's blocks with known depth
+};
+TileView tileView(const DrawPlan& plan, uint32_t tileX, uint32_t tileY);
+
 // The blocks of tile (tileX, tileY) that ZCULL rejects for triangle `t`, whose pixels in the tile
 // are [x0, x1] × [y0, y1]: bit by · 8 + bx for the tile's block (bx, by). Counts the pairs tested
 // and rejected.
-uint64_t rejectedBlocks(const DrawPlan& plan, const raster::Triangle& t, int32_t x0, int32_t y0, int32_t x1, int32_t y1,
-                        uint32_t tileX, uint32_t tileY, DrawStats& stats);
+uint64_t rejectedBlocks(const DrawPlan& plan, const TileView& view, const raster::Triangle& t, int32_t x0, int32_t y0, int32_t x1,
+                        int32_t y1, uint32_t tileX, uint32_t tileY, DrawStats& stats);
 
 // Recomputes the tile's blocks in `dirty` exactly from the zeta buffer (after the tile's draw wrote them).
 void refreshBlocks(const DrawPlan& plan, const uint8_t* zeta, uint32_t tileX, uint32_t tileY, uint64_t dirty);
