@@ -1332,3 +1332,65 @@ TEST(Isa, AutoPicksAvx2WhenTheCpuHasIt) {
     Raster r;
     EXPECT_EQ(r.rsx.rasterIsa(), __builtin_cpu_supports("avx2") ? RasterIsa::kAvx2 : RasterIsa::kSse2);
 }
+
+// The light passes' pattern — geometry, then volumes with depth bounds, a stencil mark (null
+// program) and an additive stencil-tested shade, 2× MSAA, ZCULL on — gives the same bits with one
+// raster thread and with two, run after run.
+TEST(Threads, LightVolumesGiveIdenticalBitsForAnyThreadCount) {
+    std::vector<uint8_t> ref;
+    for (int run = 0; run < 6; ++run) {
+        Raster r(run == 0 ? 1 : 2);
+        r.surface(640, 400, 2);
+        r.clear(0, 1.0f, 0);
+        std::mt19937 rng(5);
+        std::uniform_real_distribution<float> u(-1.0f, 1.0f), z(-0.9f, 0.9f), c(0.0f, 0.3f);
+        r.program(kFpVarying);
+        ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}));
+        std::vector<std::array<float, 8>> geo;
+        for (int i = 0; i < 400; ++i) {
+            const float cx = u(rng), cy = u(rng), cz = z(rng);
+            for (int k = 0; k < 3; ++k) geo.push_back(V(cx + u(rng) * 0.4f, cy + u(rng) * 0.4f, cz, 1, c(rng), c(rng), c(rng), 1));
+        }
+        r.draw(geo);
+        namespace so = gcm::StencilOp;
+        namespace bf = gcm::BlendFactor;
+        for (int l = 0; l < 60; ++l) {
+            const float cx = u(rng), cy = u(rng), cz = z(rng), rad = 0.1f + 0.3f * c(rng);
+            std::vector<std::array<float, 8>> vol;
+            for (int k = 0; k < 8; ++k) {
+                const float a0 = k * 0.785f, a1 = (k + 1) * 0.785f;
+                vol.push_back(V(cx, cy, cz, 1, c(rng), c(rng), c(rng), 1));
+                vol.push_back(V(cx + rad * std::cos(a0), cy + rad * std::sin(a0), cz, 1, c(rng), c(rng), c(rng), 1));
+                vol.push_back(V(cx + rad * std::cos(a1), cy + rad * std::sin(a1), cz, 1, c(rng), c(rng), c(rng), 1));
+            }
+            const float db0 = std::max(0.0f, cz * 0.5f + 0.5f - 0.2f), db1 = std::min(1.0f, cz * 0.5f + 0.5f + 0.2f);
+            ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = true}) &&
+                        r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = db0}) && r.w.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = db1}) &&
+                        r.w.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) && r.w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
+                        r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::GEQUAL}) &&
+                        r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::ALWAYS}) && r.w.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = 1}) &&
+                        r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = so::REPLACE}) && r.w.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = so::ZERO}) &&
+                        r.w.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && r.w.putRaw(Method::NV4097_SET_COLOR_MASK, 0, 0));
+            r.program(0);
+            r.draw(vol);
+            ASSERT_TRUE(r.w.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) &&
+                        r.w.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::EQUAL}) &&
+                        r.w.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = so::ZERO}) && r.w.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = so::ZERO}) &&
+                        r.w.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}) &&
+                        r.w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = bf::ONE, .alpha = bf::ONE}) &&
+                        r.w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = bf::ONE, .alpha = bf::ONE}) &&
+                        r.w.putRaw(Method::NV4097_SET_COLOR_MASK, 0, 0x01010101));
+            r.program(kFpVarying);
+            r.draw(vol);
+            if (l % 10 == 9) r.run();
+        }
+        r.run();
+        const auto b = r.surfaceBytes();
+        if (run == 0) {
+            EXPECT_GT(r.rsx.counters().samplesPassed, 0u);
+            EXPECT_GT(r.rsx.counters().zcullRejected, 0u);
+        }
+        if (run == 0) ref = b;
+        else EXPECT_TRUE(b == ref) << "run " << run;
+    }
+}
