@@ -1,23 +1,23 @@
-// The SIMD tile rasterizer for the common state (raster_internal.h says which): SSE2, the x86-64
-// baseline, so the binary runs on any x86-64 machine.
-//
-// Per quad the work is the general path's, in the same order — coverage of every sample from
-// the three edge functions, the depth clip, the depth test and write, the fragment program, the
-// ROP — but each step runs on vectors of samples or pixels:
+// The tile rasterizer: the one per-quad chain — coverage of every sample from the three edge
+// functions, ZCULL, the depth clip, depth bounds, stencil and depth, the fragment program, the
+// ROP — specialised by template flags for what a draw needs (raster_internal.h says which). The
+// least specialised form runs every stage sample by sample (fragment_ops.h, rop.h); the others
+// run steps on vectors of samples or pixels, with the same operations in the same order:
 //   - a quad's samples are kept in memory order (sample rows of the super-sampled surface, left
 //     to right): 4 per int32 vector, 2 per int64 / double vector; so a vector of depths or
 //     colours is loaded, compared and stored as the surface holds it;
-//   - edge functions are 64-bit (paddq), the sign bits collected with movmskpd;
-//   - depth is evaluated in double exactly as the general path does (the row start, then one
-//     addition of the quad step per quad), converted with cvttpd2dq;
+//   - edge functions are 64-bit (paddq), the sign bits collected with movmskpd, or 32-bit when
+//     the triangle's values over the visited quads fit;
+//   - depth is evaluated in double (the row start, then one addition of the quad step per quad),
+//     converted with cvttpd2dq;
 //   - depth bounds compare a sample row of stored depths at once; with stencil (or depth bounds)
-//     the stencil and depth tests run sample by sample through fragment_ops' depthStencil, the
-//     routine the general path uses; without, the depth test is a compare truth table on a row;
+//     the stencil and depth tests run sample by sample through fragment_ops' depthStencil;
+//     without, the depth test is a compare truth table on a row;
 //   - ZCULL's rejected blocks (zcull.h) clear their quads' coverage before any per-sample work;
 //   - the program's inputs are the planes evaluated on the quad's four pixels at once (the
 //     same multiplications and additions per pixel, so the same bits);
-//   - the ROP packs four pixels per vector, expands them to their samples and writes a sample
-//     row with one store, merging uncovered samples (and masked channels) from memory.
+//   - the SIMD ROP packs four pixels per vector, expands them to their samples and writes a
+//     sample row with one store, merging uncovered samples (and masked channels) from memory.
 // A quad is read and rewritten as whole sample rows only when it lies inside the surface memory
 // (the tile owns all of it); the rare quads on the surface's last column or row go sample by
 // sample.
