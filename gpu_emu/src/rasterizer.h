@@ -19,6 +19,7 @@
 #include "draw_state.h"
 #include "gpu_emu/memory.h"
 #include "gpu_emu/programs.h"
+#include "tile_pool.h"
 
 namespace cf::gpu {
 
@@ -33,40 +34,27 @@ struct DrawStats {
     uint64_t ropWrites = 0;         // sample writes to colour targets
     uint64_t depthWrites = 0;       // sample writes to the zeta buffer
     uint64_t clearedBytes = 0;
+    // ZCULL: samples of (triangle, 8×8 block) pairs rejected before per-sample work (not in
+    // samplesTested), and the pairs tested and rejected.
+    uint64_t zcullRejected = 0;
+    uint64_t zcullPairsTested = 0, zcullPairsRejected = 0;
 
     void add(const DrawStats& o);
 };
 
-// A pool of host threads that rasterizes tiles: the RSX's own parallelism, separate from the SPU
-// workers. run() blocks until every task ran; the calling thread takes part.
-class TilePool {
-public:
-    explicit TilePool(uint32_t threads, const std::string& name);
-    ~TilePool();
-    TilePool(const TilePool&) = delete;
-    TilePool& operator=(const TilePool&) = delete;
+namespace zcull {
+class Zcull;
+}
 
-    uint32_t threads() const { return static_cast<uint32_t>(m_workers.size()) + 1; }
-    // fn(task, worker): worker is 0 for the caller, 1.. for pool threads.
-    void run(uint32_t tasks, const std::function<void(uint32_t, uint32_t)>& fn);
-
-private:
-    void workerLoop(uint32_t worker);
-
-    std::vector<std::thread> m_workers;
-    std::mutex m_mutex;
-    std::condition_variable m_start, m_done;
-    const std::function<void(uint32_t, uint32_t)>* m_fn = nullptr;
-    uint32_t m_tasks = 0;
-    std::atomic<uint32_t> m_next{0};
-    uint32_t m_running = 0;
-    uint64_t m_generation = 0;
-    bool m_stop = false;
+struct RasterOptions {
+    bool zcull = true;         // keep ZCULL memory and reject with it (RsxConfig::zcull)
+    bool generalOnly = false;  // every draw on the general per-sample path (RsxConfig::rasterPath)
+    bool avx2 = false;         // the tile rasterizer's AVX2 build (the CPU must have AVX2)
 };
 
 class Rasterizer {
 public:
-    Rasterizer(uint32_t threads, const std::string& name);
+    Rasterizer(uint32_t threads, const std::string& name, RasterOptions options = {});
     ~Rasterizer();
 
     uint32_t threads() const { return m_pool.threads(); }
@@ -78,12 +66,19 @@ public:
               std::string* error);
     // CLEAR_SURFACE: colour channels, depth and stencil by mask, inside clip ∩ scissor.
     bool clear(const DrawState& s, RsxMemory& memory, DrawStats& stats, std::string* error);
+    // INVALIDATE_ZCULL: every block of every surface becomes unknown.
+    void invalidateZcull();
+    // Something other than a draw's depth/stencil stage wrote [offset, offset + bytes) (a blit):
+    // the ZCULL memory of a zeta surface there is forgotten.
+    void memoryWritten(Location location, uint32_t offset, uint64_t bytes);
 
 private:
     struct Scratch;  // per-draw buffers reused from draw to draw (rasterizer.cpp)
 
     TilePool m_pool;
     std::unique_ptr<Scratch> m_scratch;
+    RasterOptions m_options;
+    std::unique_ptr<zcull::Zcull> m_zcull;
 };
 
 }  // namespace cf::gpu

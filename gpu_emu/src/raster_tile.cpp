@@ -1,19 +1,23 @@
-// The SIMD tile rasterizer for the common state (raster_internal.h says which): SSE2, the x86-64
-// baseline, so the binary runs on any x86-64 machine.
-//
-// Per quad the work is the general path's, in the same order — coverage of every sample from
-// the three edge functions, the depth clip, the depth test and write, the fragment program, the
-// ROP — but each step runs on vectors of samples or pixels:
+// The tile rasterizer: the one per-quad chain — coverage of every sample from the three edge
+// functions, ZCULL, the depth clip, depth bounds, stencil and depth, the fragment program, the
+// ROP — specialised by template flags for what a draw needs (raster_internal.h says which). The
+// least specialised form runs every stage sample by sample (fragment_ops.h, rop.h); the others
+// run steps on vectors of samples or pixels, with the same operations in the same order:
 //   - a quad's samples are kept in memory order (sample rows of the super-sampled surface, left
 //     to right): 4 per int32 vector, 2 per int64 / double vector; so a vector of depths or
 //     colours is loaded, compared and stored as the surface holds it;
-//   - edge functions are 64-bit (paddq), the sign bits collected with movmskpd;
-//   - depth is evaluated in double exactly as the general path does (the row start, then one
-//     addition of the quad step per quad), converted with cvttpd2dq;
+//   - edge functions are 64-bit (paddq), the sign bits collected with movmskpd, or 32-bit when
+//     the triangle's values over the visited quads fit;
+//   - depth is evaluated in double (the row start, then one addition of the quad step per quad),
+//     converted with cvttpd2dq;
+//   - depth bounds compare a sample row of stored depths at once; with stencil (or depth bounds)
+//     the stencil and depth tests run sample by sample through fragment_ops' depthStencil;
+//     without, the depth test is a compare truth table on a row;
+//   - ZCULL's rejected blocks (zcull.h) clear their quads' coverage before any per-sample work;
 //   - the program's inputs are the planes evaluated on the quad's four pixels at once (the
 //     same multiplications and additions per pixel, so the same bits);
-//   - the ROP packs four pixels per vector, expands them to their samples and writes a sample
-//     row with one store, merging uncovered samples (and masked channels) from memory.
+//   - the SIMD ROP packs four pixels per vector, expands them to their samples and writes a
+//     sample row with one store, merging uncovered samples (and masked channels) from memory.
 // A quad is read and rewritten as whole sample rows only when it lies inside the surface memory
 // (the tile owns all of it); the rare quads on the surface's last column or row go sample by
 // sample.
@@ -24,19 +28,33 @@
 #include <cstring>
 
 #include "cmdbuf/method.h"
+#include "fragment_ops.h"
+#include "rop.h"
+#include "zcull.h"
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
+#include <emmintrin.h>  // SSE2: the x86-64 baseline
+#include <immintrin.h>  // AVX2, for the AVX2 build's own code
+
+// The file is compiled once per instruction set (raster_tile_avx2.cpp includes it with
+// CF_RASTER_ISA = avx2); rasterizer.cpp picks one at run time. The AVX2 build's own code is
+// compiled for AVX2 by a target pragma *after* the headers, so the inline functions the headers
+// define (one definition the linker may pick from either file) stay baseline code. Every build
+// runs the same operations in the same order (no FMA: -ffp-contract=off, and no FMA target), so
+// all write the same bits; tests/gpu_emu renders with each forced.
+#ifndef CF_RASTER_ISA
+#define CF_RASTER_ISA sse2
+#define CF_RASTER_BASELINE 1
+#else
+#pragma GCC target("avx2")
+#define CF_RASTER_AVX2 1  // this build's own 8-wide kernels (same lanes, same operations)
 #endif
 
 namespace cf::gpu::raster {
 
 namespace g = cmdbuf::gcm;
 
-bool fastPathApplies(const RasterContext& rc) {
-#if defined(__SSE2__)
-    const DrawState& s = *rc.s;
-    if (s.stencilTest || s.depthBounds) return false;
+#ifdef CF_RASTER_BASELINE
+bool simdRopApplies(const RasterContext& rc) {
     if (!rc.program) return true;
     const bool eightBit = rc.colorFormat == g::SurfaceColorFormat::A8R8G8B8 ||
                           rc.colorFormat == g::SurfaceColorFormat::X8R8G8B8_Z8R8G8B8 ||
@@ -47,14 +65,10 @@ bool fastPathApplies(const RasterContext& rc) {
         if (t.blend && rc.blendMode == BlendMode::kGeneric) return false;
     }
     return true;
-#else
-    (void)rc;
-    return false;
-#endif
 }
+#endif
 
-#if defined(__SSE2__)
-
+namespace CF_RASTER_ISA {
 namespace {
 
 // The sample layout of a quad with S samples per pixel.
@@ -166,27 +180,6 @@ uint32_t channelBytes(uint32_t mask) {  // bit 0 R, 1 G, 2 B, 3 A → bytes of 0
            ((mask & 8u) ? 0xFF000000u : 0u);
 }
 
-// One sample of the ROP, scalar: the general path's arithmetic for 8-bit targets.
-inline void ropSample(uint8_t* dst, const float src[4], BlendMode mode, bool blend, uint32_t mask) {
-    uint32_t old;
-    std::memcpy(&old, dst, 4);
-    float r[4];
-    if (blend) {
-        const float d[4] = {unorm8(old >> 16), unorm8(old >> 8), unorm8(old), unorm8(old >> 24)};
-        if (mode == BlendMode::kAdditive) {
-            for (int c = 0; c < 4; ++c) r[c] = src[c] + d[c];
-        } else {
-            const float al = src[3];
-            for (int c = 0; c < 4; ++c) r[c] = src[c] * al + d[c] * (1 - al);
-        }
-    } else {
-        for (int c = 0; c < 4; ++c) r[c] = src[c];
-    }
-    const uint32_t keep = ~channelBytes(mask);
-    const uint32_t v = (old & keep) | (packArgb8(r) & ~keep);
-    std::memcpy(dst, &v, 4);
-}
-
 struct TargetPlan {
     uint32_t index;  // colour target 0..3
     uint32_t mask;   // bit 0 R, 1 G, 2 B, 3 A
@@ -196,7 +189,13 @@ struct TargetPlan {
     uint32_t bytes;  // channel mask as bytes of 0xAARRGGBB
 };
 
-template <uint32_t S, bool kDepth, bool kProgram, bool kKill>
+// Which depth/stencil stage a draw needs: none, the SIMD depth test alone, or the general one
+// (depth bounds, two-sided stencil and depth through fragment_ops).
+enum class ZMode { kNone, kDepth, kGeneral };
+
+// kGenericRop: every sample through rop.h's ropSample (any format and blend); otherwise 8-bit
+// targets four pixels at a time.
+template <uint32_t S, ZMode kZ, bool kProgram, bool kKill, bool kGenericRop>
 void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY, QuadTextures& textures,
           DrawStats& st) {
     using L = Layout<S>;
@@ -209,6 +208,13 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
     const __m128i t0 = _mm_set1_epi32((table & 1) ? -1 : 0), t1 = _mm_set1_epi32((table & 2) ? -1 : 0),
                   t2 = _mm_set1_epi32((table & 4) ? -1 : 0);
     const bool depthWrite = s.depthWrite;
+    constexpr bool kDepth = kZ != ZMode::kNone;
+    const bool boundsTest = kZ == ZMode::kGeneral && s.depthBounds;
+    const __m128i dbMinV = _mm_set1_epi32(static_cast<int32_t>(rc.dbMin)), dbMaxV = _mm_set1_epi32(static_cast<int32_t>(rc.dbMax));
+    const zcull::DrawPlan* zc = rc.zcull;
+    const bool zcullReject = zc && zc->reject, zcullTrack = zc && zc->writesZeta;
+    uint64_t dirty = 0, zcullRejected = 0, rejectedBounds = 0;
+    const zcull::TileView zview = zcullReject ? zcull::tileView(*zc, tileX, tileY) : zcull::TileView{};
 
     // Sample offsets from the quad origin (1/256 px) in slot order.
     int64_t sdx[L::kSlots], sdy[L::kSlots];
@@ -244,6 +250,7 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
         const int32_t x0 = std::max(t.minX, tx0) & ~1, y0 = std::max(t.minY, ty0) & ~1;
         const int32_t x1 = std::min(t.maxX, tx1), y1 = std::min(t.maxY, ty1);
         if (x0 > x1 || y0 > y1) return;
+        const uint64_t rejected = zcullReject ? zcull::rejectedBlocks(*zc, zview, t, x0, y0, x1, y1, tileX, tileY, st) : 0;
         const uint32_t quadsX = static_cast<uint32_t>(x1 - x0) / 2 + 1;  // ≤ 32
         int64_t off[3][L::kSlots];  // each edge at each sample slot, relative to the quad origin
         for (uint32_t k = 0; k < L::kSlots; ++k)
@@ -305,6 +312,29 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
                     E[k] = _mm_set1_epi32(static_cast<int32_t>(e[k]));
                     step[k] = _mm_set1_epi32(static_cast<int32_t>(stepX[k]));
                 }
+#if defined(CF_RASTER_AVX2)
+                if constexpr (L::kVecs >= 2) {  // a quad's samples eight per vector
+                    __m256i O[3][L::kVecs / 2];
+                    for (int k = 0; k < 3; ++k)
+                        for (uint32_t v = 0; v < L::kVecs / 2; ++v) O[k][v] = _mm256_set_m128i(o32[k][2 * v + 1], o32[k][2 * v]);
+                    __m256i E8[3];
+                    const __m256i step8[3] = {_mm256_set1_epi32(static_cast<int32_t>(stepX[0])), _mm256_set1_epi32(static_cast<int32_t>(stepX[1])),
+                                              _mm256_set1_epi32(static_cast<int32_t>(stepX[2]))};
+                    for (int k = 0; k < 3; ++k) E8[k] = _mm256_set1_epi32(static_cast<int32_t>(e[k]));
+                    for (uint32_t j = 0; j < quadsX; ++j) {
+                        uint32_t outside = 0;
+                        for (uint32_t v = 0; v < L::kVecs / 2; ++v) {
+                            const __m256i sum = _mm256_or_si256(_mm256_or_si256(_mm256_add_epi32(E8[0], O[0][v]), _mm256_add_epi32(E8[1], O[1][v])),
+                                                                _mm256_add_epi32(E8[2], O[2][v]));
+                            outside |= static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(sum))) << (8 * v);
+                        }
+                        for (int k = 0; k < 3; ++k) E8[k] = _mm256_add_epi32(E8[k], step8[k]);
+                        cov[j] = ~outside & L::kFull;
+                        zqs[j] = zRow;
+                        zRow += zStepX;
+                    }
+                } else
+#endif
                 for (uint32_t j = 0; j < quadsX; ++j) {
                     uint32_t outside = 0;
                     for (uint32_t v = 0; v < L::kVecs; ++v) {
@@ -340,6 +370,16 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
             }
             if (rowPixels != 15)
                 for (uint32_t j = 1; j + 1 < quadsX; ++j) cov[j] &= slotsOfPixels[rowPixels];
+            // ZCULL: the quads of rejected blocks do no per-sample work.
+            if (const uint32_t rowRejected = static_cast<uint32_t>(rejected >> ((static_cast<uint32_t>(qy - ty0) / zcull::kBlockSize) * zcull::kBlocksPerTileRow)) & 0xFFu) {
+                for (uint32_t j = 0; j < quadsX; ++j) {
+                    const uint32_t bx = static_cast<uint32_t>(x0 + 2 * static_cast<int32_t>(j) - tx0) / zcull::kBlockSize;
+                    if ((rowRejected >> bx) & 1u) {
+                        zcullRejected += popcount32(cov[j]);
+                        cov[j] = 0;
+                    }
+                }
+            }
             for (uint32_t j = 0; j < quadsX; ++j) nonEmpty |= (cov[j] != 0 ? 1u : 0u) << j;
 
             // Pass 2: the covered quads, left to right.
@@ -354,6 +394,19 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
                 // The depth clip and the fragment depths (24-bit), per sample.
                 uint32_t inRange = 0;
                 __m128i depth[L::kVecs];
+#if defined(CF_RASTER_AVX2)
+                {  // four samples per double vector
+                    const __m256d zqv = _mm256_set1_pd(zq), zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+                    const __m256d scale = _mm256_set1_pd(static_cast<double>(kDepthMax)), round = _mm256_set1_pd(0.5);
+                    for (uint32_t j = 0; j < L::kVecs; ++j) {
+                        const __m256d z = _mm256_add_pd(zqv, _mm256_set_m128d(dz[2 * j + 1], dz[2 * j]));
+                        const int m = _mm256_movemask_pd(_mm256_and_pd(_mm256_cmp_pd(z, zero, _CMP_GE_OQ), _mm256_cmp_pd(z, one, _CMP_LE_OQ)));
+                        inRange |= static_cast<uint32_t>(m) << (4 * j);
+                        depth[j] = _mm256_cvttpd_epi32(_mm256_add_pd(_mm256_mul_pd(z, scale), round));
+                    }
+                }
+                if constexpr (false)
+#endif
                 {
                     const __m128d zqv = _mm_set1_pd(zq), zero = _mm_setzero_pd(), one = _mm_set1_pd(1.0);
                     const __m128d scale = _mm_set1_pd(static_cast<double>(kDepthMax)), round = _mm_set1_pd(0.5);
@@ -367,13 +420,49 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
                         depth[j] = _mm_unpacklo_epi64(da, db);
                     }
                 }
-                const uint32_t live = cover & inRange;
+                uint32_t live = cover & inRange;
                 if (!live) continue;
 
                 const size_t zOffset = static_cast<size_t>(qy) * L::kSY * zPitch + static_cast<size_t>(qx) * L::kSX * 4;
+                // Depth bounds on the stored depth, before stencil and depth (and before a killing program).
+                if (boundsTest) {
+                    const uint8_t* zq0 = rc.zeta + zOffset;
+                    uint32_t ok = 0;
+                    if (inside) {
+                        for (uint32_t j = 0; j < L::kVecs; ++j) {
+                            const uint32_t bits = (live >> (4 * j)) & 15;
+                            if (!bits) continue;
+                            const __m128i sd = _mm_srli_epi32(loadSamples<S>(zq0, zPitch, j), 8);
+                            const __m128i out = _mm_or_si128(_mm_cmplt_epi32(sd, dbMinV), _mm_cmpgt_epi32(sd, dbMaxV));
+                            ok |= (~static_cast<uint32_t>(_mm_movemask_ps(_mm_castsi128_ps(out))) & bits) << (4 * j);
+                        }
+                    } else {
+                        for (uint32_t bit = live; bit; bit &= bit - 1) {
+                            const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
+                            uint32_t stored;
+                            std::memcpy(&stored, zq0 + L::offset(k, zPitch), 4);
+                            if (depthBoundsPass(rc, stored)) ok |= 1u << k;
+                        }
+                    }
+                    rejectedBounds += popcount32(live) - popcount32(ok);
+                    live = ok;
+                    if (!live) continue;
+                }
+                if (zcullTrack) dirty |= zcull::blockBit(qx, qy, tx0, ty0);
                 // Depth test (and write) of the samples in `in`; returns those that pass.
                 auto depthTest = [&](uint32_t in) -> uint32_t {
                     uint32_t pass = 0;
+                    if constexpr (kZ == ZMode::kGeneral) {  // stencil and depth, sample by sample
+                        if (!s.depthTest && !s.stencilTest) return in;  // depth bounds alone
+                        alignas(16) uint32_t dv[L::kSlots];
+                        for (uint32_t j = 0; j < L::kVecs; ++j) _mm_store_si128(reinterpret_cast<__m128i*>(dv + 4 * j), depth[j]);
+                        uint8_t* zq0 = rc.zeta + zOffset;
+                        for (uint32_t bit = in; bit; bit &= bit - 1) {
+                            const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
+                            if (depthStencil(rc, reinterpret_cast<uint32_t*>(zq0 + L::offset(k, zPitch)), dv[k], t.front, st)) pass |= 1u << k;
+                        }
+                        return pass;
+                    }
                     uint8_t* zq0 = rc.zeta + zOffset;
                     if (inside) {
                         for (uint32_t j = 0; j < L::kVecs; ++j) {
@@ -463,14 +552,15 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
                     for (uint32_t ti2 = 0; ti2 < targetCount; ++ti2) {
                         const TargetPlan& tg = targets[ti2];
                         ropWrites += popcount32((pass));
-                        uint8_t* origin = tg.base + static_cast<size_t>(qy) * L::kSY * tg.pitch + static_cast<size_t>(qx) * L::kSX * 4;
+                        const uint32_t bpp = rc.colorBytes;
+                        uint8_t* origin = tg.base + static_cast<size_t>(qy) * L::kSY * tg.pitch + static_cast<size_t>(qx) * L::kSX * bpp;
                         const float(*col)[4] = q.color[tg.index];
-                        if (!inside) {
+                        if (kGenericRop || !inside) {
                             for (uint32_t bit = pass; bit; bit &= bit - 1) {
                                 const uint32_t k = static_cast<uint32_t>(std::countr_zero(bit));
                                 const uint32_t p = L::pixel(k);
                                 const float src[4] = {col[0][p], col[1][p], col[2][p], col[3][p]};
-                                ropSample(origin + L::offset(k, tg.pitch), src, blendMode, tg.blend, tg.mask);
+                                ropSample(rc, rc.targets[tg.index], origin + L::row(k) * tg.pitch + L::col(k) * bpp, src);
                             }
                             continue;
                         }
@@ -523,39 +613,47 @@ void tile(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t
     st.depthWrites += depthWrites;
     st.rejectedKill += rejectedKill;
     st.fragmentsShaded += shaded;
+    st.zcullRejected += zcullRejected;
+    st.rejectedDepthBounds += rejectedBounds;
+    if (dirty) zcull::refreshBlocks(*zc, rc.zeta, tileX, tileY, dirty);
+}
+
+template <uint32_t S, ZMode kZ, bool kGenericRop>
+void tileForZ(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY, QuadTextures& textures,
+              DrawStats& st) {
+    if (!rc.program) tile<S, kZ, false, false, kGenericRop>(rc, runs, runCount, tileX, tileY, textures, st);
+    else if (!rc.earlyZ) tile<S, kZ, true, true, kGenericRop>(rc, runs, runCount, tileX, tileY, textures, st);
+    else tile<S, kZ, true, false, kGenericRop>(rc, runs, runCount, tileX, tileY, textures, st);
 }
 
 template <uint32_t S>
-void tileFor(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY, QuadTextures& textures,
-             DrawStats& st) {
-    const bool depth = rc.s->depthTest;
-    if (!rc.program) {
-        if (depth) tile<S, true, false, false>(rc, runs, runCount, tileX, tileY, textures, st);
-        else tile<S, false, false, false>(rc, runs, runCount, tileX, tileY, textures, st);
-    } else if (!rc.earlyZ) {
-        if (depth) tile<S, true, true, true>(rc, runs, runCount, tileX, tileY, textures, st);
-        else tile<S, false, true, true>(rc, runs, runCount, tileX, tileY, textures, st);
+void tileFor(const RasterContext& rc, bool generalOnly, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
+             QuadTextures& textures, DrawStats& st) {
+    const DrawState& s = *rc.s;
+    const bool zeta = s.depthTest || s.stencilTest || s.depthBounds;
+    if (generalOnly || !simdRopApplies(rc)) {  // the least specialised chain: every stage per sample
+        if (zeta) tileForZ<S, ZMode::kGeneral, true>(rc, runs, runCount, tileX, tileY, textures, st);
+        else tileForZ<S, ZMode::kNone, true>(rc, runs, runCount, tileX, tileY, textures, st);
+    } else if (s.stencilTest || s.depthBounds) {
+        tileForZ<S, ZMode::kGeneral, false>(rc, runs, runCount, tileX, tileY, textures, st);
+    } else if (s.depthTest) {
+        tileForZ<S, ZMode::kDepth, false>(rc, runs, runCount, tileX, tileY, textures, st);
     } else {
-        if (depth) tile<S, true, true, false>(rc, runs, runCount, tileX, tileY, textures, st);
-        else tile<S, false, true, false>(rc, runs, runCount, tileX, tileY, textures, st);
+        tileForZ<S, ZMode::kNone, false>(rc, runs, runCount, tileX, tileY, textures, st);
     }
 }
 
 }  // namespace
 
-void rasterTileFast(const RasterContext& rc, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
-                    QuadTextures& textures, DrawStats& st) {
+void rasterTile(const RasterContext& rc, bool generalOnly, const BinRun* runs, size_t runCount, uint32_t tileX, uint32_t tileY,
+                QuadTextures& textures, DrawStats& st) {
     switch (rc.pattern->count) {
-        case 4: tileFor<4>(rc, runs, runCount, tileX, tileY, textures, st); break;
-        case 2: tileFor<2>(rc, runs, runCount, tileX, tileY, textures, st); break;
-        default: tileFor<1>(rc, runs, runCount, tileX, tileY, textures, st); break;
+        case 4: tileFor<4>(rc, generalOnly, runs, runCount, tileX, tileY, textures, st); break;
+        case 2: tileFor<2>(rc, generalOnly, runs, runCount, tileX, tileY, textures, st); break;
+        default: tileFor<1>(rc, generalOnly, runs, runCount, tileX, tileY, textures, st); break;
     }
 }
 
-#else
-
-void rasterTileFast(const RasterContext&, const BinRun*, size_t, uint32_t, uint32_t, QuadTextures&, DrawStats&) {}
-
-#endif
+}  // namespace CF_RASTER_ISA
 
 }  // namespace cf::gpu::raster
