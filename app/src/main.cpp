@@ -93,6 +93,7 @@ int main(int argc, char** argv) {
     renderCmd->add_flag("--no-light-stencil", render.noLightStencil, "Lights without the stencil mark pass (depth bounds only)");
     renderCmd->add_flag("--no-depth-bounds", render.noDepthBounds, "Lights without the depth bounds test");
     renderCmd->add_flag("--no-light-queries", render.noLightQueries, "Lights without occlusion queries and conditional rendering");
+    renderCmd->add_flag("--no-zcull", render.noZcull, "The RSX without ZCULL (coarse per-block rejection): more per-sample work, the same image");
     renderCmd->add_option("--small-light", render.smallLightFraction, "Lights smaller than this fraction of the diagonal FOV skip the stencil pass");
     renderCmd->add_option("--frames", render.frames, "Frames to render (scene time advances 1/30 s a frame); images of the last");
     renderCmd->add_option("--out", render.outDir, "Output directory");

@@ -75,6 +75,7 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.blockBytes = o.blockSize;
     ro.inject = *injection;
     ro.checkReuse = o.checkReuse || *injection != alloc::Injection::kNone;
+    ro.zcull = !o.noZcull;
     ro.reference = o.reference;
     ro.lights = !o.noLights;
     ro.shadows = !o.noShadows;

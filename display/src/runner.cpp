@@ -224,6 +224,7 @@ public:
         rc.watchdog = std::chrono::milliseconds(c.watchdogMs);
         rc.programs = c.programs;
         rc.rasterThreads = c.rasterThreads;
+        rc.zcull = c.zcull;
         rc.trace = c.trace;
         rc.observer = m_observer.get();
         rc.name = "RSX";

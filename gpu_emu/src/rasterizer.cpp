@@ -1,6 +1,7 @@
 #include "rasterizer.h"
 
 #include <algorithm>
+#include <atomic>
 #include <array>
 #include <bit>
 #include <cmath>
@@ -223,6 +224,7 @@ struct Rasterizer::Scratch {
     std::vector<SetupChunk> chunks;
     std::vector<uint32_t> work;
     std::vector<std::vector<BinRun>> runs;            // per raster worker
+    std::vector<float> fpConstants;                   // the fragment program's constants, as read at draw time
 };
 
 Rasterizer::Rasterizer(uint32_t threads, const std::string& name, RasterOptions options)
@@ -260,9 +262,12 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
             *error = "fragment program descriptor at " + std::to_string(s.programOffset) + " is outside memory";
             return false;
         }
-        uint32_t id, count;
-        std::memcpy(&id, d, 4);
-        std::memcpy(&count, d + 4, 4);
+        // Main memory is written by SPUs while the RSX runs, so it is read with atomic loads, as
+        // the front end reads commands; a copy taken now is what the draw's quads see.
+        auto load = [](const uint8_t* p) {
+            return std::atomic_ref<const uint32_t>(*reinterpret_cast<const uint32_t*>(p)).load(std::memory_order_relaxed);
+        };
+        const uint32_t id = load(d), count = load(d + 4);
         if (id != 0) {
             fp = programs.fragment(id);
             if (!fp || !fp->fn) {
@@ -274,7 +279,10 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
                 *error = "fragment program " + std::to_string(id) + ": " + std::to_string(count) + " constants do not fit in memory";
                 return false;
             }
-            fpConstants = reinterpret_cast<const float*>(c);
+            scratch.fpConstants.resize(size_t{count} * 4);
+            for (size_t i = 0; i < scratch.fpConstants.size(); ++i)
+                scratch.fpConstants[i] = std::bit_cast<float>(load(c + i * 4));
+            fpConstants = scratch.fpConstants.data();
             fpCount = count;
         }
     }

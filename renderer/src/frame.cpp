@@ -148,6 +148,7 @@ public:
         p.textureTaps += c.textureTaps;
         p.ropWrites += c.ropWrites;
         p.rejectedDepthBounds += c.rejectedDepthBounds;
+        p.rejectedZcull += c.zcullRejected;
         p.rejectedStencil += c.rejectedStencil;
         p.rejectedDepth += c.rejectedDepth;
         p.rejectedKill += c.rejectedKill;
@@ -387,6 +388,7 @@ Status FrameRenderer::Impl::init() {
     dc.localMemoryBytes = localBytes;
     dc.rasterThreads = opt.rasterThreads;
     dc.watchdogMs = opt.watchdogMs;
+    dc.zcull = opt.zcull;
     dc.programs = &programs;
     dc.observer = &observer;
     dc.trace = opt.trace;
@@ -1426,7 +1428,7 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
                           {"vertices", p.vertices}, {"triangles_set_up", p.trianglesSetUp}, {"triangles_culled", p.trianglesCulled},
                           {"triangles_clipped", p.trianglesClipped}, {"samples_tested", p.samplesTested},
                           {"fragments_shaded", p.fragmentsShaded}, {"texture_taps", p.textureTaps}, {"rop_writes", p.ropWrites},
-                          {"rejected_depth_bounds", p.rejectedDepthBounds}, {"rejected_stencil", p.rejectedStencil},
+                          {"rejected_zcull", p.rejectedZcull}, {"rejected_depth_bounds", p.rejectedDepthBounds}, {"rejected_stencil", p.rejectedStencil},
                           {"rejected_depth", p.rejectedDepth}, {"rejected_kill", p.rejectedKill}});
     size_t shadowCasting = 0;
     for (const Light& l : scene.lights) shadowCasting += l.castsShadows;

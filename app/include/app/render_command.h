@@ -23,6 +23,7 @@ struct RenderCommandOptions {
     uint32_t blocks = 184;
     uint32_t blockSize = 4096;
     bool checkReuse = false;
+    bool noZcull = false;
     std::string inject = "none";  // implies checkReuse
     bool reference = false;
     bool noLights = false, noShadows = false, noLightStencil = false, noDepthBounds = false, noLightQueries = false;

@@ -60,6 +60,7 @@ struct RunnerConfig {
     size_t localMemoryBytes = size_t{256} << 20;
     uint32_t rasterThreads = 0;      // 0 = one per host core
     uint32_t watchdogMs = 20000;     // RSX watchdog and the runner's own waits
+    bool zcull = true;               // the RSX's ZCULL (gpu::RsxConfig::zcull)
     const gpu::ProgramRegistry* programs = nullptr;  // null: the modelled-GPU mode
     gpu::RsxObserver* observer = nullptr;            // the caller's; every event is forwarded
     TraceRecorder* trace = nullptr;

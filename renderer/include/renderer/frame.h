@@ -54,6 +54,7 @@ struct RenderOptions {
     uint32_t injectEvery = 4;
     display::TimingNoise noise;        // random SPU and RSX delays (stress runs); never changes the image
     uint32_t watchdogMs = 20000;
+    bool zcull = true;                 // the RSX's ZCULL (coarse per-block rejection); never changes the image
     TraceRecorder* trace = nullptr;
 };
 
@@ -65,6 +66,7 @@ struct PassStats {
     uint64_t draws = 0, vertices = 0, trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
     uint64_t samplesTested = 0, fragmentsShaded = 0, textureTaps = 0, ropWrites = 0;
     uint64_t rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
+    uint64_t rejectedZcull = 0;  // samples ZCULL rejected per 8×8 block before per-sample work
 };
 
 struct LightStats {
