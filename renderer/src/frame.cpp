@@ -16,6 +16,8 @@
 #include "display/labels.h"
 #include "display/runner.h"
 #include "gpu_emu/rsx.h"
+#include "frame_resources.h"
+#include "frame_view.h"
 #include "programs.h"
 
 namespace cf::render {
@@ -44,8 +46,6 @@ uint64_t fnv1a(const void* data, size_t bytes, uint64_t h = 0xCBF29CE484222325ul
 
 uint32_t f2u(float f) { return std::bit_cast<uint32_t>(f); }
 
-uint32_t align(uint32_t v, uint32_t a) { return (v + a - 1) / a * a; }
-
 // Command words of the writers whose programs read embedded data (the data's consumer must fit in
 // its chunk, SubListWriter::embedData): a full-screen triangle, and a light's volume passes (the
 // volumes' commands, plus a full-screen triangle pair in the reference mode).
@@ -64,61 +64,6 @@ constexpr uint32_t kMaxLights = gpu::kReportCount - kFirstLightReport;
 
 // How a light is drawn (docs/RENDERER.md "Lights").
 enum class LightMode : uint8_t { kCulled, kStencil, kDepthBoundsOnly, kInside, kFullScreen };
-
-// The light volumes: an icosphere and a cone that contain the unit sphere / the unit cone, so the
-// volume covers every pixel the light can reach.
-struct VolumeMesh {
-    std::vector<float> positions;  // xyz
-    std::vector<uint32_t> indices;
-};
-
-VolumeMesh icosphere() {
-    const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
-    std::vector<glm::vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-    std::vector<uint32_t> f = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6, 7, 1, 8,
-                               3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8, 3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1};
-    for (glm::vec3& p : v) p = glm::normalize(p);
-    // One subdivision: 80 faces.
-    std::vector<uint32_t> g;
-    for (size_t i = 0; i < f.size(); i += 3) {
-        const uint32_t a = f[i], b = f[i + 1], c = f[i + 2];
-        auto mid = [&](uint32_t x, uint32_t y) {
-            v.push_back(glm::normalize(v[x] + v[y]));
-            return static_cast<uint32_t>(v.size() - 1);
-        };
-        const uint32_t ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
-        g.insert(g.end(), {a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca});
-    }
-    // Scale so every face lies outside the unit sphere (the faces' nearest points are their planes).
-    float minDist = 1.0f;
-    for (size_t i = 0; i < g.size(); i += 3) {
-        const glm::vec3 n = glm::normalize(glm::cross(v[g[i + 1]] - v[g[i]], v[g[i + 2]] - v[g[i]]));
-        minDist = std::min(minDist, std::abs(glm::dot(n, v[g[i]])));
-    }
-    VolumeMesh m;
-    for (const glm::vec3& p : v) m.positions.insert(m.positions.end(), {p.x / minDist, p.y / minDist, p.z / minDist});
-    m.indices = g;
-    return m;
-}
-
-// Apex at the origin, axis −Z, length 1, base radius 1 (circumscribed: the polygon's edges lie
-// outside the unit circle), closed by a cap. Counter-clockwise seen from outside.
-VolumeMesh cone() {
-    constexpr uint32_t kSegments = 16;
-    const float r = 1.0f / std::cos(3.14159265f / kSegments);
-    VolumeMesh m;
-    m.positions = {0, 0, 0, 0, 0, -1};  // apex, cap centre
-    for (uint32_t i = 0; i < kSegments; ++i) {
-        const float a = 2.0f * 3.14159265f * static_cast<float>(i) / kSegments;
-        m.positions.insert(m.positions.end(), {r * std::cos(a), r * std::sin(a), -1.0f});
-    }
-    for (uint32_t i = 0; i < kSegments; ++i) {
-        const uint32_t a = 2 + i, b = 2 + (i + 1) % kSegments;
-        m.indices.insert(m.indices.end(), {0, a, b, 1, b, a});
-    }
-    return m;
-}
 
 // Per-pass figures from the RSX: draws' counters and the pass-end labels, in back-end order.
 class PassObserver final : public gpu::RsxObserver {
@@ -209,59 +154,6 @@ void pushRows3(std::vector<float>& out, const glm::mat3& m) {
     }
 }
 
-// Frustum planes (Gribb & Hartmann) of a view-projection; the far plane is left out when the
-// projection has none.
-struct Frustum {
-    glm::vec4 planes[6];
-    int count = 0;
-    static Frustum from(const glm::mat4& vp, bool infiniteFar) {
-        Frustum f;
-        const glm::mat4 t = glm::transpose(vp);
-        f.planes[f.count++] = t[3] + t[0];
-        f.planes[f.count++] = t[3] - t[0];
-        f.planes[f.count++] = t[3] + t[1];
-        f.planes[f.count++] = t[3] - t[1];
-        f.planes[f.count++] = t[3] + t[2];
-        if (!infiniteFar) f.planes[f.count++] = t[3] - t[2];
-        return f;
-    }
-    bool visible(const Bounds& b) const {
-        if (b.empty()) return false;
-        for (int i = 0; i < count; ++i) {
-            const glm::vec4& p = planes[i];
-            const glm::vec3 v(p.x >= 0 ? b.max.x : b.min.x, p.y >= 0 ? b.max.y : b.min.y, p.z >= 0 ? b.max.z : b.min.z);
-            if (glm::dot(glm::vec3(p), v) + p.w < 0) return false;
-        }
-        return true;
-    }
-};
-
-glm::mat4 projection(const Camera& c, float viewportAspect) {
-    const float aspect = c.aspect > 0 ? c.aspect : viewportAspect;
-    if (!c.perspective) {
-        const float zfar = c.zfar > c.znear ? c.zfar : c.znear + 1000.0f;
-        return glm::ortho(-c.xmag, c.xmag, -c.ymag, c.ymag, c.znear, zfar);
-    }
-    if (c.zfar <= 0) return glm::infinitePerspective(c.yfov, aspect, c.znear);
-    return glm::perspective(c.yfov, aspect, c.znear, c.zfar);
-}
-
-// Where things live in the RSX's local memory.
-struct Layout {
-    uint32_t sx = 1, sy = 1;  // samples across and down a pixel in the super-sampled layout
-    uint32_t colorPitch = 0, zetaPitch = 0;
-    uint32_t rt[4] = {}, zeta = 0, resolved = 0, ldr = 0;
-    uint32_t end = 0;
-};
-
-struct GpuTexture {
-    uint32_t offset = 0, width = 0, height = 0, levels = 1;
-};
-struct GpuMesh {
-    uint32_t vertices = 0, indices = 0;
-    uint32_t indexCount = 0, vertexCount = 0;
-};
-
 }  // namespace
 
 class FrameRenderer::Impl {
@@ -273,18 +165,10 @@ public:
 
     // Display-list writers.
     Status writeSetup(alloc::SubListWriter& w);
-    Status writeGeometry(alloc::SubListWriter& w, std::span<const uint32_t> objects, const glm::mat4& view,
-                         const glm::mat4& viewProj, const glm::mat4& prevViewProj, const Frustum& frustum,
-                         double t, double tPrev, std::atomic<uint64_t>& visible, std::atomic<uint64_t>& triangles);
+    Status writeGeometry(alloc::SubListWriter& w, std::span<const uint32_t> objects, const FrameView& fv, double t, double tPrev,
+                         std::atomic<uint64_t>& visible, std::atomic<uint64_t>& triangles);
     Status writeSky(alloc::SubListWriter& w);
     Status writePost(alloc::SubListWriter& w);
-    struct LightView {
-        glm::mat4 view, proj, invProj, viewProj;
-        glm::vec3 eye;
-        float diagonalFov = 1.0f;
-        float znear = 0.1f;
-        Frustum frustum;
-    };
     // A light's passes, split so a shadow map job can sit between its query and its shading.
     enum class LightPart : uint8_t { kWhole, kBeforeShade, kShade };
     struct LightPlan {
@@ -294,13 +178,10 @@ public:
         float shadowStrength = 0;  // > 0: the shadowed program and a shadow map
         glm::mat4 shadowViewProj{1};
     };
-    bool shadowCandidate(uint32_t index) const {
-        const Light& l = scene.lights[index];
-        return opt.shadows && l.castsShadows && l.type != LightType::kPoint;  // point lights would need cube maps
-    }
-    LightPlan planLight(uint32_t index, const LightView& lv) const;
-    Status writeLight(alloc::SubListWriter& w, uint32_t index, const LightView& lv, LightPart part);
-    Status writeShadowMap(alloc::SubListWriter& w, uint32_t index, const LightView& lv, double t, uint64_t& casters);
+    bool shadowCandidate(uint32_t index) const { return render::shadowCandidate(scene, opt, index); }
+    LightPlan planLight(uint32_t index, const FrameView& lv) const;
+    Status writeLight(alloc::SubListWriter& w, uint32_t index, const FrameView& lv, LightPart part);
+    Status writeShadowMap(alloc::SubListWriter& w, uint32_t index, const FrameView& lv, double t, uint64_t& casters);
     Status surfaceGBuffer(cmdbuf::CommandWriter& w) const;
     Status passEnd(alloc::SubListWriter& w, Pass p) const;
     bool bindTexture(cmdbuf::CommandWriter& w, uint32_t unit, const GpuTexture& t, bool linearFilter, uint32_t wrap,
@@ -315,13 +196,7 @@ public:
     gpu::ProgramRegistry programs;
     PassObserver observer;
     std::unique_ptr<display::DisplayRunner> runner;
-    Layout layout;
-    std::vector<GpuTexture> textures;
-    std::vector<GpuMesh> meshes;
-    std::vector<uint32_t> baked;  // per object: local offset of its baked stream (0 = none)
-    uint32_t fullScreenVb = 0;
-    uint32_t sphereVb = 0, sphereIb = 0, sphereIndices = 0, coneVb = 0, coneIb = 0, coneIndices = 0;
-    std::vector<uint32_t> shadowMaps;  // per light: local offset of its shadow map (0 = none)
+    FrameResources res;
     size_t peakCommandMemory = 0;
 };
 
@@ -349,24 +224,8 @@ Status FrameRenderer::Impl::init() {
     registerPrograms(programs);
 
     // Local memory: the G-buffer (super-sampled), resolve and LDR targets, then the scene.
-    Layout& L = layout;
-    L.sx = opt.msaa >= 2 ? 2 : 1;
-    L.sy = opt.msaa == 4 ? 2 : 1;
-    L.colorPitch = opt.width * L.sx * 4;
-    L.zetaPitch = L.colorPitch;
-    const uint64_t surface = uint64_t{L.colorPitch} * opt.height * L.sy;
-    uint64_t at = 0;
-    for (uint32_t& rt : L.rt) rt = static_cast<uint32_t>(at), at = align(static_cast<uint32_t>(at + surface), 4096);
-    L.zeta = static_cast<uint32_t>(at), at = align(static_cast<uint32_t>(at + surface), 4096);
-    L.resolved = static_cast<uint32_t>(at), at = align(static_cast<uint32_t>(at + uint64_t{opt.width} * opt.height * 4), 4096);
-    L.ldr = static_cast<uint32_t>(at), at = align(static_cast<uint32_t>(at + uint64_t{opt.width} * opt.height * 4), 4096);
-
-    // Scene memory.
-    uint64_t need = at + 4096;
-    for (const Texture& t : scene.textures) need += uint64_t{t.width} * t.height * 4 * 2 + 256;
-    for (const Mesh& m : scene.meshes) need += m.positions.size() * kMeshVertexStride + m.indices.size() * 4 + 512;
-    for (size_t i = 0; i < scene.objects.size(); ++i) need += scene.objects[i].bakedVertexLight.size() * 16 + 256;
-    for (const Light& l : scene.lights) need += l.castsShadows ? size_t{kShadowMapSize} * kShadowMapSize * 4 + 4096 : 0;
+    const Layout layout = surfaceLayout(opt);
+    const uint64_t need = localMemoryNeed(layout, scene);
     if (scene.lights.size() > kMaxLights)
         return Error{"too many lights", scene.source, std::to_string(scene.lights.size()) + " lights (at most " + std::to_string(kMaxLights) + ")"};
     const size_t localBytes = std::max<size_t>(size_t{64} << 20, (need + (size_t{16} << 20)) & ~((size_t{1} << 20) - 1));
@@ -392,98 +251,12 @@ Status FrameRenderer::Impl::init() {
     dc.trace = opt.trace;
     runner = std::make_unique<display::DisplayRunner>(dc);
     observer.attach(&runner->rsx());
-    gpu::RsxMemory& mem = runner->rsx().memory();
-
-    auto upload = [&](const void* data, size_t bytes, uint32_t alignment = 128) -> uint32_t {
-        const uint32_t off = align(static_cast<uint32_t>(at), alignment);
-        CHECK(mem.writeLocal(off, std::span(static_cast<const std::byte*>(data), bytes)));
-        at = off + bytes;
-        return off;
-    };
-
-    // Textures with their mip chains (box filter), level i right after level i − 1, same pitch.
-    for (const Texture& t : scene.textures) {
-        GpuTexture g;
-        if (t.width == 0 || t.height == 0 || t.texels.size() != size_t{t.width} * t.height) {
-            textures.push_back(g);
-            continue;
-        }
-        g.width = t.width, g.height = t.height;
-        std::vector<uint32_t> chain(t.texels);
-        std::vector<uint32_t> level(t.texels);
-        uint32_t w = t.width, h = t.height;
-        while (w > 1 || h > 1) {
-            const uint32_t nw = std::max(1u, w / 2), nh = std::max(1u, h / 2);
-            std::vector<uint32_t> next(size_t{nw} * nh);
-            for (uint32_t y = 0; y < nh; ++y)
-                for (uint32_t x = 0; x < nw; ++x) {
-                    uint32_t sum[4] = {};
-                    for (uint32_t dy = 0; dy < 2; ++dy)
-                        for (uint32_t dx = 0; dx < 2; ++dx) {
-                            const uint32_t v = level[std::min(y * 2 + dy, h - 1) * w + std::min(x * 2 + dx, w - 1)];
-                            for (int c = 0; c < 4; ++c) sum[c] += (v >> (8 * c)) & 0xFF;
-                        }
-                    uint32_t o = 0;
-                    for (int c = 0; c < 4; ++c) o |= ((sum[c] + 2) / 4) << (8 * c);
-                    next[size_t{y} * nw + x] = o;
-                }
-            // Each level is stored with the base level's pitch.
-            for (uint32_t y = 0; y < nh; ++y) {
-                chain.insert(chain.end(), next.begin() + y * nw, next.begin() + (y + 1) * nw);
-                chain.insert(chain.end(), t.width - nw, 0u);
-            }
-            level = std::move(next);
-            w = nw, h = nh;
-            ++g.levels;
-        }
-        g.offset = upload(chain.data(), chain.size() * 4);
-        textures.push_back(g);
-    }
-    // Meshes: one interleaved vertex buffer each, u32 indices.
-    for (const Mesh& m : scene.meshes) {
-        GpuMesh g;
-        std::vector<float> v;
-        v.reserve(m.positions.size() * 12);
-        for (size_t i = 0; i < m.positions.size(); ++i) {
-            const glm::vec3 p = m.positions[i];
-            const glm::vec3 n = i < m.normals.size() ? m.normals[i] : glm::vec3(0, 1, 0);
-            const glm::vec2 uv = i < m.uvs.size() ? m.uvs[i] : glm::vec2(0);
-            const glm::vec4 t = i < m.tangents.size() ? m.tangents[i] : glm::vec4(1, 0, 0, 1);
-            v.insert(v.end(), {p.x, p.y, p.z, n.x, n.y, n.z, uv.x, uv.y, t.x, t.y, t.z, t.w});
-        }
-        g.vertexCount = static_cast<uint32_t>(m.positions.size());
-        g.indexCount = static_cast<uint32_t>(m.indices.size());
-        if (!v.empty()) g.vertices = upload(v.data(), v.size() * 4);
-        if (!m.indices.empty()) g.indices = upload(m.indices.data(), m.indices.size() * 4);
-        meshes.push_back(g);
-    }
-    baked.assign(scene.objects.size(), 0);
-    for (size_t i = 0; i < scene.objects.size(); ++i) {
-        const Object& o = scene.objects[i];
-        if (!o.dynamic && !o.bakedVertexLight.empty()) baked[i] = upload(o.bakedVertexLight.data(), o.bakedVertexLight.size() * 16);
-    }
-    const float tri[9] = {-1, -1, 1, 3, -1, 1, -1, 3, 1};  // z = w: the far plane (the sky)
-    fullScreenVb = upload(tri, sizeof tri);
-    shadowMaps.assign(scene.lights.size(), 0);
-    for (uint32_t i = 0; i < scene.lights.size(); ++i)
-        if (shadowCandidate(i)) {
-            const uint32_t off = align(static_cast<uint32_t>(at), 4096);
-            at = off + size_t{kShadowMapSize} * kShadowMapSize * 4;
-            shadowMaps[i] = off;
-        }
-    const VolumeMesh sphere = icosphere(), cn = cone();
-    sphereVb = upload(sphere.positions.data(), sphere.positions.size() * 4);
-    sphereIb = upload(sphere.indices.data(), sphere.indices.size() * 4);
-    sphereIndices = static_cast<uint32_t>(sphere.indices.size());
-    coneVb = upload(cn.positions.data(), cn.positions.size() * 4);
-    coneIb = upload(cn.indices.data(), cn.indices.size() * 4);
-    coneIndices = static_cast<uint32_t>(cn.indices.size());
-    CHECK_LE(at, localBytes);
+    res = uploadResources(runner->rsx().memory(), scene, opt, layout, localBytes);
     return {};
 }
 
 Status FrameRenderer::Impl::surfaceGBuffer(cmdbuf::CommandWriter& w) const {
-    const Layout& L = layout;
+    const Layout& L = res.layout;
     const uint32_t aa = opt.msaa == 4 ? gcm::SurfaceAntialias::SQUARE_CENTERED_4
                       : opt.msaa == 2 ? gcm::SurfaceAntialias::DIAGONAL_CENTERED_2 : gcm::SurfaceAntialias::CENTER_1;
     const float scale[4] = {opt.width / 2.0f, -(opt.height / 2.0f), 0.5f, 0.0f};
@@ -627,15 +400,14 @@ static Status drawIndexedWithProgram(alloc::SubListWriter& w, std::span<const ui
 // The G-buffer as the light programs read it: unit 0 depth (raw, no compare), 1–3 RT1–RT3, all
 // super-sampled, nearest.
 bool FrameRenderer::Impl::bindGBuffer(cmdbuf::CommandWriter& w) const {
-    const Layout& L = layout;
+    const Layout& L = res.layout;
     const uint32_t tw = opt.width * L.sx, th = opt.height * L.sy;
     bool ok = bindTexture(w, 0, GpuTexture{L.zeta, tw, th, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE, gcm::TextureFormat::DEPTH24_D8);
     for (uint32_t i = 1; i < 4; ++i) ok = ok && bindTexture(w, i, GpuTexture{L.rt[i], tw, th, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE);
     return ok;
 }
 
-Status FrameRenderer::Impl::writeGeometry(alloc::SubListWriter& w, std::span<const uint32_t> objects, const glm::mat4& view,
-                                          const glm::mat4& viewProj, const glm::mat4& prevViewProj, const Frustum& frustum,
+Status FrameRenderer::Impl::writeGeometry(alloc::SubListWriter& w, std::span<const uint32_t> objects, const FrameView& fv,
                                           double t, double tPrev, std::atomic<uint64_t>& visibleCount,
                                           std::atomic<uint64_t>& triangleCount) {
     // Every job sets the state it relies on: jobs run in any order, and the RSX state a job's
@@ -653,19 +425,19 @@ Status FrameRenderer::Impl::writeGeometry(alloc::SubListWriter& w, std::span<con
     for (uint32_t oi : objects) {
         const Object& o = scene.objects[oi];
         const Mesh& mesh = scene.meshes[static_cast<size_t>(o.mesh)];
-        const GpuMesh& gm = meshes[static_cast<size_t>(o.mesh)];
+        const GpuMesh& gm = res.meshes[static_cast<size_t>(o.mesh)];
         if (gm.indexCount == 0) continue;
         const glm::mat4 world = scene.objectWorld(oi, t);
-        if (!frustum.visible(mesh.bounds.transformed(world))) continue;  // visibility culling on the SPU
+        if (!fv.frustum.visible(mesh.bounds.transformed(world))) continue;  // visibility culling on the SPU
         ++visible;
         triangles += gm.indexCount / 3;
         const glm::mat4 prevWorld = scene.objectWorld(oi, tPrev);
         const Material& mat = scene.materials[static_cast<size_t>(mesh.material)];
 
         consts.clear();
-        pushRows(consts, viewProj * world);
-        pushRows(consts, prevViewProj * prevWorld);
-        pushRows3(consts, glm::transpose(glm::inverse(glm::mat3(view * world))));
+        pushRows(consts, fv.viewProj * world);
+        pushRows(consts, fv.prevViewProj * prevWorld);
+        pushRows3(consts, glm::transpose(glm::inverse(glm::mat3(fv.view * world))));
         const bool dynamic = o.dynamic;
         if (dynamic) {
             for (const glm::vec3& c : o.sh) consts.insert(consts.end(), {c.x, c.y, c.z, 0.0f});
@@ -697,17 +469,17 @@ Status FrameRenderer::Impl::writeGeometry(alloc::SubListWriter& w, std::span<con
                  c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 24}, kAttrUv) &&
                  c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = kMeshVertexStride}, kAttrTangent) &&
                  c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 32}, kAttrTangent);
-            if (!dynamic && baked[oi])
+            if (!dynamic && res.baked[oi])
                 ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = 16}, kAttrBaked) &&
-                     c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = baked[oi]}, kAttrBaked);
+                     c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = res.baked[oi]}, kAttrBaked);
             else
                 ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, kAttrBaked);
             if (mat.albedoTexture != lastAlbedo && mat.albedoTexture >= 0) {
-                ok = ok && bindTexture(c, 0, textures[static_cast<size_t>(mat.albedoTexture)], true, gcm::TextureWrap::WRAP);
+                ok = ok && bindTexture(c, 0, res.textures[static_cast<size_t>(mat.albedoTexture)], true, gcm::TextureWrap::WRAP);
             }
             lastAlbedo = mat.albedoTexture;
             if (mat.normalTexture != lastNormal && mat.normalTexture >= 0) {
-                ok = ok && bindTexture(c, 1, textures[static_cast<size_t>(mat.normalTexture)], true, gcm::TextureWrap::WRAP);
+                ok = ok && bindTexture(c, 1, res.textures[static_cast<size_t>(mat.normalTexture)], true, gcm::TextureWrap::WRAP);
             }
             lastNormal = mat.normalTexture;
             const int cull = mat.doubleSided ? 0 : 1;
@@ -731,7 +503,7 @@ Status FrameRenderer::Impl::fullScreenTriangle(alloc::SubListWriter& w) {
           c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = 12}, 0));
     for (uint32_t i = 1; i <= kAttrBaked; ++i)
         CHECK(c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i));
-    CHECK(c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = fullScreenVb}, 0) &&
+    CHECK(c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = res.fullScreenVb}, 0) &&
           c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}) &&
           c.put(a::NV4097_DRAW_ARRAYS{.first = 0, .count = 3}) &&
           c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END}));
@@ -754,7 +526,7 @@ Status FrameRenderer::Impl::writeSky(alloc::SubListWriter& w) {
 }
 
 Status FrameRenderer::Impl::writePost(alloc::SubListWriter& w) {
-    const Layout& L = layout;
+    const Layout& L = res.layout;
     const uint32_t W = opt.width, H = opt.height;
     // Resolve RT0: the NV3089 scaled blit averages the samples of each pixel (box filter).
     if (Status s = w.ensure(64); !s) return s;
@@ -812,7 +584,7 @@ Status FrameRenderer::Impl::writePost(alloc::SubListWriter& w) {
     return passEnd(w, kPassToneMap);
 }
 
-FrameRenderer::Impl::LightPlan FrameRenderer::Impl::planLight(uint32_t index, const LightView& lv) const {
+FrameRenderer::Impl::LightPlan FrameRenderer::Impl::planLight(uint32_t index, const FrameView& lv) const {
     const Light& l = scene.lights[index];
     const float range = std::max(l.range, 1e-3f);
     LightPlan plan;
@@ -846,7 +618,7 @@ FrameRenderer::Impl::LightPlan FrameRenderer::Impl::planLight(uint32_t index, co
     return plan;
 }
 
-Status FrameRenderer::Impl::writeShadowMap(alloc::SubListWriter& w, uint32_t index, const LightView& lv, double t, uint64_t& casters) {
+Status FrameRenderer::Impl::writeShadowMap(alloc::SubListWriter& w, uint32_t index, const FrameView& lv, double t, uint64_t& casters) {
     const LightPlan plan = planLight(index, lv);
     if (plan.mode == LightMode::kCulled || plan.shadowStrength <= 0.0f) return {};  // no shadow map this frame
     const Light& l = scene.lights[index];
@@ -865,7 +637,7 @@ Status FrameRenderer::Impl::writeShadowMap(alloc::SubListWriter& w, uint32_t ind
          c.put(a::NV4097_SET_SURFACE_FORMAT{.color = gcm::SurfaceColorFormat::A8R8G8B8, .depth = gcm::SurfaceDepthFormat::Z24S8,
                                             .type = gcm::SurfaceType::PITCH, .antialias = gcm::SurfaceAntialias::CENTER_1}) &&
          c.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::NONE}) &&
-         c.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = shadowMaps[index]}) &&
+         c.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = res.shadowMaps[index]}) &&
          c.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = kShadowMapSize * 4}) &&
          c.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = kShadowMapSize}) &&
          c.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = kShadowMapSize}) &&
@@ -892,7 +664,7 @@ Status FrameRenderer::Impl::writeShadowMap(alloc::SubListWriter& w, uint32_t ind
     for (uint32_t oi = 0; oi < scene.objects.size(); ++oi) {
         const Object& o = scene.objects[oi];
         if (!o.castsShadows || o.mesh < 0) continue;
-        const GpuMesh& gm = meshes[static_cast<size_t>(o.mesh)];
+        const GpuMesh& gm = res.meshes[static_cast<size_t>(o.mesh)];
         if (gm.indexCount == 0) continue;
         const glm::mat4 world = scene.objectWorld(oi, t);
         const Bounds b = scene.meshes[static_cast<size_t>(o.mesh)].bounds.transformed(world);
@@ -926,7 +698,7 @@ Status FrameRenderer::Impl::writeShadowMap(alloc::SubListWriter& w, uint32_t ind
     return {};
 }
 
-Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, const LightView& lv, LightPart part) {
+Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, const FrameView& lv, LightPart part) {
     const Light& l = scene.lights[index];
     // Spot lights: the cone volume. A Frankenstein light also lights outside its cone (as a point
     // light), so its volume is the sphere.
@@ -953,8 +725,8 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
         std::vector<float> k = {pv.x, pv.y, pv.z, range, radiance.x, radiance.y, radiance.z, 0.0f,
                                 dv.x, dv.y, dv.z, cosOuter, cosInner, 0.0f, 0.0f, 0.0f};
         pushRows(k, lv.invProj);
-        k.insert(k.end(), {static_cast<float>(opt.width), static_cast<float>(opt.height), static_cast<float>(layout.sx),
-                           static_cast<float>(layout.sy)});
+        k.insert(k.end(), {static_cast<float>(opt.width), static_cast<float>(opt.height), static_cast<float>(res.layout.sx),
+                           static_cast<float>(res.layout.sy)});
         if (frankenstein) {
             // The point part (outside the cone, unshadowed) has its own descriptor.
             std::vector<uint32_t> pd = {kFpLightFrankenstein, kLightFpConstants};
@@ -1024,7 +796,7 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
     bool ok = c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = depthBounds}) &&
               c.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = dbMin}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = dbMax});
     if (shadowed && shading)
-        ok = ok && bindTexture(c, 4, GpuTexture{shadowMaps[index], kShadowMapSize, kShadowMapSize, 1}, true,
+        ok = ok && bindTexture(c, 4, GpuTexture{res.shadowMaps[index], kShadowMapSize, kShadowMapSize, 1}, true,
                                gcm::TextureWrap::CLAMP_TO_EDGE, gcm::TextureFormat::DEPTH24_D8) &&
              c.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = gcm::TextureWrap::CLAMP_TO_EDGE, .wrap_t = gcm::TextureWrap::CLAMP_TO_EDGE,
                                                  .wrap_r = gcm::TextureWrap::CLAMP_TO_EDGE, .zfunc = gcm::TextureZfunc::LEQUAL}, 4);
@@ -1044,10 +816,10 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
         const bool isCone = v != Volume::kSphere;
         std::vector<float> mvp;
         pushRows(mvp, lv.viewProj * (isCone ? coneModel(v == Volume::kCone ? l.outerCone : l.innerCone) : sphereModel));
-        count = isCone ? coneIndices : sphereIndices;
+        count = isCone ? res.coneIndices : res.sphereIndices;
         return putConstants(c, 0, mvp) &&
-               c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = isCone ? coneVb : sphereVb}, 0) &&
-               c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = isCone ? coneIb : sphereIb});
+               c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = isCone ? res.coneVb : res.sphereVb}, 0) &&
+               c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = isCone ? res.coneIb : res.sphereIb});
     };
     // The light's own volume (a Frankenstein light's first one is its sphere).
     const Volume own = spot ? Volume::kCone : Volume::kSphere;
@@ -1125,7 +897,7 @@ Status FrameRenderer::Impl::writeLight(alloc::SubListWriter& w, uint32_t index, 
 
 void FrameRenderer::Impl::readImages(FrameImages& out, uint64_t& gbufferHash) {
     const gpu::RsxMemory& mem = runner->rsx().memory();
-    const Layout& L = layout;
+    const Layout& L = res.layout;
     const uint32_t W = opt.width, H = opt.height;
     out.width = W, out.height = H;
     auto read = [&](uint32_t offset, size_t bytes) {
@@ -1193,15 +965,11 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     st.frame = frame;
     const double t = static_cast<double>(frame) * opt.frameSeconds;
     const double tPrev = t - opt.frameSeconds;
-    const float aspect = static_cast<float>(opt.width) / static_cast<float>(opt.height);
-    const glm::mat4 view = glm::inverse(camera.world);
-    const glm::mat4 proj = projection(camera, aspect);
-    const glm::mat4 viewProj = proj * view;
-    const Frustum frustum = Frustum::from(viewProj, camera.perspective && camera.zfar <= 0);
+    const FrameView lv = FrameView::from(camera, opt.width, opt.height);
 
     // The PPU's part: order the objects front to back (early depth rejection in the geometry
     // pass), then split them over the geometry jobs by triangle count. Culling is the jobs' work.
-    const glm::vec3 eye(camera.world[3]);
+    const glm::vec3 eye = lv.eye;
     std::vector<uint32_t> order;
     std::vector<float> distance(scene.objects.size());
     for (uint32_t i = 0; i < scene.objects.size(); ++i) {
@@ -1229,11 +997,10 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     std::atomic<uint64_t> visible{0}, triangles{0};
     std::vector<ListJob> jobs;
     jobs.push_back({"setup", [this](alloc::SubListWriter& w, int) { return writeSetup(w); }});
-    const glm::mat4 prevViewProj = viewProj;  // a still camera: motion comes from moving objects
     for (size_t j = 0; j < parts.size(); ++j) {
         const bool last = j + 1 == parts.size();
         jobs.push_back({"geometry " + std::to_string(j), [&, j, last](alloc::SubListWriter& w, int) -> Status {
-                            Status s = writeGeometry(w, parts[j], view, viewProj, prevViewProj, frustum, t, tPrev, visible, triangles);
+                            Status s = writeGeometry(w, parts[j], lv, t, tPrev, visible, triangles);
                             if (s && last) s = passEnd(w, kPassGeometry);
                             return s;
                         }});
@@ -1243,19 +1010,6 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     jobs.push_back({"sky", [this](alloc::SubListWriter& w, int) { return writeSky(w); }});
 
     // The lights: one job each, out of order on the SPUs like every other list.
-    LightView lv;
-    lv.view = view;
-    lv.proj = proj;
-    lv.invProj = glm::inverse(proj);
-    lv.viewProj = viewProj;
-    lv.eye = eye;
-    lv.znear = camera.znear;
-    lv.frustum = frustum;
-    {
-        const float ty = std::tan((camera.perspective ? camera.yfov : 1.0f) * 0.5f);
-        const float a = camera.aspect > 0 ? camera.aspect : aspect;
-        lv.diagonalFov = 2.0f * std::atan(ty * std::sqrt(1.0f + a * a));
-    }
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     std::vector<LightMode> modes(lightCount, LightMode::kCulled);
     std::vector<uint8_t> shadowed(lightCount, 0);
@@ -1387,7 +1141,7 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     } else {
         const std::vector<uint32_t> ldr = [&] {
             std::vector<uint32_t> v(size_t{opt.width} * opt.height);
-            CHECK(runner->rsx().memory().readLocal(layout.ldr, std::as_writable_bytes(std::span(v))));
+            CHECK(runner->rsx().memory().readLocal(res.layout.ldr, std::as_writable_bytes(std::span(v))));
             return v;
         }();
         std::vector<uint8_t> rgba(ldr.size() * 4);

@@ -1,0 +1,54 @@
+// The frame's GPU resources in the RSX's local memory (docs/RENDERER.md): the layout of the
+// surfaces, then the scene's uploads — textures with their mip chains, interleaved meshes, baked
+// vertex light —, the full-screen triangle, the shadow maps and the light volumes' meshes.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "gpu_emu/memory.h"
+#include "renderer/frame.h"
+#include "renderer/scene.h"
+
+namespace cf::render {
+
+// Where the frame's surfaces live in local memory.
+struct Layout {
+    uint32_t sx = 1, sy = 1;  // samples across and down a pixel in the super-sampled layout
+    uint32_t colorPitch = 0, zetaPitch = 0;
+    uint32_t rt[4] = {}, zeta = 0, resolved = 0, ldr = 0;
+    uint32_t end = 0;         // the first byte after the surfaces (4 KiB aligned)
+};
+
+struct GpuTexture {
+    uint32_t offset = 0, width = 0, height = 0, levels = 1;
+};
+struct GpuMesh {
+    uint32_t vertices = 0, indices = 0;
+    uint32_t indexCount = 0, vertexCount = 0;
+};
+
+struct FrameResources {
+    Layout layout;
+    std::vector<GpuTexture> textures;
+    std::vector<GpuMesh> meshes;
+    std::vector<uint32_t> baked;  // per object: local offset of its baked stream (0 = none)
+    uint32_t fullScreenVb = 0;
+    uint32_t sphereVb = 0, sphereIb = 0, sphereIndices = 0, coneVb = 0, coneIb = 0, coneIndices = 0;
+    std::vector<uint32_t> shadowMaps;  // per light: local offset of its shadow map (0 = none)
+};
+
+// Light `index` gets a shadow map: a shadow-casting spot or Frankenstein light, shadows on.
+bool shadowCandidate(const Scene& scene, const RenderOptions& opt, uint32_t index);
+
+// The G-buffer (super-sampled), resolve and LDR targets from offset 0 (the options are valid).
+Layout surfaceLayout(const RenderOptions& opt);
+
+// The local memory the frame needs: the surfaces and a bound on the scene's uploads.
+uint64_t localMemoryNeed(const Layout& layout, const Scene& scene);
+
+// Uploads the scene's resources after `layout.end`; they must fit `localBytes` (CHECK).
+FrameResources uploadResources(gpu::RsxMemory& mem, const Scene& scene, const RenderOptions& opt, const Layout& layout,
+                               size_t localBytes);
+
+}  // namespace cf::render
