@@ -5,7 +5,9 @@ cellframe_module(renderer
   SOURCES src/scene.cpp
           src/street.cpp src/street_mesh.cpp src/street_textures.cpp src/bake.cpp
           src/gltf_loader.cpp src/gltf_export.cpp src/image_io.cpp
-          src/frame.cpp src/frame_view.cpp src/frame_resources.cpp
+          src/frame.cpp src/frame_view.cpp src/frame_resources.cpp src/frame_stats.cpp src/frame_images.cpp
+          src/passes/commands.cpp src/passes/setup.cpp src/passes/geometry.cpp src/passes/sky.cpp
+          src/passes/lights.cpp src/passes/shadow_maps.cpp src/passes/resolve.cpp src/passes/tone_map.cpp
           src/frame_stress.cpp src/programs.cpp src/scene_spec.cpp
   DEPS cellframe::common cellframe::cmdbuf cellframe::allocator cellframe::jobs cellframe::gpu_emu cellframe::display glm::glm
   PRIVATE_DEPS TinyGLTF::TinyGLTF OpenEXR::OpenEXR ${STB_LIBRARY} nlohmann_json::nlohmann_json)

@@ -1,0 +1,68 @@
+#include "frame_stats.h"
+
+#include <chrono>
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+namespace cf::render {
+
+uint64_t nowNs() {
+    return static_cast<uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+}
+
+std::string frameStatsJson(const FrameStats& s, const Scene& scene, const RenderOptions& o) {
+    using nlohmann::json;
+    char hash[24], ghash[24];
+    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(s.imageHash));
+    std::snprintf(ghash, sizeof ghash, "%016llx", static_cast<unsigned long long>(s.gbufferHash));
+    json passes = json::array();
+    for (const PassStats& p : s.passes)
+        passes.push_back({{"name", p.name}, {"host_ms", p.hostMs}, {"est_rsx_ms", p.estRsxMs}, {"draws", p.draws},
+                          {"vertices", p.vertices}, {"triangles_set_up", p.trianglesSetUp}, {"triangles_culled", p.trianglesCulled},
+                          {"triangles_clipped", p.trianglesClipped}, {"samples_tested", p.samplesTested},
+                          {"fragments_shaded", p.fragmentsShaded}, {"texture_taps", p.textureTaps}, {"rop_writes", p.ropWrites},
+                          {"rejected_depth_bounds", p.rejectedDepthBounds}, {"rejected_stencil", p.rejectedStencil},
+                          {"rejected_depth", p.rejectedDepth}, {"rejected_kill", p.rejectedKill}});
+    size_t shadowCasting = 0;
+    for (const Light& l : scene.lights) shadowCasting += l.castsShadows;
+    json j = {
+        {"scene", scene.source},
+        {"frame", s.frame},
+        {"size", {o.width, o.height}},
+        {"msaa", o.msaa},
+        {"spus", o.spus},
+        {"allocator", std::string(alloc::strategyName(o.allocator))},
+        {"image_hash", hash},
+        {"gbuffer_hash", ghash},
+        {"host_ms", s.hostMs},
+        {"est_rsx_ms", s.estRsxMs},
+        {"rsx_starvation_ms", s.starvationMs},
+        {"spu_stall_ms", s.spuStallMs},
+        {"ppu_wait_ms", s.ppuWaitMs},
+        {"passes", passes},
+        {"fragments_shaded", s.fragmentsShaded},
+        {"command_bytes", s.commandBytes},
+        {"gpu_data_bytes", s.dataBytes},
+        {"blocks_used", s.blocksUsed},
+        {"chunks", s.chunks},
+        {"peak_command_memory", s.peakCommandMemory},
+        {"display_list_jobs", s.displayListJobs},
+        {"objects", {{"total", s.objects}, {"visible", s.objectsVisible}, {"culled", s.objects - s.objectsVisible}}},
+        {"triangles_submitted", s.trianglesSubmitted},
+        {"lights", {{"total", s.lights.total}, {"culled", s.lights.culled}, {"skipped_by_query", s.lights.skippedByQuery},
+                    {"stencil", s.lights.stencil}, {"depth_bounds_only", s.lights.depthBoundsOnly}, {"inside", s.lights.inside},
+                    {"full_screen", s.lights.fullScreen}, {"shadow_casting", shadowCasting}, {"shadowed", s.lights.shadowed},
+                    {"shadow_casters", s.lights.shadowCasters}}},
+        {"reference", o.reference},
+    };
+    if (s.reuseChecked)
+        j["reuse_check"] = {{"blocks_checked", s.reuseClaimsChecked}, {"reads_checked", s.reuseReadsChecked},
+                            {"violations", s.reuseViolations},
+                            {"first_violation", s.firstViolation.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.firstViolation)},
+                            {"inject", std::string(alloc::injectionName(o.inject))}};
+    return j.dump(2);
+}
+
+}  // namespace cf::render

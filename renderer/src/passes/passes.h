@@ -1,0 +1,94 @@
+// The frame's passes (docs/RENDERER.md "The passes"): each writes display-list jobs for the SPUs,
+// one file per pass. A pass gets what it reads explicitly: the scene, the options and the frame's
+// GPU resources (PassContext, all read-only and shared by every job of the frame), the frame's
+// view, and the sub-list writer of its job.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "allocator/allocator.h"
+#include "common/error.h"
+#include "display/labels.h"
+#include "gpu_emu/rsx.h"
+#include "renderer/frame.h"
+#include "renderer/scene.h"
+
+#include "frame_resources.h"
+#include "frame_view.h"
+
+namespace cf::render {
+
+// A back-end label written at the end of each pass: the RSX's own record of when a pass ended
+// (the observer turns it into per-pass times and counters). The label map owns its number.
+inline constexpr uint32_t kPassLabel = display::labels::kPassEnd;
+
+enum Pass : uint32_t { kPassSetup, kPassGeometry, kPassSky, kPassLights, kPassResolve, kPassToneMap, kPassCount };
+inline constexpr const char* kPassNames[kPassCount] = {"setup", "geometry", "sky", "lights", "resolve", "tonemap"};
+
+// Command words of the writers whose programs read embedded data (the data's consumer must fit in
+// its chunk, SubListWriter::embedData): a full-screen triangle, and a light's volume passes (the
+// volumes' commands, plus a full-screen triangle pair in the reference mode).
+inline constexpr uint32_t kFullScreenTriangleWords = 24;
+inline constexpr uint32_t kLightVolumeWords = 400;
+inline constexpr uint32_t kLightCommandWords = kLightVolumeWords + 2 * kFullScreenTriangleWords + 8;
+static_assert(kLightCommandWords + 2 * (2 + 64) + 2 + 1 + 2 * 4 <= kMinBlockBytes / 4,
+              "the smallest block must hold a light's two descriptors and its commands");
+
+// Light i's occlusion query lands in report entry kFirstLightReport + i (local report area).
+inline constexpr uint32_t kFirstLightReport = 16;
+inline constexpr uint32_t kMaxLights = gpu::kReportCount - kFirstLightReport;
+
+struct PassContext {
+    const Scene& scene;
+    const RenderOptions& opt;
+    const FrameResources& res;
+};
+
+// setup.cpp: the G-buffer's surfaces and their clears.
+Status writeSetup(alloc::SubListWriter& w, const PassContext& ctx);
+
+// geometry.cpp. The PPU's part: the drawable objects ordered front to back (early depth
+// rejection), split over the geometry jobs by triangle count.
+struct GeometrySplit {
+    size_t objects = 0;                          // drawable objects (a mesh in range)
+    std::vector<std::vector<uint32_t>> parts;    // per geometry job, its objects in order
+};
+GeometrySplit splitGeometry(const PassContext& ctx, const FrameView& fv, double t);
+// A geometry job: culls its objects against the frustum and draws the visible ones into the
+// G-buffer; counts them and their triangles.
+Status writeGeometry(alloc::SubListWriter& w, const PassContext& ctx, std::span<const uint32_t> objects, const FrameView& fv,
+                     double t, double tPrev, std::atomic<uint64_t>& visible, std::atomic<uint64_t>& triangles);
+
+// sky.cpp: the pixels no geometry covered.
+Status writeSky(alloc::SubListWriter& w, const PassContext& ctx);
+
+// lights.cpp. How a light is drawn (docs/RENDERER.md "Lights").
+enum class LightMode : uint8_t { kCulled, kStencil, kDepthBoundsOnly, kInside, kFullScreen };
+// A light's passes, split so a shadow map job can sit between its query and its shading.
+enum class LightPart : uint8_t { kWhole, kBeforeShade, kShade };
+struct LightPlan {
+    LightMode mode = LightMode::kCulled;
+    float radius = 0, angular = 0;
+    glm::vec3 viewCentre{0};
+    float shadowStrength = 0;  // > 0: the shadowed program and a shadow map
+    glm::mat4 shadowViewProj{1};
+};
+LightPlan planLight(const PassContext& ctx, uint32_t index, const FrameView& fv);
+// The state every light job starts with: RT0 only, additive, the G-buffer on units 0–3.
+Status writeLightState(alloc::SubListWriter& w, const PassContext& ctx);
+Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, LightPart part);
+
+// shadow_maps.cpp: light `index`'s shadow map, with its casters counted.
+Status writeShadowMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, double t,
+                      uint64_t& casters);
+
+// resolve.cpp, tone_map.cpp: the post chain (provisional).
+Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx);
+Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx);
+
+}  // namespace cf::render

@@ -1,0 +1,99 @@
+// The shadow maps of shadow-casting spot and Frankenstein lights (docs/RENDERER.md "Shadows"):
+// one job per light between its query and its shading, conditional on the query.
+#include "passes/commands.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "programs.h"
+
+namespace cf::render {
+
+namespace a = cmdbuf::args;
+namespace gcm = cmdbuf::gcm;
+using cmdbuf::Method;
+
+Status writeShadowMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, double t,
+                      uint64_t& casters) {
+    const Scene& scene = ctx.scene;
+    const RenderOptions& opt = ctx.opt;
+    const FrameResources& res = ctx.res;
+    const LightPlan plan = planLight(ctx, index, fv);
+    if (plan.mode == LightMode::kCulled || plan.shadowStrength <= 0.0f) return {};  // no shadow map this frame
+    const Light& l = scene.lights[index];
+    const bool query = opt.lightQueries && (plan.mode == LightMode::kStencil || plan.mode == LightMode::kDepthBoundsOnly);
+    const uint32_t report = (kFirstLightReport + index) * gpu::kReportStride;
+    const float S = static_cast<float>(kShadowMapSize);
+    const float scale[4] = {S / 2, -S / 2, 0.5f, 0.0f}, offset[4] = {S / 2, S / 2, 0.5f, 0.0f};
+    uint32_t sw[4], ow[4];
+    for (int i = 0; i < 4; ++i) sw[i] = f2u(scale[i]), ow[i] = f2u(offset[i]);
+    if (Status s = w.ensure(96); !s) return s;
+    cmdbuf::CommandWriter& c = w.writer();
+    // Under conditional rendering on the light's query: an invisible light renders no shadow map
+    // (its clear is skipped too), with no read-back by the CPU.
+    bool ok = !query || c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = report});
+    ok = ok &&
+         c.put(a::NV4097_SET_SURFACE_FORMAT{.color = gcm::SurfaceColorFormat::A8R8G8B8, .depth = gcm::SurfaceDepthFormat::Z24S8,
+                                            .type = gcm::SurfaceType::PITCH, .antialias = gcm::SurfaceAntialias::CENTER_1}) &&
+         c.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::NONE}) &&
+         c.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = res.shadowMaps[index]}) &&
+         c.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = kShadowMapSize * 4}) &&
+         c.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = kShadowMapSize}) &&
+         c.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = kShadowMapSize}) &&
+         c.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = kShadowMapSize}) &&
+         c.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = kShadowMapSize}) &&
+         c.putArray(Method::NV4097_SET_VIEWPORT_SCALE, 0, sw) && c.putArray(Method::NV4097_SET_VIEWPORT_OFFSET, 0, ow) &&
+         c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
+         c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && c.put(a::NV4097_SET_COLOR_MASK{}) &&
+         c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
+         c.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+         c.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = 0, .depth = 0xFFFFFF}) && c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) &&
+         c.putRaw(Method::NV4097_CLEAR_SURFACE, 0, 0x3) &&
+         c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program: depth only */ &&
+         c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpLightVolume});
+    for (uint32_t i = 1; i <= kAttrBaked; ++i)
+        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+    CHECK(ok);
+    // Shadow-caster culling (the notes): an object casts only if it is in the light's frustum and
+    // its shadow can fall into the camera's (its bounds swept away from the light to the range),
+    // and only if it is big enough on screen and in the shadow map (per-object thresholds, scaled
+    // by the light's bias).
+    const Frustum lightFrustum = Frustum::from(plan.shadowViewProj, false);
+    const float shadowFov = 2.0f * std::min(l.outerCone, 1.45f) + 0.05f;
+    for (uint32_t oi = 0; oi < scene.objects.size(); ++oi) {
+        const Object& o = scene.objects[oi];
+        if (!o.castsShadows || o.mesh < 0) continue;
+        const GpuMesh& gm = res.meshes[static_cast<size_t>(o.mesh)];
+        if (gm.indexCount == 0) continue;
+        const glm::mat4 world = scene.objectWorld(oi, t);
+        const Bounds b = scene.meshes[static_cast<size_t>(o.mesh)].bounds.transformed(world);
+        if (!lightFrustum.visible(b)) continue;
+        const glm::vec3 centre = b.center();
+        const float r = b.radius();
+        const glm::vec3 away = centre - l.position;
+        const float dl = glm::length(away);
+        Bounds swept = b;
+        if (dl > 1e-4f) swept.extend(b.transformed(glm::translate(glm::mat4(1.0f), away / dl * std::max(0.0f, l.range - dl))));
+        if (!fv.frustum.visible(swept)) continue;
+        const float dc = glm::length(centre - fv.eye);
+        const float onScreen = dc > r ? 2.0f * std::asin(r / dc) : 3.14159265f;
+        const float inMap = (dl > r ? 2.0f * std::asin(r / dl) : 3.14159265f) * (fv.diagonalFov / shadowFov);
+        if (onScreen < o.minScreenSize * l.casterBias || inMap < o.minShadowMapSize * l.casterBias) continue;
+        ++casters;
+        std::vector<float> mvp;
+        pushRows(mvp, plan.shadowViewProj * world);
+        if (Status s = w.ensure(constantWords(mvp.size()) + 16); !s) return s;
+        cmdbuf::CommandWriter& cw = w.writer();
+        CHECK(putConstants(cw, 0, mvp) &&
+              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
+              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
+              cw.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
+              cw.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
+              cw.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}));
+        if (Status s = drawIndexedAndEnd(w, gm.indexCount); !s) return s;
+    }
+    if (Status s = w.ensure(4); !s) return s;
+    CHECK(w.writer().put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}));
+    return {};
+}
+
+}  // namespace cf::render
