@@ -215,6 +215,13 @@ cellframe_test(renderer_bake_test
   DEPS cellframe::renderer
   LABELS "renderer;concurrency")
 cellframe_cli_test(render_gltf_engine_own_camera ARGS "render;--scene;/usr/share/assimp/models/glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb;--size;160x120;--out;render_engine;--quiet" EXIT 0 MATCH "camera camera0")
+# The frame graph (renderer/src/frame_graph.h): placement, culling, read-before-write errors.
+cellframe_test(renderer_frame_graph_test
+  SOURCES renderer/frame_graph_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer;memory")
+target_include_directories(renderer_frame_graph_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+
 cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp
   DEPS cellframe::renderer

@@ -58,7 +58,7 @@ Status surfaceGBuffer(cmdbuf::CommandWriter& w, const RenderOptions& opt, const 
     return {};
 }
 
-Status passEnd(alloc::SubListWriter& w, Pass p) {
+Status passEnd(alloc::SubListWriter& w, uint32_t p) {
     if (Status s = w.ensure(4); !s) return s;
     CHECK(w.writer().put(a::NV4097_SET_SEMAPHORE_OFFSET{.offset = kPassLabel * gpu::kLabelStride}) &&
           w.writer().put(a::NV4097_BACK_END_WRITE_SEMAPHORE_RELEASE{.value = gpu::backEndSemaphoreValue(p)}));

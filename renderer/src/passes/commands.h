@@ -35,8 +35,8 @@ bool bindTexture(cmdbuf::CommandWriter& w, uint32_t unit, const GpuTexture& t, b
 // The G-buffer as the light programs read it: unit 0 depth (raw, no compare), 1–3 RT1–RT3, all
 // super-sampled, nearest.
 bool bindGBuffer(cmdbuf::CommandWriter& w, const RenderOptions& opt, const Layout& layout);
-// The back-end label that ends pass `p`.
-Status passEnd(alloc::SubListWriter& w, Pass p);
+// The back-end label that ends pass `p` (its value: the observer's pass index).
+Status passEnd(alloc::SubListWriter& w, uint32_t p);
 // A full-screen triangle from `vertexBuffer` (z = w: the far plane), with the bound program.
 Status fullScreenTriangle(alloc::SubListWriter& w, uint32_t vertexBuffer);
 
