@@ -72,14 +72,18 @@ void DependencyCounter::setError(std::exception_ptr error) {
     m_state.fetch_or(kError, std::memory_order_acq_rel);
 }
 
-bool DependencyCounter::park(detail::JobRecord* job, std::exception_ptr& upstream) {
+bool DependencyCounter::park(detail::JobRecord* first, std::exception_ptr& upstream) {
     std::lock_guard lock(m_mutex);
     if ((m_state.load(std::memory_order_acquire) & kCountMask) == 0) {
         upstream = m_error;
         return false;
     }
-    job->next.store(m_waiters, std::memory_order_relaxed);
-    m_waiters = job;
+    for (detail::QueueNode* n = first; n != nullptr;) {
+        detail::QueueNode* next = n->next.load(std::memory_order_relaxed);
+        n->next.store(m_waiters, std::memory_order_relaxed);
+        m_waiters = detail::asRecord(n);
+        n = next;
+    }
     return true;
 }
 
@@ -103,11 +107,18 @@ void DependencyCounter::release() {
         ordered = list;
         list = next;
     }
+    // Consecutive jobs of one pool go to it as one list: one publication, at most one wake-up.
     while (ordered != nullptr) {
-        detail::QueueNode* next = ordered->next.load(std::memory_order_relaxed);
-        detail::JobRecord* job = detail::asRecord(ordered);
-        job->pool->enqueueReleased(job, error);
-        ordered = next;
+        detail::JobRecord* first = detail::asRecord(ordered);
+        detail::JobRecord* last = first;
+        uint32_t count = 1;
+        for (detail::QueueNode* n = last->next.load(std::memory_order_relaxed);
+             n != nullptr && detail::asRecord(n)->pool == first->pool; n = n->next.load(std::memory_order_relaxed)) {
+            last = detail::asRecord(n);
+            ++count;
+        }
+        ordered = last->next.load(std::memory_order_relaxed);
+        first->pool->enqueueReleased(first, last, count, error);
     }
     // Leave, publishing completion if this is the last release and the count is still zero.
     // Nothing of the counter is touched after this exchange except the futex wake, which only
@@ -129,8 +140,7 @@ void DependencyCounter::wait() {
 }
 
 std::exception_ptr DependencyCounter::waitNoThrow() {
-    CHECK_MSG(SpuPool::currentSpu() < 0,
-              "DependencyCounter::wait() inside a job: express the dependency with Deps::waitFor instead");
+    if (SpuPool::currentSpu() >= 0) return SpuPool::helpUntilDone(*this);
     uint32_t s = m_state.load(std::memory_order_acquire);
     if (!isDone(s, kCountMask, kReleased)) {
         const auto start = std::chrono::steady_clock::now();

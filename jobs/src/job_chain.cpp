@@ -64,7 +64,8 @@ void JobChain::run(SpuPool& pool) {
         }
         if (s.jobs.empty()) continue;
         DependencyCounter& c = next();
-        for (const JobDesc& job : s.jobs) pool.submit(job, {.signal = &c, .waitFor = prev});
+        // A segment is one job list: one publication, and its jobs park on `prev` together.
+        pool.submitList(s.jobs, {.signal = &c, .waitFor = prev});
         prev = &c;
     }
     m_last = prev;

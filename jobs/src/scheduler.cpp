@@ -1,5 +1,6 @@
 #include "scheduler.h"
 
+#include <algorithm>
 #include <array>
 
 #include "common/check.h"
@@ -10,7 +11,7 @@ namespace {
 // One queue for everyone. Every SPU takes its consumer lock, so pops serialise.
 class FifoScheduler final : public Scheduler {
 public:
-    void push(JobRecord* job, int) override { m_queue.push(job); }
+    void push(JobRecord* first, JobRecord* last, int) override { m_queue.pushChain(first, last); }
     JobRecord* pop(int, PopInfo&) override { return m_queue.pop(); }
     bool maybeHasWork() const override { return m_queue.maybeNonEmpty(); }
 
@@ -21,7 +22,25 @@ private:
 // A FIFO per priority level, highest first.
 class PriorityScheduler final : public Scheduler {
 public:
-    void push(JobRecord* job, int) override { m_queues[static_cast<int>(job->priority)].push(job); }
+    void push(JobRecord* first, JobRecord* last, int) override {
+        if (first == last) {
+            m_queues[static_cast<int>(first->priority)].push(first);
+            return;
+        }
+        // One chain per level, each in submission order.
+        std::array<JobRecord*, kPriorityLevels> heads{}, tails{};
+        for (JobRecord* r = first;;) {
+            JobRecord* next = r == last ? nullptr : asRecord(r->next.load(std::memory_order_relaxed));
+            const int level = static_cast<int>(r->priority);
+            if (tails[level] != nullptr) tails[level]->next.store(r, std::memory_order_relaxed);
+            else heads[level] = r;
+            tails[level] = r;
+            if (next == nullptr) break;
+            r = next;
+        }
+        for (int level = 0; level < kPriorityLevels; ++level)
+            if (heads[level] != nullptr) m_queues[level].pushChain(heads[level], tails[level]);
+    }
     JobRecord* pop(int, PopInfo&) override {
         for (JobQueue& q : m_queues)
             if (JobRecord* r = q.pop()) return r;
@@ -37,24 +56,102 @@ private:
     std::array<JobQueue, kPriorityLevels> m_queues;
 };
 
+// The owner's end of an SPU's queue under work stealing: a bounded ring under a spin lock. Only
+// the owning SPU pushes; it pops the newest job, thieves take the oldest. Newest first is what
+// oneTBB does too: a job that waits for the children it just submitted runs those before older
+// work, so waits inside jobs nest only as deep as the jobs' own recursion.
+class OwnerDeque {
+public:
+    static constexpr uint32_t kCapacity = 1024;
+
+    // Owner only. Queues first..last so that they pop in chain order; false (nothing queued) when
+    // the ring lacks room for all of them.
+    bool pushChain(JobRecord* first, JobRecord* last) {
+        uint32_t n = 1;
+        for (const JobRecord* r = first; r != last; r = asRecord(r->next.load(std::memory_order_relaxed))) ++n;
+        SpinLockGuard guard(m_lock);
+        const uint32_t top = m_top.load(std::memory_order_relaxed);
+        const uint32_t bottom = m_bottom.load(std::memory_order_relaxed);
+        if (kCapacity - (bottom - top) < n) return false;
+        // The newest slot (popped first) gets `first`.
+        uint32_t slot = bottom + n;
+        for (JobRecord* r = first;; r = asRecord(r->next.load(std::memory_order_relaxed))) {
+            m_ring[--slot % kCapacity] = r;
+            if (r == last) break;
+        }
+        // Sequentially consistent, like JobQueue::push: half of the wake-up handshake.
+        m_bottom.store(bottom + n, std::memory_order_seq_cst);
+        return true;
+    }
+
+    // Owner only: the newest job, or null.
+    JobRecord* popNewest() {
+        if (!maybeNonEmpty()) return nullptr;
+        SpinLockGuard guard(m_lock);
+        const uint32_t top = m_top.load(std::memory_order_relaxed);
+        uint32_t bottom = m_bottom.load(std::memory_order_relaxed);
+        if (bottom == top) return nullptr;
+        --bottom;
+        m_bottom.store(bottom, std::memory_order_relaxed);
+        return m_ring[bottom % kCapacity];
+    }
+
+    // Thieves: up to `max` of the oldest jobs, oldest first, as a chain linked through `next`.
+    uint32_t stealOldest(uint32_t max, bool block, JobRecord*& first, JobRecord*& last) {
+        if (!maybeNonEmpty()) return 0;
+        if (block)
+            m_lock.lock();
+        else if (!m_lock.tryLock())
+            return 0;
+        const uint32_t top = m_top.load(std::memory_order_relaxed);
+        const uint32_t n = std::min(max, m_bottom.load(std::memory_order_relaxed) - top);
+        first = last = nullptr;
+        for (uint32_t i = 0; i < n; ++i) {
+            JobRecord* r = m_ring[(top + i) % kCapacity];
+            if (last != nullptr) last->next.store(r, std::memory_order_relaxed);
+            else first = r;
+            last = r;
+        }
+        m_top.store(top + n, std::memory_order_relaxed);
+        m_lock.unlock();
+        return n;
+    }
+
+    // Never false while a job is queued (the indices are written under the lock, the bottom with
+    // a sequentially consistent store).
+    bool maybeNonEmpty() const {
+        return m_bottom.load(std::memory_order_seq_cst) != m_top.load(std::memory_order_seq_cst);
+    }
+
+private:
+    SpinLock m_lock;
+    std::atomic<uint32_t> m_top{0};     // oldest job; advanced by thieves (and the owner's pops of the last)
+    std::atomic<uint32_t> m_bottom{0};  // one past the newest
+    JobRecord* m_ring[kCapacity] = {};
+};
+
 // A queue per SPU plus an inbox for submissions from outside the pool. Jobs submitted or
-// released by a job go to its SPU's queue. An SPU takes from its own queue, then a batch from
-// the inbox, then steals a batch from another SPU; batches keep the shared cache lines cold.
+// released by a job go to its SPU's queue. An SPU takes from its own queue (newest first), then a
+// batch from the inbox, then steals a batch (the oldest jobs) from another SPU; batches keep the
+// shared cache lines cold. An SPU's queue is an OwnerDeque, with a JobQueue for what does not fit.
 class StealingScheduler final : public Scheduler {
 public:
     explicit StealingScheduler(int spus) : m_spus(spus), m_queues(static_cast<size_t>(spus)) {}
 
-    void push(JobRecord* job, int fromSpu) override {
-        if (fromSpu >= 0)
-            m_queues[static_cast<size_t>(fromSpu)].queue.push(job);
-        else
-            m_inbox.push(job);
+    void push(JobRecord* first, JobRecord* last, int fromSpu) override {
+        if (fromSpu < 0) {
+            m_inbox.pushChain(first, last);
+            return;
+        }
+        Slot& own = m_queues[static_cast<size_t>(fromSpu)];
+        if (!own.deque.pushChain(first, last)) own.overflow.pushChain(first, last);
     }
 
     JobRecord* pop(int spu, PopInfo& info) override {
         JobRecord* r = nullptr;
         Slot& own = m_queues[static_cast<size_t>(spu)];
-        if (own.queue.tryPop(r)) return r;
+        if ((r = own.deque.popNewest()) != nullptr) return r;
+        if (own.overflow.tryPop(r)) return r;
         if ((r = takeBatch(m_inbox, kInboxBatch, true, own, info)) != nullptr) return r;
         // Steal, starting at a different victim each time so thieves spread out.
         uint32_t& seed = own.victimSeed;
@@ -63,19 +160,20 @@ public:
         for (int k = 0; k < m_spus; ++k) {
             const int v = (start + k) % m_spus;
             if (v == spu) continue;
-            if ((r = takeBatch(m_queues[static_cast<size_t>(v)].queue, kStealBatch, false, own, info)) != nullptr) {
+            Slot& victim = m_queues[static_cast<size_t>(v)];
+            if ((r = stealBatch(victim, false, own, info)) != nullptr) {
                 info.stolen = true;
                 return r;
             }
         }
         // The own queue may have been busy with a thief: one blocking attempt before giving up.
-        return own.queue.pop();
+        return own.overflow.pop();
     }
 
     bool maybeHasWork() const override {
         if (m_inbox.maybeNonEmpty()) return true;
         for (const Slot& s : m_queues)
-            if (s.queue.maybeNonEmpty()) return true;
+            if (s.deque.maybeNonEmpty() || s.overflow.maybeNonEmpty()) return true;
         return false;
     }
 
@@ -84,22 +182,37 @@ private:
     static constexpr uint32_t kStealBatch = 4;
 
     struct alignas(64) Slot {
-        JobQueue queue;
+        OwnerDeque deque;
+        JobQueue overflow;
         uint32_t victimSeed = 0x9E3779B9u;  // written only by the owning SPU
     };
     static_assert(sizeof(Slot) % 64 == 0, "each SPU's queue sits on its own cache lines");
+
+    // Keeps the first of `n` jobs first..last and queues the rest on `own`, to run next.
+    static JobRecord* keepFirst(uint32_t n, JobRecord* first, JobRecord* last, Slot& own, PopInfo& info) {
+        if (n > 1) {
+            JobRecord* rest = asRecord(first->next.load(std::memory_order_relaxed));
+            if (!own.deque.pushChain(rest, last)) own.overflow.pushChain(rest, last);
+            info.movedWork = true;
+        }
+        return first;
+    }
 
     // Takes up to `max` jobs from `from`: returns the first, queues the rest on `own`.
     static JobRecord* takeBatch(JobQueue& from, uint32_t max, bool block, Slot& own, PopInfo& info) {
         JobRecord* first = nullptr;
         JobRecord* last = nullptr;
         const uint32_t n = from.popBatch(max, block, first, last);
-        if (n == 0) return nullptr;
-        if (n > 1) {
-            own.queue.pushChain(first->next.load(std::memory_order_relaxed), last);
-            info.movedWork = true;
-        }
-        return first;
+        return n == 0 ? nullptr : keepFirst(n, first, last, own, info);
+    }
+
+    // A batch of the victim's oldest jobs: its ring's, else its overflow queue's.
+    static JobRecord* stealBatch(Slot& victim, bool block, Slot& own, PopInfo& info) {
+        JobRecord* first = nullptr;
+        JobRecord* last = nullptr;
+        const uint32_t n = victim.deque.stealOldest(kStealBatch, block, first, last);
+        if (n != 0) return keepFirst(n, first, last, own, info);
+        return takeBatch(victim.overflow, kStealBatch, block, own, info);
     }
 
     const int m_spus;

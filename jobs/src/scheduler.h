@@ -13,8 +13,10 @@ namespace cf::jobs::detail {
 class Scheduler {
 public:
     virtual ~Scheduler() = default;
-    // `fromSpu` is the pushing SPU, or -1 for a thread outside the pool.
-    virtual void push(JobRecord* job, int fromSpu) = 0;
+    // Queues first..last, linked through `next` in submission order, with as few publications as
+    // the strategy allows (one per queue touched). `fromSpu` is the pushing SPU, or -1 for a
+    // thread outside the pool.
+    virtual void push(JobRecord* first, JobRecord* last, int fromSpu) = 0;
     struct PopInfo {
         bool stolen = false;     // the job came from another SPU's queue
         bool movedWork = false;  // more jobs were moved to `spu`'s queue: others may steal them

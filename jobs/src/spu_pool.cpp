@@ -27,22 +27,36 @@
 namespace cf::jobs {
 namespace detail {
 
-// Per-SPU state. Only the SPU itself writes it, except `stats`, which anyone may read.
-struct alignas(64) SpuState {
+// What a running job uses of its SPU. A job that waits on a counter runs other jobs on the same
+// SPU meanwhile (SpuPool::helpUntilDone); each of those gets the frame of its nesting depth, so it
+// cannot overwrite the waiting job's local store or DMA offsets.
+struct SpuFrame {
     struct alignas(128) LocalStore {
         std::byte bytes[kLocalStoreBytes];
     };
+    std::unique_ptr<LocalStore> localStore;  // allocated by the first strict job at this depth
+    std::vector<std::byte> directScratch;
+    std::vector<uint32_t> inputOffsets;
+    std::vector<uint32_t> outputOffsets;
+};
+
+// Per-SPU state. Only the SPU itself writes it, except `stats`, which anyone may read.
+struct alignas(64) SpuState {
     // Counters written by the SPU with plain load+store (it is their only writer).
     struct alignas(64) Counters {
         std::atomic<uint64_t> jobsRun{0}, jobsFailed{0}, jobsSkipped{0}, dmaGetBytes{0}, dmaPutBytes{0},
             dmaTransfers{0}, steals{0}, sleeps{0};
     };
 
+    using Frame = SpuFrame;
+    Frame& frame(uint32_t d) {
+        while (frames.size() <= d) frames.push_back(std::make_unique<Frame>());
+        return *frames[d];
+    }
+
     std::thread thread;
-    std::unique_ptr<LocalStore> localStore = std::make_unique<LocalStore>();
-    std::vector<std::byte> directScratch;
-    std::vector<uint32_t> inputOffsets;
-    std::vector<uint32_t> outputOffsets;
+    std::vector<std::unique_ptr<Frame>> frames;
+    uint32_t depth = 0;  // jobs running on this SPU (more than one while a job waits)
     // Completions not yet published: `pendingCount` signals owed to `pendingSignal`.
     DependencyCounter* pendingSignal = nullptr;
     uint32_t pendingCount = 0;
@@ -125,7 +139,7 @@ void RecordPool::release(int spu, JobRecord* r) {
 namespace {
 
 thread_local int t_spu = -1;
-thread_local const SpuPool* t_pool = nullptr;
+thread_local SpuPool* t_pool = nullptr;
 
 // An SPU publishes at most this many completions of one counter at once.
 constexpr uint32_t kSignalBatch = 256;
@@ -153,6 +167,15 @@ void moveOffThisCore(detail::SpuState& me) {
     if (pthread_setaffinity_np(pthread_self(), sizeof others, &others) == 0)
         pthread_setaffinity_np(pthread_self(), sizeof me.affinity, &me.affinity);
 }
+
+// Jobs nested on one SPU by waits inside jobs, at most: a deeper waiter takes no work and spins
+// until other SPUs finish what it waits for. Under work stealing nesting follows the jobs' own
+// recursion (an SPU runs its newest job first); under FIFO and priority a waiter takes the oldest
+// queued job, so waits nest as deep as there are waiting jobs queued ahead of their children.
+// A level costs well under 1 KB of the thread's stack (8 MB).
+constexpr uint32_t kMaxNesting = 4096;
+// Frames kept with their local store once their job ended; deeper ones give it back.
+constexpr uint32_t kCachedFrames = 4;
 
 // How often the watch (see sleepUntilWork) looks at the awake SPUs.
 constexpr uint64_t kWatchNs = 500'000;
@@ -222,7 +245,10 @@ SpuPool::SpuPool(PoolOptions options)
     CHECK_MSG(m_spuCount >= 1 && m_spuCount <= kMaxSpus, "an SpuPool has 1 to 6 SPUs, not " << m_spuCount);
     m_scheduler = detail::makeScheduler(m_strategy, m_spuCount);
     m_records = std::make_unique<detail::RecordPool>(m_spuCount);
-    for (int i = 0; i < m_spuCount; ++i) m_spus.push_back(std::make_unique<detail::SpuState>());
+    for (int i = 0; i < m_spuCount; ++i) {
+        m_spus.push_back(std::make_unique<detail::SpuState>());
+        m_spus.back()->frame(0).localStore = std::make_unique<detail::SpuFrame::LocalStore>();
+    }
     for (int i = 0; i < m_spuCount; ++i) m_spus[static_cast<size_t>(i)]->thread = std::thread([this, i] { workerMain(i); });
 }
 
@@ -230,57 +256,99 @@ SpuPool::~SpuPool() { shutdown(ShutdownMode::kDrain); }
 
 int SpuPool::currentSpu() { return t_spu; }
 
-void SpuPool::submit(JobDesc job, Deps deps) {
+template <typename Desc>
+JobRecord* SpuPool::makeRecord(Desc&& job, DependencyCounter* signal, int spu) {
     CHECK_MSG(static_cast<bool>(job.entry), "job '" << job.name << "' has no entry point");
-    const int spu = t_pool == this ? t_spu : -1;
-    CHECK_MSG(spu >= 0 || !m_idle.stopping.load(std::memory_order_relaxed),
-              "submit() from outside the pool after shutdown() began");
-    if (spu < 0) m_externalSubmits.fetch_add(1, std::memory_order_relaxed);
-
     JobRecord* r = m_records->allocate(spu);
-    r->entry = std::move(job.entry);
-    r->signal = deps.signal;
+    r->entry = std::forward<Desc>(job).entry;
+    r->signal = signal;
     r->mode = job.mode == ExecMode::kPoolDefault ? m_defaultMode : job.mode;
     r->priority = job.priority;
     const LocalStoreSizes& ls = job.localStore;
     if (!job.name.empty() || !job.inputs.empty() || !job.outputs.empty() ||
         (ls.code | ls.input | ls.output | ls.scratch | ls.stack) != 0) {
         r->flags |= JobRecord::kCold;
-        r->name = std::move(job.name);
-        r->inputs = std::move(job.inputs);
-        r->outputs = std::move(job.outputs);
+        r->name = std::forward<Desc>(job).name;
+        r->inputs = std::forward<Desc>(job).inputs;
+        r->outputs = std::forward<Desc>(job).outputs;
         r->localStore = ls;
     }
+    return r;
+}
+
+void SpuPool::submit(JobDesc job, Deps deps) {
+    const int spu = t_pool == this ? t_spu : -1;
+    CHECK_MSG(spu >= 0 || !m_idle.stopping.load(std::memory_order_relaxed),
+              "submit() from outside the pool after shutdown() began");
+    if (spu < 0) m_externalSubmits.fetch_add(1, std::memory_order_relaxed);
+    JobRecord* r = makeRecord(std::move(job), deps.signal, spu);
     if (deps.signal != nullptr) deps.signal->add(1);
-    if (deps.waitFor != nullptr) {
-        r->pool = this;
-        // Counted before parking, so the job is never "released" before it is counted.
-        m_parked.fetch_add(1, std::memory_order_seq_cst);
+    r->next.store(nullptr, std::memory_order_relaxed);
+    publish(r, r, 1, deps.waitFor, spu);
+}
+
+void SpuPool::submitList(std::span<const JobDesc> jobs, Deps deps) {
+    if (jobs.empty()) return;
+    const int spu = t_pool == this ? t_spu : -1;
+    CHECK_MSG(spu >= 0 || !m_idle.stopping.load(std::memory_order_relaxed),
+              "submitList() from outside the pool after shutdown() began");
+    for (const JobDesc& job : jobs)
+        CHECK_MSG(static_cast<bool>(job.entry), "job '" << job.name << "' has no entry point");
+    CHECK_MSG(jobs.size() <= kMaxListJobs, "a job list holds at most " << kMaxListJobs << " jobs, not " << jobs.size());
+    if (spu < 0) m_externalSubmits.fetch_add(1, std::memory_order_relaxed);
+    JobRecord* first = nullptr;
+    JobRecord* last = nullptr;
+    for (const JobDesc& job : jobs) {
+        JobRecord* r = makeRecord(job, deps.signal, spu);
+        if (last != nullptr) last->next.store(r, std::memory_order_relaxed);
+        else first = r;
+        last = r;
+    }
+    last->next.store(nullptr, std::memory_order_relaxed);
+    const auto count = static_cast<uint32_t>(jobs.size());
+    if (deps.signal != nullptr) deps.signal->add(count);
+    publish(first, last, count, deps.waitFor, spu);
+}
+
+void SpuPool::publish(JobRecord* first, JobRecord* last, uint32_t count, DependencyCounter* waitFor, int spu) {
+    if (waitFor != nullptr) {
+        for (JobRecord* r = first;; r = detail::asRecord(r->next.load(std::memory_order_relaxed))) {
+            r->pool = this;
+            if (r == last) break;
+        }
+        // Counted before parking, so no job is "released" before it is counted.
+        m_parked.fetch_add(count, std::memory_order_seq_cst);
         std::exception_ptr upstream;
-        if (deps.waitFor->park(r, upstream)) return;
-        m_parked.fetch_sub(1, std::memory_order_seq_cst);
+        if (waitFor->park(first, upstream)) return;
+        m_parked.fetch_sub(count, std::memory_order_seq_cst);
         if (upstream) {
-            r->upstream = std::move(upstream);
-            r->flags |= JobRecord::kUpstream;
+            for (JobRecord* r = first;; r = detail::asRecord(r->next.load(std::memory_order_relaxed))) {
+                r->upstream = upstream;
+                r->flags |= JobRecord::kUpstream;
+                if (r == last) break;
+            }
         }
     }
-    enqueue(r, spu);
+    enqueue(first, last, spu);
 }
 
-void SpuPool::enqueue(JobRecord* job, int fromSpu) {
-    m_scheduler->push(job, fromSpu);
-    notifyWork();
+void SpuPool::enqueue(JobRecord* first, JobRecord* last, int fromSpu) {
+    m_scheduler->push(first, last, fromSpu);
+    notifyWork(fromSpu);
 }
 
-void SpuPool::enqueueReleased(JobRecord* job, const std::exception_ptr& upstream) {
+void SpuPool::enqueueReleased(JobRecord* first, JobRecord* last, uint32_t count, const std::exception_ptr& upstream) {
     if (upstream) {
-        job->upstream = upstream;
-        job->flags |= JobRecord::kUpstream;
+        for (JobRecord* r = first;; r = detail::asRecord(r->next.load(std::memory_order_relaxed))) {
+            r->upstream = upstream;
+            r->flags |= JobRecord::kUpstream;
+            if (r == last) break;
+        }
     }
-    enqueue(job, t_pool == this ? t_spu : -1);
-    // After the push: a worker that sees no parked jobs also sees this one queued. The last
-    // parked job of a shutdown may make the pool quiescent after every SPU looked: wake them.
-    if (m_parked.fetch_sub(1, std::memory_order_seq_cst) == 1 && m_idle.stopping.load(std::memory_order_seq_cst))
+    enqueue(first, last, t_pool == this ? t_spu : -1);
+    // After the push: a worker that sees no parked jobs also sees these queued. The last parked
+    // jobs of a shutdown may make the pool quiescent after every SPU looked: wake them.
+    if (m_parked.fetch_sub(count, std::memory_order_seq_cst) == count && m_idle.stopping.load(std::memory_order_seq_cst))
         wakeAll();
 }
 
@@ -290,17 +358,21 @@ void SpuPool::enqueueReleased(JobRecord* job, const std::exception_ptr& upstream
 // submitter sees the worker. `wakePending` keeps a burst of submissions to one futex wake: it is
 // cleared by every worker entering or leaving sleep, and each of those then scans the queues.
 //
-// No SPU is woken while as many as there are cores are awake and a watch is armed: the awake
-// ones will get to the job, and if they stall (long or blocked jobs) the watch notices and joins
-// in. The watch disarms before it looks at the queues, so a job whose wake was suppressed is seen.
-void SpuPool::notifyWork() {
+// No SPU is woken while as many as allowed are awake and a watch is armed: the awake ones will
+// get to the job, and if they stall (long or blocked jobs) the watch notices and joins in. The
+// limit is one SPU per core but one for a submitter outside the pool (its core is left to it),
+// one per core for a job submitting (it is one of the awake SPUs). The watch disarms before it
+// looks at the queues, so a job whose wake was suppressed is seen.
+void SpuPool::notifyWork(int fromSpu) {
     if (m_idle.spinning.load(std::memory_order_seq_cst) != 0) return;
     const int sleepers = m_idle.sleepers.load(std::memory_order_seq_cst);
     if (sleepers == 0) return;
-    if (m_spuCount - sleepers >= m_awakeWhileFed && m_idle.watchArmed.load(std::memory_order_seq_cst)) return;
+    const int limit = fromSpu >= 0 ? m_awakeMax : m_awakeWhileFed;
+    if (m_spuCount - sleepers >= limit && m_idle.watchArmed.load(std::memory_order_seq_cst)) return;
     if (m_idle.wakePending.load(std::memory_order_seq_cst) ||
         m_idle.wakePending.exchange(true, std::memory_order_seq_cst))
         return;
+    m_idle.wokenFromInside.store(fromSpu >= 0, std::memory_order_relaxed);
     m_wakeups.fetch_add(1, std::memory_order_relaxed);
     m_epoch.fetch_add(1, std::memory_order_seq_cst);
     detail::futexWake(m_epoch, 1);
@@ -328,7 +400,7 @@ JobRecord* SpuPool::findWork(int spu) {
     if (info.stolen) detail::bump(m_spus[static_cast<size_t>(spu)]->stats.steals);
     // Jobs moved to this SPU's queue wait behind the one it is about to run: let an idle SPU
     // come and steal them rather than leave them there for as long as that job runs.
-    if (info.movedWork) notifyWork();
+    if (info.movedWork) notifyWork(spu);
     return r;
 }
 
@@ -438,7 +510,7 @@ void SpuPool::workerMain(int spu) {
                 spinning = false;
                 // The last spinner found work: if more is queued, wake another to look for it.
                 if (m_idle.spinning.fetch_sub(1, std::memory_order_seq_cst) == 1 && m_scheduler->maybeHasWork())
-                    notifyWork();
+                    notifyWork(m_idle.wokenFromInside.load(std::memory_order_relaxed) ? spu : -1);
             }
             execute(spu, job);
             continue;
@@ -449,8 +521,10 @@ void SpuPool::workerMain(int spu) {
         }
         if (m_idle.stopping.load(std::memory_order_seq_cst) && quiescent()) break;
         sleepUntilWork(spu, false);
-        // Woken beyond the SPUs a fed pool keeps awake, with nobody watching: watch instead.
-        if (m_spuCount - m_idle.sleepers.load(std::memory_order_seq_cst) > m_awakeWhileFed &&
+        // Woken beyond the SPUs a pool fed from outside keeps awake, with nobody watching: watch
+        // instead. (A wake-up asked for by a job is allowed one SPU per core.)
+        const int limit = m_idle.wokenFromInside.load(std::memory_order_relaxed) ? m_awakeMax : m_awakeWhileFed;
+        if (m_spuCount - m_idle.sleepers.load(std::memory_order_seq_cst) > limit &&
             !m_idle.watchArmed.load(std::memory_order_seq_cst) && !m_idle.stopping.load(std::memory_order_seq_cst)) {
             m_idle.spinning.fetch_sub(1, std::memory_order_seq_cst);
             sleepUntilWork(spu, true);
@@ -462,6 +536,30 @@ void SpuPool::workerMain(int spu) {
     wakeAll();  // the others see quiescence too
     t_pool = nullptr;
     t_spu = -1;
+}
+
+std::exception_ptr SpuPool::helpUntilDone(DependencyCounter& c) {
+    SpuPool& pool = *t_pool;
+    const int spu = t_spu;
+    detail::SpuState& me = *pool.m_spus[static_cast<size_t>(spu)];
+    // Completions this SPU still owes may be what `c` waits for.
+    pool.flushSignal(me);
+    for (uint32_t idle = 1; !c.done();) {
+        if (me.depth < kMaxNesting) {
+            if (JobRecord* job = pool.findWork(spu)) {
+                pool.execute(spu, job);
+                idle = 1;
+                continue;
+            }
+            pool.flushSignal(me);
+            if (c.done()) break;
+        }
+        // Nothing to run: the rest of `c`'s work runs elsewhere (or waits on a counter).
+        for (int i = 0; i < kPollPauses; ++i) detail::cpuRelax();
+        if (++idle % kYieldRounds == 0) std::this_thread::yield();
+    }
+    if ((c.m_state.load(std::memory_order_acquire) & DependencyCounter::kError) == 0) return nullptr;
+    return c.error();
 }
 
 void SpuPool::flushSignal(detail::SpuState& spu) {
@@ -479,6 +577,7 @@ void SpuPool::execute(int spu, JobRecord* job) {
 
     std::exception_ptr error;
     const bool cold = (job->flags & JobRecord::kCold) != 0;
+    detail::SpuState::Frame& frame = me.frame(me.depth);
     if ((job->flags & JobRecord::kUpstream) != 0) {
         error = job->upstream;
         detail::bump(me.stats.jobsSkipped);
@@ -495,19 +594,25 @@ void SpuPool::execute(int spu, JobRecord* job) {
         if (cold) ctx.m_name = job->name;
         const bool tracing = m_trace != nullptr && m_trace->enabled();
         const uint64_t start = tracing ? m_trace->nowNs() : 0;
+        // A wait inside the entry point runs other jobs on this SPU, one frame deeper.
+        const uint32_t depth = me.depth;
+        me.depth = depth + 1;
         try {
             if (job->mode == ExecMode::kStrict) {
-                runStrict(me, *job, ctx);
+                runStrict(frame, *job, ctx);
             } else {
                 if (cold && job->localStore.scratch != 0) {
-                    if (me.directScratch.size() < job->localStore.scratch) me.directScratch.resize(job->localStore.scratch);
-                    ctx.m_scratch = {me.directScratch.data(), job->localStore.scratch};
+                    if (frame.directScratch.size() < job->localStore.scratch)
+                        frame.directScratch.resize(job->localStore.scratch);
+                    ctx.m_scratch = {frame.directScratch.data(), job->localStore.scratch};
                 }
                 job->entry(ctx);
             }
         } catch (...) {
             error = std::current_exception();
         }
+        me.depth = depth;
+        if (depth >= kCachedFrames) frame.localStore.reset();
         detail::bump(me.stats.jobsRun);
         if (error) detail::bump(me.stats.jobsFailed);
         if (ctx.m_dmaTransfers != 0) {
@@ -527,7 +632,8 @@ void SpuPool::execute(int spu, JobRecord* job) {
     finish(spu, job, std::move(error));
 }
 
-void SpuPool::runStrict(detail::SpuState& spu, JobRecord& job, JobContext& ctx) {
+void SpuPool::runStrict(detail::SpuFrame& spu, JobRecord& job, JobContext& ctx) {
+    if (!spu.localStore) spu.localStore = std::make_unique<detail::SpuFrame::LocalStore>();
     std::byte* ls = spu.localStore->bytes;
     ctx.m_localStore = {ls, kLocalStoreBytes};
     if ((job.flags & JobRecord::kCold) == 0) {

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstring>
 #include <fstream>
@@ -99,6 +100,49 @@ TEST_P(PoolSweep, EveryJobRunsExactlyOnce) {
 
 INSTANTIATE_TEST_SUITE_P(AllStrategiesAndSpuCounts, PoolSweep, ::testing::ValuesIn(fullSweep()), sweepName);
 
+// Job lists from outside and from inside jobs, some parked on a counter as a whole, and jobs
+// that wait inside the pool for the lists they submitted: every job runs exactly once.
+TEST_P(PoolSweep, EveryListJobRunsExactlyOnce) {
+    constexpr int kLists = 40;
+    constexpr int kPerList = 25;
+    constexpr int kOuter = kLists * kPerList;
+    constexpr int kTotal = 2 * kOuter;
+    SpuPool pool({.spus = GetParam().spus, .strategy = GetParam().strategy});
+    auto runs = std::make_unique<std::atomic<int>[]>(kTotal);
+    std::atomic<int> unfinishedChildren{0};
+    struct Shared {
+        std::atomic<int>* runs;
+        std::atomic<int>* unfinishedChildren;
+    } shared{runs.get(), &unfinishedChildren};
+    DependencyCounter gate, all;
+    gate.add(1);  // holds the parked lists until everything is submitted
+    for (int l = 0; l < kLists; ++l) {
+        std::vector<JobDesc> list;
+        for (int j = 0; j < kPerList; ++j) {
+            const int i = l * kPerList + j;
+            list.push_back({.entry = [s = &shared, i](JobContext& ctx) {
+                s->runs[i].fetch_add(1, std::memory_order_relaxed);
+                // Every other job forks a one-job list and joins it before it returns.
+                if (i % 2 != 0) return;
+                DependencyCounter child;
+                const JobDesc one[] = {{.entry = [s, i] { s->runs[kOuter + i].fetch_add(1, std::memory_order_relaxed); }}};
+                ctx.pool().submitList(one, {.signal = &child});
+                child.wait();
+                if (s->runs[kOuter + i].load(std::memory_order_relaxed) != 1) s->unfinishedChildren->fetch_add(1);
+            }});
+        }
+        pool.submitList(list, {.signal = &all, .waitFor = l % 3 == 0 ? &gate : nullptr});
+    }
+    gate.signal();
+    all.wait();
+    for (int i = 0; i < kOuter; ++i) {
+        EXPECT_EQ(runs[i].load(), 1) << "job " << i;
+        EXPECT_EQ(runs[kOuter + i].load(), i % 2 == 0 ? 1 : 0) << "child of job " << i;
+    }
+    EXPECT_EQ(unfinishedChildren.load(), 0);
+    EXPECT_EQ(pool.stats().total().jobsRun, static_cast<uint64_t>(kOuter + kOuter / 2));
+}
+
 TEST(SpuPool, WorkersAreNamedSpuN) {
     SpuPool pool({.spus = 6});
     std::mutex mutex;
@@ -165,6 +209,172 @@ TEST(SpuPool, FifoRunsInSubmissionOrderOnOneSpu) {
     done.wait();
     ASSERT_EQ(order.size(), 100u);
     EXPECT_TRUE(std::is_sorted(order.begin(), order.end()));
+}
+
+TEST(SpuPool, FifoRunsAListInOrderOnOneSpu) {
+    SpuPool pool({.spus = 1, .strategy = Strategy::kFifo});
+    SpuHold hold;
+    hold.hold(pool, 1);
+    std::vector<int> order;
+    std::vector<JobDesc> list;
+    for (int i = 0; i < 100; ++i) list.push_back({.entry = [&order, i] { order.push_back(i); }});
+    DependencyCounter done;
+    pool.submitList(std::span<const JobDesc>(list).first(40), {.signal = &done});
+    pool.submit({.entry = [&order] { order.push_back(40); }}, {.signal = &done});
+    pool.submitList(std::span<const JobDesc>(list).subspan(41), {.signal = &done});
+    EXPECT_EQ(done.pending(), 100u);
+    hold.release();
+    done.wait();
+    ASSERT_EQ(order.size(), 100u);
+    EXPECT_TRUE(std::is_sorted(order.begin(), order.end()));
+}
+
+// One list of mixed priorities queued behind a holder runs by level, in list order within one.
+TEST(SpuPool, PriorityListRunsByLevel) {
+    SpuPool pool({.spus = 1, .strategy = Strategy::kPriority});
+    SpuHold hold;
+    hold.hold(pool, 1);
+    std::vector<std::pair<int, int>> order;  // (level, index)
+    std::vector<JobDesc> list;
+    for (int i = 0; i < 60; ++i) {
+        const auto p = static_cast<Priority>(i * 7 % kPriorityLevels);
+        list.push_back({.entry = [&order, p, i] { order.emplace_back(static_cast<int>(p), i); }, .priority = p});
+    }
+    DependencyCounter done;
+    pool.submitList(list, {.signal = &done});
+    hold.release();
+    done.wait();
+    ASSERT_EQ(order.size(), 60u);
+    EXPECT_TRUE(std::is_sorted(order.begin(), order.end()));
+}
+
+// A list parked on a counter that fails is skipped as a whole, each job passing the error on.
+TEST(SpuPool, ListParkedOnAFailedCounterIsSkipped) {
+    for (bool parkedFirst : {true, false}) {
+        SpuPool pool({.spus = 2});
+        DependencyCounter upstream, downstream;
+        std::atomic<int> ran{0};
+        const std::vector<JobDesc> list(10, JobDesc{.entry = [&ran] { ran.fetch_add(1); }});
+        auto fail = [&] {
+            pool.submit({.entry = [] { throw std::runtime_error("upstream broke"); }}, {.signal = &upstream});
+            EXPECT_THROW(upstream.wait(), std::runtime_error);
+        };
+        if (parkedFirst) {
+            upstream.add(1);  // held open so the list parks
+            pool.submitList(list, {.signal = &downstream, .waitFor = &upstream});
+            upstream.setError(std::make_exception_ptr(std::runtime_error("upstream broke")));
+            upstream.signal();
+        } else {
+            fail();
+            pool.submitList(list, {.signal = &downstream, .waitFor = &upstream});
+        }
+        EXPECT_THROW(downstream.wait(), std::runtime_error);
+        EXPECT_EQ(ran.load(), 0);
+        EXPECT_EQ(pool.stats().total().jobsSkipped, 10u);
+    }
+}
+
+// On one SPU nobody else can run a job's children: the SPU runs them while the job waits.
+TEST(SpuPool, WaitInsideAJobRunsOtherJobsOnThatSpu) {
+    for (Strategy strategy : allStrategies()) {
+        SpuPool pool({.spus = 1, .strategy = strategy});
+        struct Shared {
+            std::atomic<int> childRuns{0};
+            std::atomic<int> otherThread{0};
+            int seenAfterWait = -1;
+            bool childErrorSeen = false;
+        } shared;
+        DependencyCounter root;
+        pool.submit({.entry = [s = &shared](JobContext& ctx) {
+                         const pthread_t self = pthread_self();
+                         DependencyCounter children;
+                         for (int i = 0; i < 50; ++i)
+                             ctx.pool().submit({.entry = [s, self] {
+                                                   if (!pthread_equal(self, pthread_self())) s->otherThread.fetch_add(1);
+                                                   s->childRuns.fetch_add(1);
+                                               }},
+                                               {.signal = &children});
+                         children.wait();
+                         s->seenAfterWait = s->childRuns.load();
+                         // A child's failure reaches the job that waits for it.
+                         DependencyCounter failing;
+                         ctx.pool().submit({.entry = [] { throw std::runtime_error("child broke"); }}, {.signal = &failing});
+                         try {
+                             failing.wait();
+                         } catch (const std::runtime_error&) {
+                             s->childErrorSeen = true;
+                         }
+                     }},
+                    {.signal = &root});
+        root.wait();
+        EXPECT_EQ(shared.seenAfterWait, 50) << strategyName(strategy);
+        EXPECT_EQ(shared.otherThread.load(), 0);
+        EXPECT_TRUE(shared.childErrorSeen);
+    }
+}
+
+// Fork/join nested four deep inside jobs: every leaf runs, on one SPU and on several.
+TEST(SpuPool, NestedWaitsInsideJobs) {
+    for (int spus : {1, 2, 6}) {
+        SpuPool pool({.spus = spus});
+        std::atomic<int> leaves{0};
+        struct Node {
+            static void run(JobContext& ctx, std::atomic<int>* leaves, int depth) {
+                if (depth == 0) {
+                    leaves->fetch_add(1);
+                    return;
+                }
+                DependencyCounter kids;
+                for (int k = 0; k < 3; ++k)
+                    ctx.pool().submit({.entry = [leaves, depth](JobContext& c) { run(c, leaves, depth - 1); }},
+                                      {.signal = &kids});
+                kids.wait();
+            }
+        };
+        DependencyCounter root;
+        pool.submit({.entry = [l = &leaves](JobContext& ctx) { Node::run(ctx, l, 4); }}, {.signal = &root});
+        root.wait();
+        EXPECT_EQ(leaves.load(), 81) << spus << " SPUs";
+    }
+}
+
+// Strict jobs that run while a strict job waits on its SPU get a local store of their own: the
+// waiting job's input copy is intact afterwards, and every job's output is its own.
+TEST(SpuPool, StrictJobsRunWhileOneWaitsKeepTheirLocalStores) {
+    constexpr uint32_t kBytes = 4096;
+    struct alignas(128) Block {
+        std::array<uint8_t, kBytes> bytes;
+    };
+    std::vector<Block> in(5), out(5);
+    for (size_t b = 0; b < in.size(); ++b)
+        for (uint32_t i = 0; i < kBytes; ++i) in[b].bytes[i] = static_cast<uint8_t>(b * 40 + i % 13);
+    SpuPool pool({.spus = 1, .defaultMode = ExecMode::kStrict});
+    struct Shared {
+        std::vector<Block>* in;
+        std::vector<Block>* out;
+    } shared{&in, &out};
+    auto copyJob = [](JobContext& ctx) {
+        auto src = ctx.inputAs<uint8_t>(0);
+        auto dst = ctx.outputAs<uint8_t>(0);
+        std::copy(src.begin(), src.end(), dst.begin());
+    };
+    DependencyCounter root;
+    pool.submit({.name = "outer",
+                 .entry = [s = &shared, copyJob](JobContext& ctx) {
+                     DependencyCounter kids;
+                     for (size_t b = 1; b < s->in->size(); ++b)
+                         ctx.pool().submit({.entry = copyJob,
+                                            .inputs = {{&(*s->in)[b], kBytes}},
+                                            .outputs = {{&(*s->out)[b], kBytes}}},
+                                           {.signal = &kids});
+                     kids.wait();
+                     copyJob(ctx);  // after the wait: the local-store copy of input 0 must be intact
+                 },
+                 .inputs = {{&in[0], kBytes}},
+                 .outputs = {{&out[0], kBytes}}},
+                {.signal = &root});
+    root.wait();
+    for (size_t b = 0; b < in.size(); ++b) EXPECT_EQ(in[b].bytes, out[b].bytes) << "block " << b;
 }
 
 // Queued behind a holder, jobs of mixed priority run strictly by level, FIFO within a level.
@@ -462,12 +672,11 @@ void submitAfterShutdown() {
     pool.submit({.entry = [] {}});
 }
 
-void waitInsideAJob() {
+void listWithoutEntry() {
     SpuPool pool({.spus = 1});
-    DependencyCounter inner, outer;
-    inner.add(1);
-    pool.submit({.entry = [&] { inner.wait(); }}, {.signal = &outer});
-    outer.wait();
+    std::vector<JobDesc> list(3, JobDesc{.entry = [] {}});
+    list[1] = JobDesc{.name = "hollow"};
+    pool.submitList(list);
 }
 
 void tooManySpus() { SpuPool pool({.spus = 7}); }
@@ -477,9 +686,9 @@ TEST(SpuPoolDeathTest, SubmitAfterShutdownIsAProgrammerError) {
     EXPECT_DEATH(submitAfterShutdown(), "after shutdown");
 }
 
-TEST(SpuPoolDeathTest, WaitInsideAJobIsAProgrammerError) {
+TEST(SpuPoolDeathTest, ListJobWithoutEntryIsAProgrammerError) {
     GTEST_FLAG_SET(death_test_style, "threadsafe");
-    EXPECT_DEATH(waitInsideAJob(), "inside a job");
+    EXPECT_DEATH(listWithoutEntry(), "'hollow' has no entry point");
 }
 
 TEST(SpuPoolDeathTest, SpuCountIsChecked) {

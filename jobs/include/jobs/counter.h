@@ -13,9 +13,11 @@
 // rethrows it, and jobs waiting on the counter are skipped and pass the same error on, so the
 // failure reaches whoever waits at the end of the graph. The error stays until reset().
 //
-// Threads: every member may be called from any thread, except wait(), which blocks and so may
-// not be called from inside a job (it CHECKs). A counter must outlive the jobs that use it and
-// must be at zero when destroyed.
+// Threads: every member may be called from any thread. wait() called from inside a job does not
+// block its SPU: the SPU runs other queued jobs (its own, the inbox's, stolen ones) until the
+// counter reaches zero, as a oneTBB thread does in task_group::wait(). Such a job must wait only
+// for work that does not itself wait for that job. A counter must outlive the jobs that use it
+// and must be at zero when destroyed.
 //
 // An SPU publishes the completions of consecutive jobs that signal the same counter together,
 // when it moves on to a job with another counter or finds nothing queued, so pending() may lag
@@ -50,7 +52,8 @@ public:
     void setError(std::exception_ptr error);
 
     // Blocks until the count is zero, spinning briefly and then sleeping (futex), so a waiting
-    // PPU thread does not burn a core. Rethrows the first recorded error, if any.
+    // PPU thread does not burn a core. On an SPU (inside a job) it runs queued jobs meanwhile
+    // instead of sleeping (see above). Rethrows the first recorded error, if any.
     void wait();
     // Like wait(), but returns the error (null when none) instead of throwing.
     std::exception_ptr waitNoThrow();
@@ -80,9 +83,10 @@ private:
 
     void signalMany(uint32_t n);
     void release();
-    // Parks `job` until the count reaches zero. Returns false (not parked) when it already is,
-    // with the counter's error in `upstream`.
-    bool park(detail::JobRecord* job, std::exception_ptr& upstream);
+    // Parks the jobs `first`... (linked through `next`, null-terminated, in submission order)
+    // until the count reaches zero. Returns false (nothing parked) when it already is, with the
+    // counter's error in `upstream`.
+    bool park(detail::JobRecord* first, std::exception_ptr& upstream);
 
     std::atomic<uint32_t> m_state{kReleased};
     mutable std::mutex m_mutex;  // guards m_waiters, m_error and the zero-transition

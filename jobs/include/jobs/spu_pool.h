@@ -5,9 +5,12 @@
 // (job.h); dependencies are DependencyCounters (counter.h); ordered lists of jobs with sync points
 // are JobChains (job_chain.h). docs/JOBS.md describes the model and how it maps to SPURS.
 //
-// Threads: submit() may be called from any thread, including from inside a running job (a job's
-// children go to its own SPU's queue under work stealing). shutdown() and the destructor are for
-// the owning thread only, and not from inside a job. stats() may be called from any thread.
+// Threads: submit() and submitList() may be called from any thread, including from inside a
+// running job (a job's children go to its own SPU's queue under work stealing). shutdown() and
+// the destructor are for the owning thread only, and not from inside a job. stats() may be called
+// from any thread. A job that waits on a DependencyCounter runs other queued jobs on its SPU
+// until the counter reaches zero (counter.h), so the submitter is one of the pool's threads and
+// a fork/join inside a job costs no handoff.
 //
 // Idle SPUs spin briefly (PoolOptions::spinNs) looking for work, then sleep on a futex. submit()
 // wakes a sleeper only when no SPU is spinning, so a burst of submissions costs at most one
@@ -26,6 +29,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string_view>
 #include <thread>
 #include <vector>
@@ -42,12 +46,14 @@ namespace cf::jobs {
 namespace detail {
 struct JobRecord;
 struct SpuState;
+struct SpuFrame;
 class RecordPool;
 class Scheduler;
 }  // namespace detail
 
 inline constexpr int kMaxSpus = 6;      // SPUs available to a PS3 game
 inline constexpr int kDefaultSpus = 6;
+inline constexpr size_t kMaxListJobs = (1u << 24) - 1;  // jobs in one submitList(): what a counter counts
 
 // Scheduling strategies, chosen when the pool is built (docs/JOBS.md compares them).
 enum class Strategy : uint8_t {
@@ -127,6 +133,12 @@ public:
     // Queues `job` (CHECKs it has an entry point). Any thread; from outside the pool only until
     // shutdown() begins, from inside a job at any time.
     void submit(JobDesc job, Deps deps = {});
+    // Queues copies of `jobs` as one job list, as a SPURS job chain hands its SPUs a list of
+    // descriptors: every job gets `deps` (`deps.signal` counts jobs.size() units, added at once;
+    // every job waits for `deps.waitFor`), and the whole list is published with one atomic
+    // exchange and at most one wake-up, where submit() costs one of each per job. The jobs are
+    // queued in list order. CHECKs that each has an entry point. Same threads as submit().
+    void submitList(std::span<const JobDesc> jobs, Deps deps = {});
 
     // Stops the pool: refuses new submissions from outside, handles queued work per `mode`, waits
     // for every job submitted so far — including jobs still waiting on a counter, so whoever holds
@@ -147,6 +159,10 @@ public:
 private:
     friend class DependencyCounter;
 
+    // DependencyCounter::wait() on an SPU thread: runs the SPU's queued work (and steals) until
+    // `c` is done, then returns its error.
+    static std::exception_ptr helpUntilDone(DependencyCounter& c);
+
     void workerMain(int spu);
     detail::JobRecord* findWork(int spu);
     detail::JobRecord* spinForWork(int spu);
@@ -155,12 +171,22 @@ private:
     uint64_t progress() const;  // jobs started or skipped so far, all SPUs
     void wakeAll();
     // Wakes one sleeping SPU unless one is already spinning or being woken.
-    void notifyWork();
-    void enqueue(detail::JobRecord* job, int fromSpu);
-    // A job released by a counter reaching zero; `upstream` is the counter's error, if any.
-    void enqueueReleased(detail::JobRecord* job, const std::exception_ptr& upstream);
+    // `fromSpu` >= 0: the submitter is one of the SPUs, so no core needs to be left to it.
+    void notifyWork(int fromSpu);
+    // Fills a record from `job` (copied or moved, per `Desc`) for submission by `spu`.
+    template <typename Desc>
+    detail::JobRecord* makeRecord(Desc&& job, DependencyCounter* signal, int spu);
+    // Queues first..last (linked through `next`, `count` jobs) with one publication, or parks
+    // them on `waitFor`.
+    void publish(detail::JobRecord* first, detail::JobRecord* last, uint32_t count, DependencyCounter* waitFor,
+                 int spu);
+    void enqueue(detail::JobRecord* first, detail::JobRecord* last, int fromSpu);
+    // Jobs first..last (`count`, linked through `next`, in release order) released by a counter
+    // reaching zero; `upstream` is the counter's error, if any. One publication for all of them.
+    void enqueueReleased(detail::JobRecord* first, detail::JobRecord* last, uint32_t count,
+                         const std::exception_ptr& upstream);
     void execute(int spu, detail::JobRecord* job);
-    void runStrict(detail::SpuState& spu, detail::JobRecord& job, JobContext& ctx);
+    void runStrict(detail::SpuFrame& frame, detail::JobRecord& job, JobContext& ctx);
     void finish(int spu, detail::JobRecord* job, std::exception_ptr error);
     void flushSignal(detail::SpuState& spu);
     void recordUnobserved(std::exception_ptr error);
@@ -186,6 +212,7 @@ private:
         std::atomic<bool> stopping{false};    // shutdown() began
         std::atomic<bool> cancelling{false};  // shutdown(kCancel)
         std::atomic<bool> watchArmed{false};  // a sleeping SPU watches the awake ones for stalls
+        std::atomic<bool> wokenFromInside{false};  // the last wake-up was asked for by an SPU
     };
     Idle m_idle;
     alignas(64) std::atomic<uint32_t> m_epoch{0};  // sleepers wait on this (futex)
