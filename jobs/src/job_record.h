@@ -1,6 +1,7 @@
 // The pool's internal form of a job, and the allocator that recycles them.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <exception>
@@ -62,9 +63,11 @@ static_assert(alignof(JobRecord) == 64, "JobRecords start on a cache line");
 
 inline JobRecord* asRecord(QueueNode* n) { return static_cast<JobRecord*>(n); }
 
-// Recycles JobRecords without touching the heap in steady state. Each SPU keeps a private free
-// list; surplus moves in batches to a shared list, from which outside submitters refill a cache
-// of their own under a spin lock (uncontended with a single PPU thread).
+// Recycles JobRecords without touching the heap in steady state. Each SPU keeps a private stack
+// of free records; surplus moves in batches to a shared list, from which outside submitters refill
+// a stack of their own under a spin lock (uncontended with a single PPU thread). The stacks are
+// arrays of pointers, not lists threaded through the records: taking a record reads the array,
+// not the previous record, so a run of allocations does not chase cache misses one by one.
 class RecordPool {
 public:
     explicit RecordPool(int spus);
@@ -79,36 +82,30 @@ public:
 private:
     static constexpr uint32_t kBatch = 64;
 
-    struct List {
-        QueueNode* head = nullptr;
+    using Batch = std::array<JobRecord*, kBatch>;
+    struct Stack {
+        JobRecord* items[2 * kBatch];
         uint32_t count = 0;
-        void push(QueueNode* n) {
-            n->next.store(head, std::memory_order_relaxed);
-            head = n;
-            ++count;
-        }
-        QueueNode* pop() {
-            QueueNode* n = head;
-            head = n->next.load(std::memory_order_relaxed);
-            // The next record was last written by another SPU: start fetching it now, while this
-            // one is filled in, rather than stall on it at the next allocation.
-            if (head != nullptr) __builtin_prefetch(head, 1);
-            --count;
-            return n;
+        JobRecord* pop() {
+            JobRecord* r = items[--count];
+            // The next record was last written by another SPU, most likely: fetch it now, while
+            // this one is filled in.
+            if (count != 0) __builtin_prefetch(items[count - 1], 1);
+            return r;
         }
     };
     struct alignas(64) Local {
-        List list;
+        Stack stack;
     };
-    static_assert(sizeof(Local) % 64 == 0, "per-SPU free lists sit on their own cache lines");
+    static_assert(sizeof(Local) % 64 == 0, "per-SPU free stacks sit on their own cache lines");
 
-    List takeBatch();  // a batch from the shared list, or a new slab
+    void refill(Stack& s);  // a batch from the shared list, or a new slab
 
     std::vector<Local> m_local;
     alignas(64) SpinLock m_externalLock;
-    List m_external;
+    Stack m_external;
     alignas(64) std::mutex m_sharedMutex;
-    std::vector<List> m_shared;
+    std::vector<Batch> m_shared;
     std::vector<std::unique_ptr<JobRecord[]>> m_slabs;
 };
 

@@ -62,7 +62,7 @@ private:
 // work, so waits inside jobs nest only as deep as the jobs' own recursion.
 class OwnerDeque {
 public:
-    static constexpr uint32_t kCapacity = 1024;
+    static constexpr uint32_t kCapacity = 4096;
 
     // Owner only. Queues first..last so that they pop in chain order; false (nothing queued) when
     // the ring lacks room for all of them.
@@ -93,10 +93,13 @@ public:
         if (bottom == top) return nullptr;
         --bottom;
         m_bottom.store(bottom, std::memory_order_relaxed);
+        // The next pop takes the job below: fetch its record while this one runs.
+        if (bottom != top) __builtin_prefetch(m_ring[(bottom - 1) % kCapacity]);
         return m_ring[bottom % kCapacity];
     }
 
-    // Thieves: up to `max` of the oldest jobs, oldest first, as a chain linked through `next`.
+    // Thieves: half of the queued jobs, at most `max`, the oldest first, as a chain linked
+    // through `next`.
     uint32_t stealOldest(uint32_t max, bool block, JobRecord*& first, JobRecord*& last) {
         if (!maybeNonEmpty()) return 0;
         if (block)
@@ -104,7 +107,8 @@ public:
         else if (!m_lock.tryLock())
             return 0;
         const uint32_t top = m_top.load(std::memory_order_relaxed);
-        const uint32_t n = std::min(max, m_bottom.load(std::memory_order_relaxed) - top);
+        const uint32_t queued = m_bottom.load(std::memory_order_relaxed) - top;
+        const uint32_t n = std::min(max, (queued + 1) / 2);  // half, so owner and thief both keep some
         first = last = nullptr;
         for (uint32_t i = 0; i < n; ++i) {
             JobRecord* r = m_ring[(top + i) % kCapacity];
@@ -151,7 +155,8 @@ public:
         JobRecord* r = nullptr;
         Slot& own = m_queues[static_cast<size_t>(spu)];
         if ((r = own.deque.popNewest()) != nullptr) return r;
-        if (own.overflow.tryPop(r)) return r;
+        // What did not fit in the ring comes back to it in batches, where thieves can take half.
+        if ((r = takeBatch(own.overflow, kRefillBatch, false, own, info)) != nullptr) return r;
         if ((r = takeBatch(m_inbox, kInboxBatch, true, own, info)) != nullptr) return r;
         // Steal, starting at a different victim each time so thieves spread out.
         uint32_t& seed = own.victimSeed;
@@ -179,7 +184,12 @@ public:
 
 private:
     static constexpr uint32_t kInboxBatch = 4;
-    static constexpr uint32_t kStealBatch = 4;
+    // A thief takes half of a victim's ring, up to this many: with a long queue it then runs a
+    // while without touching the victim's cache lines again.
+    static constexpr uint32_t kStealBatch = 32;
+    static constexpr uint32_t kStealOverflowBatch = 4;
+    static constexpr uint32_t kRefillBatch = 256;
+    static_assert(kRefillBatch < OwnerDeque::kCapacity, "a refill fits in an empty ring");
 
     struct alignas(64) Slot {
         OwnerDeque deque;
@@ -212,7 +222,7 @@ private:
         JobRecord* last = nullptr;
         const uint32_t n = victim.deque.stealOldest(kStealBatch, block, first, last);
         if (n != 0) return keepFirst(n, first, last, own, info);
-        return takeBatch(victim.overflow, kStealBatch, block, own, info);
+        return takeBatch(victim.overflow, kStealOverflowBatch, block, own, info);
     }
 
     const int m_spus;

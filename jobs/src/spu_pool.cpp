@@ -34,7 +34,9 @@ struct SpuFrame {
     struct alignas(128) LocalStore {
         std::byte bytes[kLocalStoreBytes];
     };
-    std::unique_ptr<LocalStore> localStore;  // allocated by the first strict job at this depth
+    // Allocated by the first strict job at this depth, not cleared: a local store's contents are
+    // unspecified when a job starts.
+    std::unique_ptr<LocalStore> localStore;
     std::vector<std::byte> directScratch;
     std::vector<uint32_t> inputOffsets;
     std::vector<uint32_t> outputOffsets;
@@ -98,40 +100,46 @@ void bump(std::atomic<uint64_t>& counter, uint64_t n = 1) {
 
 RecordPool::RecordPool(int spus) : m_local(static_cast<size_t>(spus)) {}
 
-RecordPool::List RecordPool::takeBatch() {
-    std::lock_guard lock(m_sharedMutex);
-    if (!m_shared.empty()) {
-        List b = m_shared.back();
-        m_shared.pop_back();
-        return b;
+void RecordPool::refill(Stack& s) {
+    {
+        std::lock_guard lock(m_sharedMutex);
+        if (!m_shared.empty()) {
+            std::copy(m_shared.back().begin(), m_shared.back().end(), s.items);
+            s.count = kBatch;
+            m_shared.pop_back();
+            return;
+        }
     }
     auto slab = std::make_unique<JobRecord[]>(kBatch);
-    List b;
-    for (uint32_t i = 0; i < kBatch; ++i) b.push(&slab[i]);
+    for (uint32_t i = 0; i < kBatch; ++i) s.items[i] = &slab[kBatch - 1 - i];
+    s.count = kBatch;
+    std::lock_guard lock(m_sharedMutex);
     m_slabs.push_back(std::move(slab));
-    return b;
 }
 
 JobRecord* RecordPool::allocate(int spu) {
     if (spu >= 0) {
-        List& l = m_local[static_cast<size_t>(spu)].list;
-        if (l.head == nullptr) l = takeBatch();
-        return asRecord(l.pop());
+        Stack& s = m_local[static_cast<size_t>(spu)].stack;
+        if (s.count == 0) refill(s);
+        return s.pop();
     }
     SpinLockGuard guard(m_externalLock);
-    if (m_external.head == nullptr) m_external = takeBatch();
-    return asRecord(m_external.pop());
+    if (m_external.count == 0) refill(m_external);
+    return m_external.pop();
 }
 
 void RecordPool::release(int spu, JobRecord* r) {
-    List& l = m_local[static_cast<size_t>(spu)].list;
-    l.push(r);
-    if (l.count >= 2 * kBatch) {
-        List batch;
-        for (uint32_t i = 0; i < kBatch; ++i) batch.push(l.pop());
+    Stack& s = m_local[static_cast<size_t>(spu)].stack;
+    if (s.count == 2 * kBatch) {
+        // Give away the records freed longest ago; the recent ones are the likeliest in cache.
+        Batch batch;
+        std::copy(s.items, s.items + kBatch, batch.begin());
+        std::copy(s.items + kBatch, s.items + 2 * kBatch, s.items);
+        s.count = kBatch;
         std::lock_guard lock(m_sharedMutex);
         m_shared.push_back(batch);
     }
+    s.items[s.count++] = r;
 }
 
 }  // namespace detail
@@ -175,7 +183,7 @@ void moveOffThisCore(detail::SpuState& me) {
 // A level costs well under 1 KB of the thread's stack (8 MB).
 constexpr uint32_t kMaxNesting = 4096;
 // Frames kept with their local store once their job ended; deeper ones give it back.
-constexpr uint32_t kCachedFrames = 4;
+constexpr uint32_t kCachedFrames = 16;
 
 // How often the watch (see sleepUntilWork) looks at the awake SPUs.
 constexpr uint64_t kWatchNs = 500'000;
@@ -247,7 +255,7 @@ SpuPool::SpuPool(PoolOptions options)
     m_records = std::make_unique<detail::RecordPool>(m_spuCount);
     for (int i = 0; i < m_spuCount; ++i) {
         m_spus.push_back(std::make_unique<detail::SpuState>());
-        m_spus.back()->frame(0).localStore = std::make_unique<detail::SpuFrame::LocalStore>();
+        m_spus.back()->frame(0).localStore = std::make_unique_for_overwrite<detail::SpuFrame::LocalStore>();
     }
     for (int i = 0; i < m_spuCount; ++i) m_spus[static_cast<size_t>(i)]->thread = std::thread([this, i] { workerMain(i); });
 }
@@ -633,7 +641,7 @@ void SpuPool::execute(int spu, JobRecord* job) {
 }
 
 void SpuPool::runStrict(detail::SpuFrame& spu, JobRecord& job, JobContext& ctx) {
-    if (!spu.localStore) spu.localStore = std::make_unique<detail::SpuFrame::LocalStore>();
+    if (!spu.localStore) spu.localStore = std::make_unique_for_overwrite<detail::SpuFrame::LocalStore>();
     std::byte* ls = spu.localStore->bytes;
     ctx.m_localStore = {ls, kLocalStoreBytes};
     if ((job.flags & JobRecord::kCold) == 0) {
