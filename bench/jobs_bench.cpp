@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <span>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -126,6 +127,50 @@ double oursEmpty(SpuPool& pool, uint64_t n) {
     return secondsSince(t0);
 }
 
+// How the pool's side of `empty` and `forkjoin64` submits.
+enum class Submitter {
+    kPpu,       // the calling (PPU) thread, one submit() per job, then DependencyCounter::wait()
+    kSpu,       // a job on the pool, one submit() per job; its wait() runs jobs meanwhile
+    kSpuLists,  // a job on the pool, job lists of kFan jobs (submitList), then wait()
+};
+
+// kFan empty descriptors: the job list the kSpuLists submitter hands over.
+std::span<const JobDesc> emptyList(uint64_t n) {
+    static const std::vector<JobDesc> kList(kFan, JobDesc{.entry = [] {}, .mode = ExecMode::kDirect});
+    return std::span<const JobDesc>(kList).first(static_cast<size_t>(std::min<uint64_t>(n, kFan)));
+}
+
+// Submits `n` empty jobs signalling `done` from the calling thread, one by one or as lists.
+void submitEmpty(SpuPool& pool, uint64_t n, bool lists, DependencyCounter& done) {
+    if (lists)
+        for (uint64_t i = 0; i < n; i += kFan) pool.submitList(emptyList(n - i), {.signal = &done});
+    else
+        for (uint64_t i = 0; i < n; ++i) pool.submit({.entry = [] {}}, {.signal = &done});
+}
+
+// Runs `body` as a job on the pool (so its submitter is one of the pool's threads, as oneTBB's
+// is one of its arena's) and waits for it from the calling thread.
+template <typename F>
+void onPool(SpuPool& pool, F& body) {
+    DependencyCounter root;
+    pool.submit({.entry = [b = &body] { (*b)(); }, .mode = ExecMode::kDirect}, {.signal = &root});
+    root.wait();
+}
+
+double oursEmptyFrom(SpuPool& pool, uint64_t n, Submitter who) {
+    if (who == Submitter::kPpu) return oursEmpty(pool, n);
+    double s = 0;
+    auto body = [&] {
+        DependencyCounter done;
+        const auto t0 = Clock::now();
+        submitEmpty(pool, n, who == Submitter::kSpuLists, done);
+        done.wait();
+        s = secondsSince(t0);
+    };
+    onPool(pool, body);
+    return s;
+}
+
 double tbbEmpty(TbbSide& tbb, uint64_t n) {
     double s = 0;
     tbb.run([&] {
@@ -149,6 +194,23 @@ double oursForkJoin(SpuPool& pool, uint64_t iterations) {
         done.wait();
         lat.push_back(secondsSince(t0));
     }
+    return median(std::move(lat));
+}
+
+double oursForkJoinFrom(SpuPool& pool, uint64_t iterations, Submitter who) {
+    if (who == Submitter::kPpu) return oursForkJoin(pool, iterations);
+    std::vector<double> lat;
+    lat.reserve(iterations);
+    auto body = [&] {
+        DependencyCounter done;
+        for (uint64_t it = 0; it < iterations; ++it) {
+            const auto t0 = Clock::now();
+            submitEmpty(pool, kFan, who == Submitter::kSpuLists, done);
+            done.wait();
+            lat.push_back(secondsSince(t0));
+        }
+    };
+    onPool(pool, body);
     return median(std::move(lat));
 }
 
@@ -267,6 +329,17 @@ std::pair<double, double> sideBySide(int repetitions, Ours&& ours, Tbb&& tbb) {
     return {median(std::move(a)), median(std::move(b))};
 }
 
+// The median of `repetitions` runs of `f` after an untimed warm-up (the pool's other submitters,
+// measured after the side-by-side pair).
+template <typename F>
+double medianOf(int repetitions, F&& f) {
+    std::vector<double> v;
+    f();
+    for (int r = 0; r < repetitions; ++r) v.push_back(f());
+    settle();
+    return median(std::move(v));
+}
+
 bool wanted(const JobsBenchOptions& o, const std::string& name) {
     return o.cases.empty() || std::find(o.cases.begin(), o.cases.end(), name) != o.cases.end();
 }
@@ -295,6 +368,7 @@ JobsBenchReport runJobsBench(const JobsBenchOptions& options) {
     report.host.hardwareThreads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     report.host.speedupBefore = parallelSpeedup(report.host.hardwareThreads);
     std::vector<JobsBenchResult>& out = report.results;
+
     auto result = [&](const std::string& name, int spus, Strategy s, ExecMode mode, uint64_t jobs) -> JobsBenchResult& {
         JobsBenchResult r;
         r.name = name;
@@ -317,9 +391,14 @@ JobsBenchReport runJobsBench(const JobsBenchOptions& options) {
             for (Strategy s : kStrategies) {
                 SpuPool pool({.spus = spus, .strategy = s});
                 TbbSide tbb(spus);
-                const auto [ours, theirs] = sideBySide(
-                    sz.repetitions, [&] { return oursEmpty(pool, sz.emptyJobs); }, [&] { return tbbEmpty(tbb, sz.emptyJobs); });
-                finishRate(result("empty", spus, s, ExecMode::kDirect, sz.emptyJobs), ours, theirs);
+                const auto [ours, theirs] =
+                    sideBySide(sz.repetitions, [&] { return oursEmptyFrom(pool, sz.emptyJobs, Submitter::kSpuLists); },
+                               [&] { return tbbEmpty(tbb, sz.emptyJobs); });
+                JobsBenchResult& r = result("empty", spus, s, ExecMode::kDirect, sz.emptyJobs);
+                finishRate(r, ours, theirs);
+                const double n = static_cast<double>(sz.emptyJobs);
+                r.spuJobsPerS = n / medianOf(sz.repetitions, [&] { return oursEmptyFrom(pool, sz.emptyJobs, Submitter::kSpu); });
+                r.ppuJobsPerS = n / medianOf(sz.repetitions, [&] { return oursEmptyFrom(pool, sz.emptyJobs, Submitter::kPpu); });
             }
 
     if (wanted(options, "forkjoin64"))
@@ -328,11 +407,18 @@ JobsBenchReport runJobsBench(const JobsBenchOptions& options) {
                 SpuPool pool({.spus = spus, .strategy = s});
                 TbbSide tbb(spus);
                 const auto [ours, theirs] =
-                    sideBySide(sz.repetitions, [&] { return oursForkJoin(pool, sz.forkjoinIterations); },
+                    sideBySide(sz.repetitions,
+                               [&] { return oursForkJoinFrom(pool, sz.forkjoinIterations, Submitter::kSpuLists); },
                                [&] { return tbbForkJoin(tbb, sz.forkjoinIterations); });
                 JobsBenchResult& r = result("forkjoin64", spus, s, ExecMode::kDirect, kFan);
                 finishRate(r, ours, theirs);
                 r.latencyUs = ours * 1e6;
+                const double spuS = medianOf(sz.repetitions, [&] { return oursForkJoinFrom(pool, sz.forkjoinIterations, Submitter::kSpu); });
+                const double ppuS = medianOf(sz.repetitions, [&] { return oursForkJoinFrom(pool, sz.forkjoinIterations, Submitter::kPpu); });
+                r.spuLatencyUs = spuS * 1e6;
+                r.ppuLatencyUs = ppuS * 1e6;
+                r.spuJobsPerS = kFan / spuS;
+                r.ppuJobsPerS = kFan / ppuS;
                 r.tbbLatencyUs = theirs * 1e6;
             }
 
@@ -398,9 +484,16 @@ std::string formatJobsJsonLines(const JobsBenchReport& report) {
                             {"tbb_jobs_per_s", r.tbbJobsPerS},
                             {"ratio", r.ratio},
                             {"host_speedup", host}};
+        if (r.name == "empty" || r.name == "forkjoin64") {
+            j["submitter"] = "spu_lists";
+            j["spu_jobs_per_s"] = r.spuJobsPerS;
+            j["ppu_jobs_per_s"] = r.ppuJobsPerS;
+        }
         if (r.name == "forkjoin64") {
             j["latency_us"] = r.latencyUs;
             j["tbb_latency_us"] = r.tbbLatencyUs;
+            j["spu_latency_us"] = r.spuLatencyUs;
+            j["ppu_latency_us"] = r.ppuLatencyUs;
         }
         if (r.name == "dma_strict") {
             j["dma_bytes_per_job"] = r.dmaBytesPerJob;
@@ -413,7 +506,7 @@ std::string formatJobsJsonLines(const JobsBenchReport& report) {
 
 std::string formatJobsTable(const JobsBenchReport& report) {
     std::ostringstream o;
-    char line[256];
+    char line[320];
     std::snprintf(line, sizeof line, "host: %d hardware threads; %d busy threads ran %.2fx as fast as one before the run, "
                   "%.2fx after\n", report.host.hardwareThreads, report.host.hardwareThreads, report.host.speedupBefore,
                   report.host.speedupAfter);
@@ -423,9 +516,14 @@ std::string formatJobsTable(const JobsBenchReport& report) {
     o << line;
     for (const JobsBenchResult& r : report.results) {
         std::string notes;
-        char buf[96];
+        char buf[160];
         if (r.name == "forkjoin64") {
-            std::snprintf(buf, sizeof buf, "%.2f us per fork/join (tbb %.2f us)", r.latencyUs, r.tbbLatencyUs);
+            std::snprintf(buf, sizeof buf, "%.2f us per fork/join (tbb %.2f us; one by one %.2f, from the PPU %.2f)",
+                          r.latencyUs, r.tbbLatencyUs, r.spuLatencyUs, r.ppuLatencyUs);
+            notes = buf;
+        } else if (r.name == "empty") {
+            std::snprintf(buf, sizeof buf, "one by one %s/s, from the PPU %s/s", rate(r.spuJobsPerS).c_str(),
+                          rate(r.ppuJobsPerS).c_str());
             notes = buf;
         } else if (r.name == "dma_strict") {
             std::snprintf(buf, sizeof buf, "%+.0f%% time vs direct, %llu B DMA per job", r.overheadPct,
@@ -444,11 +542,12 @@ std::string formatJobsCsv(const JobsBenchReport& report) {
     std::ostringstream o;
     const double host = std::min(report.host.speedupBefore, report.host.speedupAfter);
     o << "name,spus,strategy,mode,jobs,reps,jobs_per_s,tbb_jobs_per_s,ratio,latency_us,tbb_latency_us,dma_bytes_per_job,"
-         "overhead_pct,host_speedup\n";
+         "overhead_pct,host_speedup,spu_jobs_per_s,ppu_jobs_per_s,spu_latency_us,ppu_latency_us\n";
     for (const JobsBenchResult& r : report.results)
         o << r.name << ',' << r.spus << ',' << r.strategy << ',' << r.mode << ',' << r.jobs << ',' << r.repetitions << ','
           << r.jobsPerS << ',' << r.tbbJobsPerS << ',' << r.ratio << ',' << r.latencyUs << ',' << r.tbbLatencyUs << ','
-          << r.dmaBytesPerJob << ',' << r.overheadPct << ',' << host << '\n';
+          << r.dmaBytesPerJob << ',' << r.overheadPct << ',' << host << ',' << r.spuJobsPerS << ',' << r.ppuJobsPerS
+          << ',' << r.spuLatencyUs << ',' << r.ppuLatencyUs << '\n';
     return o.str();
 }
 

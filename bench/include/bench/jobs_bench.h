@@ -1,10 +1,13 @@
 // `cellframe bench jobs`: the SPU pool against oneTBB on the same workloads, in one invocation.
 //
 // Cases (each for SPU counts 1..6):
-//   empty          N empty jobs submitted one by one from the calling (PPU) thread, then one
-//                  wait; every strategy.
+//   empty          N empty jobs submitted, then one wait; every strategy. The pool's figure has a
+//                  job on the pool submit them as job lists of 64 (submitList) and wait, running
+//                  jobs meanwhile — its submitter is one of its threads, as oneTBB's is. Also
+//                  reported: the same job submitting one by one (submit), and the calling (PPU)
+//                  thread submitting one by one from outside the pool.
 //   forkjoin64     64 empty jobs submitted, then waited for; repeated, latency per fork/join;
-//                  every strategy.
+//                  every strategy; the same three submitters.
 //   parallel_for   N jobs of ~5 µs of arithmetic each (calibrated once per invocation); every
 //                  strategy.
 //   dma_strict     N jobs with a DMA input list of 4 × 4 KB and a 4 KB output (XOR of the inputs),
@@ -43,6 +46,12 @@ struct JobsBenchResult {
     double ratio = 0;        // jobsPerS / tbbJobsPerS
     double latencyUs = 0;    // forkjoin64: median time of one fork/join
     double tbbLatencyUs = 0;
+    // empty, forkjoin64: the pool's rate (and fork/join latency) with other submitters: a job
+    // submitting one by one, and the PPU thread submitting one by one from outside.
+    double spuJobsPerS = 0;
+    double ppuJobsPerS = 0;
+    double spuLatencyUs = 0;
+    double ppuLatencyUs = 0;
     uint64_t dmaBytesPerJob = 0;  // dma cases: bytes moved per job in strict mode
     double overheadPct = 0;       // dma_strict: time per job over dma_direct's, in percent
 };
@@ -68,8 +77,9 @@ JobsBenchReport runJobsBench(const JobsBenchOptions& options);
 
 // One JSON object (one line) per result, with the keys "name", "spus", "strategy", "mode",
 // "jobs", "reps", "jobs_per_s", "tbb_jobs_per_s", "ratio", "host_speedup" (the smaller of the two
-// HostParallelism figures), and per case "latency_us", "tbb_latency_us", "dma_bytes_per_job",
-// "overhead_pct".
+// HostParallelism figures), and per case "submitter", "spu_jobs_per_s", "ppu_jobs_per_s" (empty,
+// forkjoin64), "latency_us", "tbb_latency_us", "spu_latency_us", "ppu_latency_us" (forkjoin64),
+// "dma_bytes_per_job", "overhead_pct".
 std::string formatJobsJsonLines(const JobsBenchReport& report);
 // A short aligned table for people, under a line describing the host.
 std::string formatJobsTable(const JobsBenchReport& report);
