@@ -81,6 +81,7 @@ public:
 
 private:
     static constexpr uint32_t kBatch = 64;
+    static constexpr uint32_t kPrefetchAhead = 4;
 
     using Batch = std::array<JobRecord*, kBatch>;
     struct Stack {
@@ -88,9 +89,9 @@ private:
         uint32_t count = 0;
         JobRecord* pop() {
             JobRecord* r = items[--count];
-            // The next record was last written by another SPU, most likely: fetch it now, while
-            // this one is filled in.
-            if (count != 0) __builtin_prefetch(items[count - 1], 1);
+            // The next records were last written by another SPU, most likely: start fetching them
+            // now, while this one is filled in.
+            if (count > kPrefetchAhead) __builtin_prefetch(items[count - 1 - kPrefetchAhead], 1);
             return r;
         }
     };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <memory>
 
 #include "common/check.h"
 
@@ -56,32 +57,32 @@ private:
     std::array<JobQueue, kPriorityLevels> m_queues;
 };
 
-// The owner's end of an SPU's queue under work stealing: a bounded ring under a spin lock. Only
-// the owning SPU pushes; it pops the newest job, thieves take the oldest. Newest first is what
-// oneTBB does too: a job that waits for the children it just submitted runs those before older
-// work, so waits inside jobs nest only as deep as the jobs' own recursion.
+// An SPU's own queue under work stealing: a ring of job pointers under a spin lock, grown (by
+// doubling) when full. Only the owning SPU pushes; it pops the newest job, thieves take the
+// oldest. Newest first is what oneTBB does too: a job that waits for the children it just
+// submitted runs those before older work, so waits inside jobs nest only as deep as the jobs' own
+// recursion. An array rather than a list: popping a run of jobs reads consecutive pointers, not
+// one record after another.
 class OwnerDeque {
 public:
-    static constexpr uint32_t kCapacity = 4096;
+    OwnerDeque() : m_ring(std::make_unique<JobRecord*[]>(kInitialCapacity)), m_mask(kInitialCapacity - 1) {}
 
-    // Owner only. Queues first..last so that they pop in chain order; false (nothing queued) when
-    // the ring lacks room for all of them.
-    bool pushChain(JobRecord* first, JobRecord* last) {
+    // Owner only. Queues first..last so that they pop in chain order.
+    void pushChain(JobRecord* first, JobRecord* last) {
         uint32_t n = 1;
         for (const JobRecord* r = first; r != last; r = asRecord(r->next.load(std::memory_order_relaxed))) ++n;
         SpinLockGuard guard(m_lock);
         const uint32_t top = m_top.load(std::memory_order_relaxed);
         const uint32_t bottom = m_bottom.load(std::memory_order_relaxed);
-        if (kCapacity - (bottom - top) < n) return false;
+        while (m_mask + 1 - (bottom - top) < n) grow(top, bottom);
         // The newest slot (popped first) gets `first`.
         uint32_t slot = bottom + n;
         for (JobRecord* r = first;; r = asRecord(r->next.load(std::memory_order_relaxed))) {
-            m_ring[--slot % kCapacity] = r;
+            m_ring[--slot & m_mask] = r;
             if (r == last) break;
         }
         // Sequentially consistent, like JobQueue::push: half of the wake-up handshake.
         m_bottom.store(bottom + n, std::memory_order_seq_cst);
-        return true;
     }
 
     // Owner only: the newest job, or null.
@@ -93,9 +94,10 @@ public:
         if (bottom == top) return nullptr;
         --bottom;
         m_bottom.store(bottom, std::memory_order_relaxed);
-        // The next pop takes the job below: fetch its record while this one runs.
-        if (bottom != top) __builtin_prefetch(m_ring[(bottom - 1) % kCapacity]);
-        return m_ring[bottom % kCapacity];
+        // The next pops take the jobs below: fetch their records while this one runs.
+        if (bottom - top > kPrefetchAhead) __builtin_prefetch(m_ring[(bottom - 1 - kPrefetchAhead) & m_mask]);
+        if (bottom != top) __builtin_prefetch(m_ring[(bottom - 1) & m_mask]);
+        return m_ring[bottom & m_mask];
     }
 
     // Thieves: half of the queued jobs, at most `max`, the oldest first, as a chain linked
@@ -111,7 +113,7 @@ public:
         const uint32_t n = std::min(max, (queued + 1) / 2);  // half, so owner and thief both keep some
         first = last = nullptr;
         for (uint32_t i = 0; i < n; ++i) {
-            JobRecord* r = m_ring[(top + i) % kCapacity];
+            JobRecord* r = m_ring[(top + i) & m_mask];
             if (last != nullptr) last->next.store(r, std::memory_order_relaxed);
             else first = r;
             last = r;
@@ -128,35 +130,47 @@ public:
     }
 
 private:
+    static constexpr uint32_t kInitialCapacity = 1024;  // a power of two
+    static constexpr uint32_t kPrefetchAhead = 4;
+
+    // Doubles the ring (lock held). Indices run on modulo 2^32, a multiple of every capacity, so a
+    // job keeps its index and only its slot changes.
+    void grow(uint32_t top, uint32_t bottom) {
+        const uint32_t capacity = m_mask + 1;
+        CHECK_MSG(capacity <= (1u << 30), "an SPU's queue holds more than 2^30 jobs");
+        auto bigger = std::make_unique<JobRecord*[]>(size_t{capacity} * 2);
+        const uint32_t mask = capacity * 2 - 1;
+        for (uint32_t i = top; i != bottom; ++i) bigger[i & mask] = m_ring[i & m_mask];
+        m_ring = std::move(bigger);
+        m_mask = mask;
+    }
+
     SpinLock m_lock;
-    std::atomic<uint32_t> m_top{0};     // oldest job; advanced by thieves (and the owner's pops of the last)
+    std::atomic<uint32_t> m_top{0};     // the oldest job; advanced by thieves
     std::atomic<uint32_t> m_bottom{0};  // one past the newest
-    JobRecord* m_ring[kCapacity] = {};
+    std::unique_ptr<JobRecord*[]> m_ring;  // under m_lock
+    uint32_t m_mask;                       // capacity - 1, under m_lock
 };
 
 // A queue per SPU plus an inbox for submissions from outside the pool. Jobs submitted or
 // released by a job go to its SPU's queue. An SPU takes from its own queue (newest first), then a
-// batch from the inbox, then steals a batch (the oldest jobs) from another SPU; batches keep the
-// shared cache lines cold. An SPU's queue is an OwnerDeque, with a JobQueue for what does not fit.
+// batch from the inbox, then steals a batch (half of the victim's queue, its oldest jobs) from
+// another SPU; batches keep the shared cache lines cold.
 class StealingScheduler final : public Scheduler {
 public:
     explicit StealingScheduler(int spus) : m_spus(spus), m_queues(static_cast<size_t>(spus)) {}
 
     void push(JobRecord* first, JobRecord* last, int fromSpu) override {
-        if (fromSpu < 0) {
+        if (fromSpu < 0)
             m_inbox.pushChain(first, last);
-            return;
-        }
-        Slot& own = m_queues[static_cast<size_t>(fromSpu)];
-        if (!own.deque.pushChain(first, last)) own.overflow.pushChain(first, last);
+        else
+            m_queues[static_cast<size_t>(fromSpu)].deque.pushChain(first, last);
     }
 
     JobRecord* pop(int spu, PopInfo& info) override {
         JobRecord* r = nullptr;
         Slot& own = m_queues[static_cast<size_t>(spu)];
         if ((r = own.deque.popNewest()) != nullptr) return r;
-        // What did not fit in the ring comes back to it in batches, where thieves can take half.
-        if ((r = takeBatch(own.overflow, kRefillBatch, false, own, info)) != nullptr) return r;
         if ((r = takeBatch(m_inbox, kInboxBatch, true, own, info)) != nullptr) return r;
         // Steal, starting at a different victim each time so thieves spread out.
         uint32_t& seed = own.victimSeed;
@@ -165,35 +179,29 @@ public:
         for (int k = 0; k < m_spus; ++k) {
             const int v = (start + k) % m_spus;
             if (v == spu) continue;
-            Slot& victim = m_queues[static_cast<size_t>(v)];
-            if ((r = stealBatch(victim, false, own, info)) != nullptr) {
+            if ((r = steal(m_queues[static_cast<size_t>(v)], false, own, info)) != nullptr) {
                 info.stolen = true;
                 return r;
             }
         }
-        // The own queue may have been busy with a thief: one blocking attempt before giving up.
-        return own.overflow.pop();
+        return nullptr;
     }
 
     bool maybeHasWork() const override {
         if (m_inbox.maybeNonEmpty()) return true;
         for (const Slot& s : m_queues)
-            if (s.deque.maybeNonEmpty() || s.overflow.maybeNonEmpty()) return true;
+            if (s.deque.maybeNonEmpty()) return true;
         return false;
     }
 
 private:
     static constexpr uint32_t kInboxBatch = 4;
-    // A thief takes half of a victim's ring, up to this many: with a long queue it then runs a
+    // A thief takes half of a victim's queue, up to this many: with a long queue it then runs a
     // while without touching the victim's cache lines again.
     static constexpr uint32_t kStealBatch = 32;
-    static constexpr uint32_t kStealOverflowBatch = 4;
-    static constexpr uint32_t kRefillBatch = 256;
-    static_assert(kRefillBatch < OwnerDeque::kCapacity, "a refill fits in an empty ring");
 
     struct alignas(64) Slot {
         OwnerDeque deque;
-        JobQueue overflow;
         uint32_t victimSeed = 0x9E3779B9u;  // written only by the owning SPU
     };
     static_assert(sizeof(Slot) % 64 == 0, "each SPU's queue sits on its own cache lines");
@@ -201,8 +209,7 @@ private:
     // Keeps the first of `n` jobs first..last and queues the rest on `own`, to run next.
     static JobRecord* keepFirst(uint32_t n, JobRecord* first, JobRecord* last, Slot& own, PopInfo& info) {
         if (n > 1) {
-            JobRecord* rest = asRecord(first->next.load(std::memory_order_relaxed));
-            if (!own.deque.pushChain(rest, last)) own.overflow.pushChain(rest, last);
+            own.deque.pushChain(asRecord(first->next.load(std::memory_order_relaxed)), last);
             info.movedWork = true;
         }
         return first;
@@ -216,13 +223,11 @@ private:
         return n == 0 ? nullptr : keepFirst(n, first, last, own, info);
     }
 
-    // A batch of the victim's oldest jobs: its ring's, else its overflow queue's.
-    static JobRecord* stealBatch(Slot& victim, bool block, Slot& own, PopInfo& info) {
+    static JobRecord* steal(Slot& victim, bool block, Slot& own, PopInfo& info) {
         JobRecord* first = nullptr;
         JobRecord* last = nullptr;
         const uint32_t n = victim.deque.stealOldest(kStealBatch, block, first, last);
-        if (n != 0) return keepFirst(n, first, last, own, info);
-        return takeBatch(victim.overflow, kStealOverflowBatch, block, own, info);
+        return n == 0 ? nullptr : keepFirst(n, first, last, own, info);
     }
 
     const int m_spus;

@@ -268,14 +268,18 @@ template <typename Desc>
 JobRecord* SpuPool::makeRecord(Desc&& job, DependencyCounter* signal, int spu) {
     CHECK_MSG(static_cast<bool>(job.entry), "job '" << job.name << "' has no entry point");
     JobRecord* r = m_records->allocate(spu);
-    r->entry = std::forward<Desc>(job).entry;
+    // The record is most likely in another SPU's cache: only store to its first line (a free
+    // record's entry is empty, so it is constructed over without reading it), and the misses of
+    // consecutive records overlap.
+    ::new (static_cast<void*>(&r->entry)) JobEntry(std::forward<Desc>(job).entry);
     r->signal = signal;
     r->mode = job.mode == ExecMode::kPoolDefault ? m_defaultMode : job.mode;
     r->priority = job.priority;
     const LocalStoreSizes& ls = job.localStore;
-    if (!job.name.empty() || !job.inputs.empty() || !job.outputs.empty() ||
-        (ls.code | ls.input | ls.output | ls.scratch | ls.stack) != 0) {
-        r->flags |= JobRecord::kCold;
+    const bool cold = !job.name.empty() || !job.inputs.empty() || !job.outputs.empty() ||
+                      (ls.code | ls.input | ls.output | ls.scratch | ls.stack) != 0;
+    r->flags = cold ? JobRecord::kCold : 0;
+    if (cold) {
         r->name = std::forward<Desc>(job).name;
         r->inputs = std::forward<Desc>(job).inputs;
         r->outputs = std::forward<Desc>(job).outputs;

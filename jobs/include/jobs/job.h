@@ -82,7 +82,11 @@ public:
     }
 
     JobEntry(const JobEntry& o) : m_ops(o.m_ops) {
-        if (m_ops) m_ops->copy(m_buf, o.m_buf);
+        if (m_ops == nullptr) return;
+        if (m_ops->trivial)
+            std::memcpy(m_buf, o.m_buf, kInlineBytes);
+        else
+            m_ops->copy(m_buf, o.m_buf);
     }
     JobEntry(JobEntry&& o) noexcept : m_ops(o.m_ops) {
         if (m_ops) {
