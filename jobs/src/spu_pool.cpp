@@ -412,7 +412,9 @@ JobRecord* SpuPool::findWork(int spu) {
     if (info.stolen) detail::bump(m_spus[static_cast<size_t>(spu)]->stats.steals);
     // Jobs moved to this SPU's queue wait behind the one it is about to run: let an idle SPU
     // come and steal them rather than leave them there for as long as that job runs.
-    if (info.movedWork) notifyWork(spu);
+    // The moved jobs may have come from outside the pool (the inbox): they are not a job's
+    // submissions, so the limit for a fed pool applies.
+    if (info.movedWork) notifyWork(-1);
     return r;
 }
 

@@ -15,10 +15,10 @@
 // Idle SPUs spin briefly (PoolOptions::spinNs) looking for work, then sleep on a futex. submit()
 // wakes a sleeper only when no SPU is spinning, so a burst of submissions costs at most one
 // wake-up, and SPUs that are busy cost none. On a machine with fewer cores than SPUs, at most
-// one SPU per core but one is woken while submissions keep coming (a core stays free for the
-// submitter); one sleeping SPU watches the awake ones every 0.5 ms and joins in when they stall
-// with work queued, or when submissions have stopped and a core is free. docs/JOBS.md has the
-// details.
+// one SPU per core but one is woken while submissions keep coming from outside (a core stays
+// free for the submitter; work submitted by a job may wake one SPU per core); one sleeping SPU
+// watches the awake ones every 0.5 ms and joins in when they stall with work queued, or when
+// submissions have stopped and a core is free. docs/JOBS.md has the details.
 #pragma once
 
 #include <array>
