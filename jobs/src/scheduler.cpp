@@ -100,8 +100,8 @@ public:
         return m_ring[bottom & m_mask];
     }
 
-    // Thieves: half of the queued jobs, at most `max`, the oldest first, as a chain linked
-    // through `next`.
+    // Thieves: the oldest jobs, as a chain linked through `next`: all of them when at most
+    // kWholeSteal are queued, else half, at most `max`.
     uint32_t stealOldest(uint32_t max, bool block, JobRecord*& first, JobRecord*& last) {
         if (!maybeNonEmpty()) return 0;
         if (block)
@@ -110,9 +110,14 @@ public:
             return 0;
         const uint32_t top = m_top.load(std::memory_order_relaxed);
         const uint32_t queued = m_bottom.load(std::memory_order_relaxed) - top;
-        const uint32_t n = std::min(max, (queued + 1) / 2);  // half, so owner and thief both keep some
+        // A short queue is taken whole, so the jobs of a batch from the inbox stay in order on
+        // one SPU (code that claims memory in submission order, as a ring allocator's writers
+        // do, relies on it); from a long one, half, so owner and thief both keep a share.
+        const uint32_t n = queued <= kWholeSteal ? queued : std::min(max, (queued + 1) / 2);
+        // A chain pushed together lies newest-first from its last slot down (see pushChain), so
+        // the slots are read top-down: a stolen chain keeps its order.
         first = last = nullptr;
-        for (uint32_t i = 0; i < n; ++i) {
+        for (uint32_t i = n; i-- > 0;) {
             JobRecord* r = m_ring[(top + i) & m_mask];
             if (last != nullptr) last->next.store(r, std::memory_order_relaxed);
             else first = r;
@@ -132,6 +137,7 @@ public:
 private:
     static constexpr uint32_t kInitialCapacity = 1024;  // a power of two
     static constexpr uint32_t kPrefetchAhead = 4;
+    static constexpr uint32_t kWholeSteal = 4;
 
     // Doubles the ring (lock held). Indices run on modulo 2^32, a multiple of every capacity, so a
     // job keeps its index and only its slot changes.

@@ -274,6 +274,38 @@ TEST(SpuPool, ListParkedOnAFailedCounterIsSkipped) {
     }
 }
 
+// Under work stealing, jobs another SPU steals run in the order they were submitted: the
+// submitting job holds its SPU, so only the thief can run its list.
+TEST(SpuPool, StolenListKeepsItsOrder) {
+    SpuPool pool({.spus = 2, .strategy = Strategy::kWorkStealing});
+    Gate gate;
+    struct Run {
+        std::mutex mutex;
+        std::vector<std::pair<int, int>> order;  // (job, SPU)
+        int rootSpu = -1;
+    } run;
+    DependencyCounter list, root;
+    list.add(1);  // held until the list is submitted, so wait() below waits for it
+    pool.submit({.entry = [&gate, &run, &list](JobContext& ctx) {
+                     run.rootSpu = ctx.spu();
+                     std::vector<JobDesc> jobs;
+                     for (int i = 0; i < 4; ++i)
+                         jobs.push_back({.entry = [&run, i](JobContext& c) {
+                             std::lock_guard lock(run.mutex);
+                             run.order.emplace_back(i, c.spu());
+                         }});
+                     ctx.pool().submitList(jobs, {.signal = &list});
+                     list.signal();
+                     gate.waitOpen();
+                 }},
+                {.signal = &root});
+    list.wait();
+    gate.open();
+    root.wait();
+    const int thief = 1 - run.rootSpu;
+    EXPECT_EQ(run.order, (std::vector<std::pair<int, int>>{{0, thief}, {1, thief}, {2, thief}, {3, thief}}));
+}
+
 // On one SPU nobody else can run a job's children: the SPU runs them while the job waits.
 TEST(SpuPool, WaitInsideAJobRunsOtherJobsOnThatSpu) {
     for (Strategy strategy : allStrategies()) {
