@@ -180,7 +180,7 @@ void moveOffThisCore(detail::SpuState& me) {
 // until other SPUs finish what it waits for. Under work stealing nesting follows the jobs' own
 // recursion (an SPU runs its newest job first); under FIFO and priority a waiter takes the oldest
 // queued job, so waits nest as deep as there are waiting jobs queued ahead of their children.
-// A level costs well under 1 KB of the thread's stack (8 MB).
+// A level takes about 800 bytes of the thread's 8 MB stack (RelWithDebInfo, measured).
 constexpr uint32_t kMaxNesting = 4096;
 // Frames kept with their local store once their job ended; deeper ones give it back.
 constexpr uint32_t kCachedFrames = 16;
