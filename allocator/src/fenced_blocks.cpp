@@ -25,11 +25,10 @@ void WaitBackoff::pause(bool urgent) {
 #if defined(__x86_64__) || defined(__i386__)
         _mm_pause();
 #endif
-    } else if (m_n < 128) {
-        std::this_thread::yield();
     } else {
-        // A long wait (memory is short): sleep rather than spin, so six waiting SPU threads do not
-        // take the cores from the RSX that is about to free their memory.
+        // A longer wait (memory is short): sleep rather than spin or yield, so six waiting SPU
+        // threads do not take the cores from the RSX that is about to free their memory (and a
+        // yield on a loaded host gives the core away for a whole time slice; a sleep wakes on time).
         if (urgent) m_sleepUs = 20;
         std::this_thread::sleep_for(std::chrono::microseconds(m_sleepUs));
         if (!urgent && m_sleepUs < kMaxSleepUs) m_sleepUs *= 2;

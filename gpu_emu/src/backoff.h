@@ -1,5 +1,5 @@
-// Waiting without burning a core: spin briefly (the common case is a short wait), then yield,
-// then sleep with a growing period capped at kMaxSleepUs.
+// Waiting without burning a core: spin briefly (the common case is a short wait), then sleep
+// with a growing period capped at kMaxSleepUs.
 #pragma once
 
 #include <chrono>
@@ -30,7 +30,9 @@ public:
 
 private:
     static constexpr uint32_t kSpins = 64;
-    static constexpr uint32_t kYields = 64;
+    // No yields: on a loaded host sched_yield hands the core to another process for a whole
+    // time slice (milliseconds), while a short sleep wakes on time and preempts it.
+    static constexpr uint32_t kYields = 0;
     // The longest sleep, and so the latency with which a spinning front end sees a patched slot
     // or tail: SPU-fed lists hand the RSX a chunk at a time, and a millisecond a chunk would
     // throttle a small block pool to the sleep (docs/ALLOCATOR.md "Streaming").

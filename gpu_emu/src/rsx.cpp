@@ -607,6 +607,13 @@ private:
                 BackEndOp op{backEnd ? BackEndOp::Kind::kBackEndLabel : BackEndOp::Kind::kTextureLabel};
                 op.a = off;
                 op.b = backEnd ? backEndSemaphoreValue(c.value) : c.value;
+                // The back end is idle: every earlier operation is complete, so the label lands
+                // now, in the front end, without handing it to the back-end thread and waking it.
+                // The ordering is the same (a fence per block costs what one per frame does).
+                if (m_cfg.backEndThread && backEndIdle()) {
+                    executeOp(op);
+                    return true;
+                }
                 return push(at, std::move(op));
             }
             case Method::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE: {
@@ -892,6 +899,13 @@ private:
 
     // Queues back-end work. Ops collect in a local batch that is handed over once per FIFO batch,
     // before every front-end wait, or when it grows large: one lock per batch, not per op.
+    // Front end: nothing is queued or running in the back end.
+    bool backEndIdle() {
+        if (!m_pending.empty()) return false;
+        std::lock_guard lk(m_mutex);
+        return m_queue.empty() && m_completed == m_pushed;
+    }
+
     bool push(size_t at, BackEndOp&& op) {
         ++m_issued;
         if (!m_cfg.backEndThread) {
