@@ -178,6 +178,12 @@ add_test(NAME cli.render_5000_objects_with_the_default_blocks
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DSRC=${PROJECT_SOURCE_DIR} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_many_objects.cmake)
 set_tests_properties(cli.render_5000_objects_with_the_default_blocks PROPERTIES LABELS "app;cli;renderer" TIMEOUT 300)
+# `render --graph`: the pass graph as a dot file Graphviz accepts.
+find_program(DOT_EXECUTABLE dot)
+add_test(NAME cli.render_graph_dot
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DDOT=${DOT_EXECUTABLE} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_graph_dot.cmake)
+set_tests_properties(cli.render_graph_dot PROPERTIES LABELS "app;cli;renderer" TIMEOUT 300)
 cellframe_cli_test(render_gltf_box ARGS "render;--scene;/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf;--size;128x96;--out;render_box;--quiet" EXIT 0 MATCH "wrote render_box/frame.png")
 cellframe_cli_test(render_bad_gltf ARGS "render;--scene;/usr/share/assimp/models/glTF2/IndexOutOfRange/IndexOutOfRange.gltf;--out;render_bad" EXIT 3 MATCH "IndexOutOfRange.gltf")
 cellframe_cli_test(render_missing_scene ARGS "render;--scene;no-such-file.glb;--out;render_bad" EXIT 3 MATCH "no-such-file.glb")

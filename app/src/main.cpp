@@ -99,6 +99,8 @@ int main(int argc, char** argv) {
     renderCmd->add_option("--out", render.outDir, "Output directory");
     renderCmd->add_option("--stats", render.statsPath, "Also write the stats JSON to FILE");
     renderCmd->add_option("--trace", render.tracePath, "Write a Chrome/Perfetto trace (SPU jobs, RSX passes) to FILE");
+    renderCmd->add_option("--graph", render.graphPath,
+                          "Write the frame's pass graph (passes, surfaces, their sizes and places) to FILE in Graphviz's dot language");
     renderCmd->add_option("--capture", render.capturePath, "Write the frame's command stream to FILE (not implemented yet)");
     renderCmd->add_option("--export-gltf", render.exportGltf, "Write the (baked) scene as glTF 2.0 to FILE.glb or FILE.gltf");
     renderCmd->add_option("--exposure", render.exposure, "Exposure of the provisional tone map");

@@ -88,6 +88,11 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.trace = o.tracePath.empty() ? nullptr : &trace;
     auto renderer = render::FrameRenderer::create(*scene, ro);
     if (!renderer) return fail(renderer.error());
+    if (!o.graphPath.empty()) {
+        const std::string dot = (*renderer)->graphDot();
+        if (Status s = render::writeFileAtomic(o.graphPath, std::span(reinterpret_cast<const uint8_t*>(dot.data()), dot.size())); !s)
+            return fail(s.error());
+    }
 
     std::optional<render::FrameResult> last;
     std::vector<double> hostMs;

@@ -8,7 +8,9 @@
 #include "common/check.h"
 #include "display/labels.h"
 #include "display/runner.h"
+#include "frame_graph.h"
 #include "frame_images.h"
+#include "frame_passes.h"
 #include "frame_resources.h"
 #include "frame_stats.h"
 #include "frame_view.h"
@@ -16,9 +18,10 @@
 #include "passes/commands.h"
 #include "programs.h"
 
-// The frame's orchestration: the options checked, the resources placed, and per frame the list of
-// display-list jobs — one file per pass under passes/ writes them — run through the display
-// runner, then the figures and images read back.
+// The frame's orchestration: the options checked, the pass graph declared and compiled (it places
+// the surfaces), the resources uploaded after them, and per frame the graph's display-list jobs —
+// one file per pass under passes/ writes them — run through the display runner, then the figures
+// and images read back.
 namespace cf::render {
 
 using display::ListJob;
@@ -36,6 +39,10 @@ public:
     PassObserver observer;
     std::unique_ptr<display::DisplayRunner> runner;
     FrameResources res;
+    const PassContext ctx{scene, opt, res};
+    FrameGraph graph;
+    FrameSurfaces surfaces;
+    FrameWork work;  // the frame being built, read by the graph's records
 };
 
 Status FrameRenderer::Impl::init() {
@@ -61,11 +68,15 @@ Status FrameRenderer::Impl::init() {
         return Error{"bad option", "--inject", "the injections are bugs of the fenced blocks: use --allocator blocks", ExitCode::kUsage};
     registerPrograms(programs);
 
-    // Local memory: the G-buffer (super-sampled), resolve and LDR targets, then the scene.
-    const Layout layout = surfaceLayout(opt);
-    const uint64_t need = localMemoryNeed(layout, scene);
     if (scene.lights.size() > kMaxLights)
         return Error{"too many lights", scene.source, std::to_string(scene.lights.size()) + " lights (at most " + std::to_string(kMaxLights) + ")"};
+
+    // Local memory: the graph's surfaces from offset 0 (the G-buffer super-sampled, the shadow
+    // maps, the post targets), then the scene.
+    surfaces = declareFramePasses(graph, ctx, work);
+    if (Status s = graph.compile(0, 4096); !s) return s;
+    const Layout layout = layoutFromGraph(graph, surfaces, opt);
+    const uint64_t need = localMemoryNeed(layout, scene);
     const size_t localBytes = std::max<size_t>(size_t{64} << 20, (need + (size_t{16} << 20)) & ~((size_t{1} << 20) - 1));
     if (localBytes > (size_t{1} << 30))
         return Error{"the scene does not fit the RSX's memory", scene.source,
@@ -90,7 +101,10 @@ Status FrameRenderer::Impl::init() {
     dc.trace = opt.trace;
     runner = std::make_unique<display::DisplayRunner>(dc);
     observer.attach(&runner->rsx());
-    res = uploadResources(runner->rsx().memory(), scene, opt, layout, localBytes);
+    res = uploadResources(runner->rsx().memory(), scene, layout, localBytes);
+    res.shadowMaps.assign(scene.lights.size(), 0);
+    for (uint32_t i = 0, k = 0; i < scene.lights.size(); ++i)
+        if (shadowCandidate(scene, opt, i)) res.shadowMaps[i] = graph.offset(surfaces.shadowMaps[k++]);
     return {};
 }
 
@@ -102,76 +116,11 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     const double tPrev = t - opt.frameSeconds;
     const FrameView fv = FrameView::from(camera, opt.width, opt.height);
 
-    const PassContext ctx{scene, opt, res};
-    const GeometrySplit split = splitGeometry(ctx, fv, t);
-    const std::vector<std::vector<uint32_t>>& parts = split.parts;
-
-    std::atomic<uint64_t> visible{0}, triangles{0};
-    std::vector<ListJob> jobs;
-    jobs.push_back({"setup", [&](alloc::SubListWriter& w, int) { return writeSetup(w, ctx); }});
-    for (size_t j = 0; j < parts.size(); ++j) {
-        const bool last = j + 1 == parts.size();
-        jobs.push_back({"geometry " + std::to_string(j), [&, j, last](alloc::SubListWriter& w, int) -> Status {
-                            Status s = writeGeometry(w, ctx, parts[j], fv, t, tPrev, visible, triangles);
-                            if (s && last) s = passEnd(w, kPassGeometry);
-                            return s;
-                        }});
-    }
-    if (parts.empty())
-        jobs.push_back({"geometry", [](alloc::SubListWriter& w, int) { return passEnd(w, kPassGeometry); }});
-    jobs.push_back({"sky", [&](alloc::SubListWriter& w, int) { return writeSky(w, ctx); }});
-
-    // The lights: one job each, out of order on the SPUs like every other list.
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
-    std::vector<LightMode> modes(lightCount, LightMode::kCulled);
-    std::vector<uint8_t> shadowed(lightCount, 0);
-    std::atomic<uint64_t> casters{0};
-    for (size_t i = 0; i < lightCount; ++i) {
-        const uint32_t li = static_cast<uint32_t>(i);
-        const bool last = i + 1 == lightCount;
-        auto finish = [&, last](alloc::SubListWriter& w, Status s) {
-            if (s && last) s = passEnd(w, kPassLights);
-            return s;
-        };
-        if (!shadowCandidate(scene, opt, li)) {
-            // One job: the light's whole sequence.
-            jobs.push_back({"light " + std::to_string(i), [&, li, finish](alloc::SubListWriter& w, int) -> Status {
-                                Status s = writeLightState(w, ctx);
-                                if (s) s = writeLight(w, ctx, li, fv, LightPart::kWhole);
-                                modes[li] = planLight(ctx, li, fv).mode;
-                                return finish(w, s);
-                            }});
-            continue;
-        }
-        // A shadow-casting spot: its query, then its shadow map (its own job, under conditional
-        // rendering on that query), then its shading — three slots, three SPU jobs.
-        jobs.push_back({"light " + std::to_string(i) + " query", [&, li](alloc::SubListWriter& w, int) -> Status {
-                            Status s = writeLightState(w, ctx);
-                            return s ? writeLight(w, ctx, li, fv, LightPart::kBeforeShade) : s;
-                        }});
-        jobs.push_back({"shadow map " + std::to_string(i), [&, li](alloc::SubListWriter& w, int) -> Status {
-                            uint64_t n = 0;
-                            Status s = writeShadowMap(w, ctx, li, fv, t, n);
-                            casters.fetch_add(n, std::memory_order_relaxed);
-                            return s;
-                        }});
-        jobs.push_back({"light " + std::to_string(i) + " shade", [&, li, finish](alloc::SubListWriter& w, int) -> Status {
-                            Status s = writeLightState(w, ctx);
-                            if (s) s = writeLight(w, ctx, li, fv, LightPart::kShade);
-                            const LightPlan plan = planLight(ctx, li, fv);
-                            modes[li] = plan.mode;
-                            shadowed[li] = plan.mode != LightMode::kCulled && plan.shadowStrength > 0.0f;
-                            return finish(w, s);
-                        }});
-    }
-    if (lightCount == 0)
-        jobs.push_back({"lights", [](alloc::SubListWriter& w, int) { return passEnd(w, kPassLights); }});
-    jobs.push_back({"post", [&](alloc::SubListWriter& w, int) -> Status {
-                        Status s = writeResolve(w, ctx);
-                        return s ? writeToneMap(w, ctx) : s;
-                    }});
+    work.reset(fv, t, tPrev, splitGeometry(ctx, fv, t), lightCount);
+    const std::vector<ListJob> jobs = graph.jobs();
 
-    observer.begin();
+    observer.begin(graph.passNames());
     const gpu::RsxCounters c0 = runner->rsx().counters();
     auto r = runner->runFrame(jobs);
     // A violation comes first: a fault or a wrong list after it is its consequence (poisoned
@@ -205,13 +154,13 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
         st.reuseViolations = rr.violations;
         if (!rr.first.empty()) st.firstViolation = rr.first.front().describe();
     }
-    st.objects = split.objects;
-    st.objectsVisible = visible.load();
-    st.trianglesSubmitted = triangles.load();
+    st.objects = work.split.objects;
+    st.objectsVisible = work.visible.load();
+    st.trianglesSubmitted = work.triangles.load();
     st.displayListJobs = jobs.size();
     st.lights.total = scene.lights.size();
     for (size_t i = 0; i < lightCount; ++i) {
-        switch (modes[i]) {
+        switch (work.modes[i]) {
             case LightMode::kCulled: ++st.lights.culled; break;
             case LightMode::kStencil: ++st.lights.stencil; break;
             case LightMode::kDepthBoundsOnly: ++st.lights.depthBoundsOnly; break;
@@ -220,13 +169,13 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
         }
         // The RSX skipped the light's shading when its query counted nothing (read after the
         // frame, for the stats only: the frame itself never reads a report back).
-        if (opt.lightQueries && (modes[i] == LightMode::kStencil || modes[i] == LightMode::kDepthBoundsOnly) &&
+        if (opt.lightQueries && (work.modes[i] == LightMode::kStencil || work.modes[i] == LightMode::kDepthBoundsOnly) &&
             runner->rsx().memory().readReport((kFirstLightReport + static_cast<uint32_t>(i)) * gpu::kReportStride).value == 0)
             ++st.lights.skippedByQuery;
     }
     if (!opt.lights) st.lights.culled = st.lights.total;
-    for (uint8_t v : shadowed) st.lights.shadowed += v;
-    st.lights.shadowCasters = casters.load();
+    for (uint8_t v : work.shadowed) st.lights.shadowed += v;
+    st.lights.shadowCasters = work.casters.load();
     if (opt.trace && opt.trace->enabled()) {
         const TraceTrack track{TraceRecorder::kHostPid, 900};
         opt.trace->nameThread(track, "RSX passes");
@@ -234,7 +183,7 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
         const uint64_t origin = nowNs() - opt.trace->nowNs();
         for (size_t i = 0; i < spans.size(); ++i)
             if (spans[i].second > spans[i].first)
-                opt.trace->complete(kPassNames[i], "rsx", spans[i].first - origin, spans[i].second - spans[i].first,
+                opt.trace->complete(graph.passName(static_cast<uint32_t>(i)), "rsx", spans[i].first - origin, spans[i].second - spans[i].first,
                                     {{"frame", static_cast<int64_t>(frame)}}, track);
     }
     const gpu::RsxMemory& mem = runner->rsx().memory();
@@ -262,5 +211,7 @@ Result<FrameResult> FrameRenderer::render(uint64_t frame, const Camera& camera, 
 }
 
 const RenderOptions& FrameRenderer::options() const { return m_impl->opt; }
+
+std::string FrameRenderer::graphDot() const { return m_impl->graph.dot(); }
 
 }  // namespace cf::render

@@ -1,6 +1,7 @@
 #include "frame_graph.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <memory>
 
 #include "common/check.h"
@@ -35,6 +36,12 @@ SurfaceId FrameGraph::declare(const SurfaceDesc& desc) {
     return static_cast<SurfaceId>(m_surfaces.size() - 1);
 }
 
+void FrameGraph::exportSurface(SurfaceId s) {
+    CHECK(!m_compiled);
+    CHECK_LT(s, m_surfaces.size());
+    m_surfaces[s].exported = true;
+}
+
 uint32_t FrameGraph::addPass(std::string name, const Setup& setup, Record record) {
     CHECK(!m_compiled);
     const auto index = static_cast<uint32_t>(m_passes.size());
@@ -59,6 +66,7 @@ Status FrameGraph::compile(uint32_t base, uint32_t alignment) {
     // Culling, last pass first: a pass lives if it has a side effect or writes a surface a later
     // live pass reads (or a persistent surface: the next frame reads it).
     std::vector<bool> needed(m_surfaces.size(), false);
+    for (size_t s = 0; s < m_surfaces.size(); ++s) needed[s] = m_surfaces[s].exported;
     for (size_t i = m_passes.size(); i-- > 0;) {
         PassNode& p = m_passes[i];
         p.live = p.sideEffect || std::any_of(p.writes.begin(), p.writes.end(), [&](SurfaceId s) {
@@ -79,6 +87,8 @@ Status FrameGraph::compile(uint32_t base, uint32_t alignment) {
         for (SurfaceId s : m_passes[i].reads) use(s);
         for (SurfaceId s : m_passes[i].writes) use(s);
     }
+    for (SurfaceNode& n : m_surfaces)
+        if (n.exported && n.used) n.last = static_cast<uint32_t>(m_passes.size());
     auto alignUp = [&](uint64_t v) { return (v + alignment - 1) / alignment * alignment; };
     for (SurfaceNode& n : m_surfaces)
         n.bytes = static_cast<uint32_t>(uint64_t{n.desc.width} * n.desc.height * n.desc.samples * 4);
@@ -128,6 +138,75 @@ uint32_t FrameGraph::offset(SurfaceId s) const {
 uint32_t FrameGraph::bytes(SurfaceId s) const {
     CHECK(m_compiled);
     return m_surfaces[s].bytes;
+}
+
+std::vector<std::string> FrameGraph::passNames() const {
+    std::vector<std::string> names;
+    for (const PassNode& p : m_passes) names.push_back(p.name);
+    return names;
+}
+
+namespace {
+
+const char* formatName(SurfaceFormat f) { return f == SurfaceFormat::kD24S8 ? "D24S8" : "A8R8G8B8"; }
+
+std::string quoted(const std::string& s) {
+    std::string q = "\"";
+    for (char c : s) {
+        if (c == '\n') {
+            q += "\\n";  // dot's line break in a label
+            continue;
+        }
+        if (c == '"' || c == '\\') q += '\\';
+        q += c;
+    }
+    return q + '"';
+}
+
+std::string sizeText(uint64_t bytes) {
+    char buf[32];
+    if (bytes >= (uint64_t{1} << 20))
+        std::snprintf(buf, sizeof buf, "%.2f MiB", static_cast<double>(bytes) / (1 << 20));
+    else if (bytes >= 1024)
+        std::snprintf(buf, sizeof buf, "%.1f KiB", static_cast<double>(bytes) / 1024);
+    else
+        std::snprintf(buf, sizeof buf, "%llu B", static_cast<unsigned long long>(bytes));
+    return buf;
+}
+
+}  // namespace
+
+std::string FrameGraph::dot() const {
+    CHECK(m_compiled);
+    std::string out = "digraph frame {\n  rankdir=LR;\n  node [fontname=\"Helvetica\", fontsize=10];\n";
+    for (uint32_t i = 0; i < m_passes.size(); ++i) {
+        const PassNode& p = m_passes[i];
+        out += "  p" + std::to_string(i) + " [shape=box, label=" + quoted(std::to_string(i) + " " + p.name + (p.live ? "" : "\n(culled)")) +
+               (p.live ? ", style=filled, fillcolor=\"#dde8f5\"" : ", style=dashed, color=grey50, fontcolor=grey50") + "];\n";
+    }
+    for (SurfaceId s = 0; s < m_surfaces.size(); ++s) {
+        const SurfaceNode& n = m_surfaces[s];
+        std::string label = n.desc.name + "\n" + std::to_string(n.desc.width) + "x" + std::to_string(n.desc.height);
+        if (n.desc.samples > 1) label += " x" + std::to_string(n.desc.samples) + " samples";
+        label += " " + std::string(formatName(n.desc.format)) + "\n" + sizeText(n.bytes);
+        if (placed(s)) {
+            char at[24];
+            std::snprintf(at, sizeof at, " at 0x%08x", n.offset);
+            label += at;
+        } else {
+            label += " (not placed)";
+        }
+        if (n.desc.persistent) label += "\npersistent";
+        if (n.exported) label += "\nread back";
+        out += "  s" + std::to_string(s) + " [shape=ellipse, label=" + quoted(label) +
+               (n.desc.persistent ? ", peripheries=2" : "") + (n.exported ? ", style=bold" : "") + "];\n";
+    }
+    for (uint32_t i = 0; i < m_passes.size(); ++i) {
+        const PassNode& p = m_passes[i];
+        for (SurfaceId s : p.writes) out += "  p" + std::to_string(i) + " -> s" + std::to_string(s) + " [color=firebrick];\n";
+        for (SurfaceId s : p.reads) out += "  s" + std::to_string(s) + " -> p" + std::to_string(i) + " [color=navy];\n";
+    }
+    return out + "}\n";
 }
 
 std::vector<display::ListJob> FrameGraph::jobs() const {

@@ -7,9 +7,11 @@
 // memory — persistent surfaces (history that survives frames) first, in declaration order, so the
 // same graph places them at the same offsets every frame; transient surfaces after them, aliasing
 // one another when their lifetimes (first to last live pass that uses them) do not overlap.
+// A surface the host reads after the frame (the images, the G-buffer layers) is exported: it keeps
+// the passes that write it alive and lives to the end of the frame, so nothing aliases it.
 // `jobs()` then records the live passes' display-list jobs and appends the pass-end label
 // (display::labels::kPassEnd, value = the pass's index) to each pass's last job, so the observer
-// and the trace name every pass.
+// and the trace name every pass. `dot()` draws the compiled graph for Graphviz.
 //
 // Threads: build, compile and record from one thread (the PPU); the returned jobs run on SPUs.
 #pragma once
@@ -62,6 +64,9 @@ public:
     // A surface that exists before any pass (the passes write and read it); created by no pass.
     SurfaceId declare(const SurfaceDesc& desc);
 
+    // The host reads `s` after the frame: it is needed, and lives to the end (never aliased).
+    void exportSurface(SurfaceId s);
+
     // Adds a pass and runs its setup at once. Returns the pass's index (its pass-end label value).
     uint32_t addPass(std::string name, const Setup& setup, Record record);
 
@@ -84,8 +89,15 @@ public:
     const std::string& passName(uint32_t pass) const { return m_passes[pass].name; }
     size_t surfaceCount() const { return m_surfaces.size(); }
     const SurfaceDesc& surface(SurfaceId s) const { return m_surfaces[s].desc; }
-    // The live passes' range that uses surface `s` (first, last), after compile().
+    // The live passes' range that uses surface `s` (first, last), after compile(); an exported
+    // surface's last is passCount() (the host's read-back after the last pass).
     std::pair<uint32_t, uint32_t> lifetime(SurfaceId s) const { return {m_surfaces[s].first, m_surfaces[s].last}; }
+    std::vector<std::string> passNames() const;
+
+    // The compiled graph in Graphviz's dot language: passes (boxes; culled ones dashed) and
+    // surfaces (size, samples, format, bytes and offset; persistent ones double, exported ones
+    // bold), an edge per write (pass → surface) and per read (surface → pass).
+    std::string dot() const;
 
 private:
     friend class PassBuilder;
@@ -101,6 +113,7 @@ private:
         uint32_t offset = 0, bytes = 0;
         uint32_t first = 0, last = 0;
         bool used = false;
+        bool exported = false;
     };
     std::vector<PassNode> m_passes;
     std::vector<SurfaceNode> m_surfaces;

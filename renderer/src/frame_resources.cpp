@@ -75,32 +75,15 @@ bool shadowCandidate(const Scene& scene, const RenderOptions& opt, uint32_t inde
     return opt.shadows && l.castsShadows && l.type != LightType::kPoint;  // point lights would need cube maps
 }
 
-Layout surfaceLayout(const RenderOptions& opt) {
-    Layout L;
-    L.sx = opt.msaa >= 2 ? 2 : 1;
-    L.sy = opt.msaa == 4 ? 2 : 1;
-    L.colorPitch = opt.width * L.sx * 4;
-    L.zetaPitch = L.colorPitch;
-    const uint64_t surface = uint64_t{L.colorPitch} * opt.height * L.sy;
-    uint64_t at = 0;
-    for (uint32_t& rt : L.rt) rt = static_cast<uint32_t>(at), at = align(static_cast<uint32_t>(at + surface), 4096);
-    L.zeta = static_cast<uint32_t>(at), at = align(static_cast<uint32_t>(at + surface), 4096);
-    L.resolved = static_cast<uint32_t>(at), at = align(static_cast<uint32_t>(at + uint64_t{opt.width} * opt.height * 4), 4096);
-    L.ldr = static_cast<uint32_t>(at), at = align(static_cast<uint32_t>(at + uint64_t{opt.width} * opt.height * 4), 4096);
-    L.end = static_cast<uint32_t>(at);
-    return L;
-}
-
 uint64_t localMemoryNeed(const Layout& layout, const Scene& scene) {
     uint64_t need = uint64_t{layout.end} + 4096;
     for (const Texture& t : scene.textures) need += uint64_t{t.width} * t.height * 4 * 2 + 256;
     for (const Mesh& m : scene.meshes) need += m.positions.size() * kMeshVertexStride + m.indices.size() * 4 + 512;
     for (size_t i = 0; i < scene.objects.size(); ++i) need += scene.objects[i].bakedVertexLight.size() * 16 + 256;
-    for (const Light& l : scene.lights) need += l.castsShadows ? size_t{kShadowMapSize} * kShadowMapSize * 4 + 4096 : 0;
     return need;
 }
 
-FrameResources uploadResources(gpu::RsxMemory& mem, const Scene& scene, const RenderOptions& opt, const Layout& layout,
+FrameResources uploadResources(gpu::RsxMemory& mem, const Scene& scene, const Layout& layout,
                                size_t localBytes) {
     FrameResources res;
     res.layout = layout;
@@ -175,13 +158,6 @@ FrameResources uploadResources(gpu::RsxMemory& mem, const Scene& scene, const Re
     }
     const float tri[9] = {-1, -1, 1, 3, -1, 1, -1, 3, 1};  // z = w: the far plane (the sky)
     res.fullScreenVb = upload(tri, sizeof tri);
-    res.shadowMaps.assign(scene.lights.size(), 0);
-    for (uint32_t i = 0; i < scene.lights.size(); ++i)
-        if (shadowCandidate(scene, opt, i)) {
-            const uint32_t off = align(static_cast<uint32_t>(at), 4096);
-            at = off + size_t{kShadowMapSize} * kShadowMapSize * 4;
-            res.shadowMaps[i] = off;
-        }
     const VolumeMesh sphere = icosphere(), cn = cone();
     res.sphereVb = upload(sphere.positions.data(), sphere.positions.size() * 4);
     res.sphereIb = upload(sphere.indices.data(), sphere.indices.size() * 4);

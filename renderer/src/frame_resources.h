@@ -1,6 +1,7 @@
 // The frame's GPU resources in the RSX's local memory (docs/RENDERER.md): the layout of the
 // surfaces, then the scene's uploads — textures with their mip chains, interleaved meshes, baked
-// vertex light —, the full-screen triangle, the shadow maps and the light volumes' meshes.
+// vertex light —, the full-screen triangle and the light volumes' meshes. The surfaces (the
+// G-buffer, the shadow maps, the post targets) are the frame graph's (frame_passes.h).
 #pragma once
 
 #include <cstdint>
@@ -35,20 +36,18 @@ struct FrameResources {
     std::vector<uint32_t> baked;  // per object: local offset of its baked stream (0 = none)
     uint32_t fullScreenVb = 0;
     uint32_t sphereVb = 0, sphereIb = 0, sphereIndices = 0, coneVb = 0, coneIb = 0, coneIndices = 0;
-    std::vector<uint32_t> shadowMaps;  // per light: local offset of its shadow map (0 = none)
+    std::vector<uint32_t> shadowMaps;  // per light: local offset of its shadow map (0 = none; placed by the frame graph)
 };
 
 // Light `index` gets a shadow map: a shadow-casting spot or Frankenstein light, shadows on.
 bool shadowCandidate(const Scene& scene, const RenderOptions& opt, uint32_t index);
 
-// The G-buffer (super-sampled), resolve and LDR targets from offset 0 (the options are valid).
-Layout surfaceLayout(const RenderOptions& opt);
-
-// The local memory the frame needs: the surfaces and a bound on the scene's uploads.
+// The local memory the frame needs: the surfaces (placed by the frame graph, up to `layout.end`)
+// and a bound on the scene's uploads.
 uint64_t localMemoryNeed(const Layout& layout, const Scene& scene);
 
 // Uploads the scene's resources after `layout.end`; they must fit `localBytes` (CHECK).
-FrameResources uploadResources(gpu::RsxMemory& mem, const Scene& scene, const RenderOptions& opt, const Layout& layout,
+FrameResources uploadResources(gpu::RsxMemory& mem, const Scene& scene, const Layout& layout,
                                size_t localBytes);
 
 }  // namespace cf::render

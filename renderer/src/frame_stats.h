@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <mutex>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -19,14 +20,15 @@ uint64_t nowNs();
 class PassObserver final : public gpu::RsxObserver {
 public:
     void attach(gpu::Rsx* rsx) { m_rsx = rsx; }
-    void begin() {
+    // A new frame of the passes `names` (the frame graph's, in order: a pass's index is its label).
+    void begin(const std::vector<std::string>& names) {
         std::lock_guard lk(m_mutex);
-        m_passes.assign(kPassCount, PassStats{});
-        for (uint32_t i = 0; i < kPassCount; ++i) m_passes[i].name = kPassNames[i];
+        m_passes.assign(names.size(), PassStats{});
+        for (size_t i = 0; i < names.size(); ++i) m_passes[i].name = names[i];
         m_current = 0;
         m_lastNs = nowNs();
         m_lastGpuNs = m_rsx ? m_rsx->gpuTimeNs() : 0;
-        m_ends.assign(kPassCount, {0, 0});
+        m_ends.assign(names.size(), {0, 0});
         m_frameStartNs = m_lastNs;
     }
     void onDraw(const gpu::DrawCounters& c) override {

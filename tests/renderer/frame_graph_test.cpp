@@ -156,6 +156,58 @@ TEST(FrameGraph, ACulledPassIsNotRecordedAndWritesNoCommands) {
     EXPECT_EQ(log.values(), (std::vector<uint32_t>{0, 2}));
 }
 
+TEST(FrameGraph, AnExportedSurfaceKeepsItsWriterAndIsNeverAliased) {
+    // The G-buffer is read back by the host after the frame: its pass lives although no pass reads
+    // it, and the post target created after its last pass must not take its memory. The shadow
+    // map, used by one pass only, may.
+    FrameGraph g;
+    SurfaceId gbuffer = 0, shadow = 0, resolved = 0, ldr = 0;
+    g.addPass("geometry", [&](PassBuilder& p) { gbuffer = p.create(rt("gbuffer", 64, 64)); }, nullptr);
+    g.addPass("lights", [&](PassBuilder& p) {
+        p.read(gbuffer);
+        shadow = p.create(rt("shadow map", 64, 64));
+        p.write(gbuffer);
+    }, nullptr);
+    g.addPass("resolve", [&](PassBuilder& p) { p.read(gbuffer); resolved = p.create(rt("resolved", 64, 64)); }, nullptr);
+    g.addPass("tonemap", [&](PassBuilder& p) { p.read(resolved); ldr = p.create(rt("ldr", 64, 64)); }, nullptr);
+    g.exportSurface(gbuffer);
+    g.exportSurface(ldr);
+    ASSERT_TRUE(g.compile());
+    for (uint32_t i = 0; i < g.passCount(); ++i) EXPECT_FALSE(g.culled(i)) << g.passName(i);
+    EXPECT_EQ(g.lifetime(gbuffer).second, g.passCount());
+    EXPECT_FALSE(overlaps(g, gbuffer, resolved));
+    EXPECT_FALSE(overlaps(g, gbuffer, ldr));
+    EXPECT_FALSE(overlaps(g, resolved, ldr));
+    EXPECT_EQ(g.offset(resolved), g.offset(shadow));  // the shadow map is dead after the lights
+
+    // Without the exports nothing is needed: every pass is culled.
+    FrameGraph h;
+    SurfaceId a = 0;
+    h.addPass("geometry", [&](PassBuilder& p) { a = p.create(rt("gbuffer", 8, 8)); }, nullptr);
+    h.addPass("tonemap", [&](PassBuilder& p) { p.read(a); p.create(rt("ldr", 8, 8)); }, nullptr);
+    ASSERT_TRUE(h.compile());
+    EXPECT_TRUE(h.culled(0));
+    EXPECT_TRUE(h.culled(1));
+}
+
+TEST(FrameGraph, TheDotDumpNamesEveryPassAndSurface) {
+    FrameGraph g;
+    SurfaceId a = 0;
+    g.addPass("geometry \"main\"", [&](PassBuilder& p) { a = p.create({"RT0", 320, 180, 2, SurfaceFormat::kA8R8G8B8}); }, nullptr);
+    g.addPass("unused", [&](PassBuilder& p) { p.read(a); p.create(rt("scratch", 8, 8)); }, nullptr);
+    g.exportSurface(a);
+    ASSERT_TRUE(g.compile());
+    const std::string dot = g.dot();
+    EXPECT_EQ(dot.rfind("digraph frame {", 0), 0u) << dot;
+    EXPECT_NE(dot.find("geometry \\\"main\\\""), std::string::npos) << dot;  // quotes escaped
+    EXPECT_NE(dot.find("320x180 x2 samples A8R8G8B8"), std::string::npos) << dot;
+    EXPECT_NE(dot.find("450.0 KiB at 0x00000000"), std::string::npos) << dot;
+    EXPECT_NE(dot.find("(culled)"), std::string::npos) << dot;
+    EXPECT_NE(dot.find("scratch\\n8x8 A8R8G8B8\\n256 B (not placed)"), std::string::npos) << dot;
+    EXPECT_NE(dot.find("p0 -> s0"), std::string::npos) << dot;
+    EXPECT_NE(dot.find("s0 -> p1"), std::string::npos) << dot;
+}
+
 TEST(FrameGraph, ReadingASurfaceNobodyWroteIsAnErrorAtCompile) {
     // The light accumulation exists for the whole frame, but the lights pass is placed before the
     // pass that clears it: command order is pass order, so it would read garbage.

@@ -32,6 +32,7 @@ struct RenderCommandOptions {
     std::string outDir = "out";
     std::string statsPath;       // also write the stats here
     std::string tracePath;
+    std::string graphPath;  // --graph: the frame's pass graph as a Graphviz dot file
     std::string capturePath;
     std::string exportGltf;      // write the scene (after the bake) as glTF here
     float exposure = 1.0f;

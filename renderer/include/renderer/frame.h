@@ -135,6 +135,8 @@ public:
     Result<FrameResult> render(uint64_t frame, const Camera& camera, bool readImages = true);
 
     const RenderOptions& options() const;
+    // The frame's pass graph, compiled, in Graphviz's dot language (passes, surfaces, sizes).
+    std::string graphDot() const;
 
 private:
     FrameRenderer();

@@ -23,12 +23,10 @@
 
 namespace cf::render {
 
-// A back-end label written at the end of each pass: the RSX's own record of when a pass ended
-// (the observer turns it into per-pass times and counters). The label map owns its number.
+// A back-end label written at the end of each pass, its value the pass's index in the frame graph
+// (frame_graph.h appends it): the RSX's own record of when a pass ended (the observer turns it
+// into per-pass times and counters). The label map owns its number.
 inline constexpr uint32_t kPassLabel = display::labels::kPassEnd;
-
-enum Pass : uint32_t { kPassSetup, kPassGeometry, kPassSky, kPassLights, kPassResolve, kPassToneMap, kPassCount };
-inline constexpr const char* kPassNames[kPassCount] = {"setup", "geometry", "sky", "lights", "resolve", "tonemap"};
 
 // Command words of the writers whose programs read embedded data (the data's consumer must fit in
 // its chunk, SubListWriter::embedData): a full-screen triangle, and a light's volume passes (the

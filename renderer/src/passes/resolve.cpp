@@ -30,7 +30,7 @@ Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx) {
           c.put(a::NV3089_IMAGE_IN_FORMAT{.pitch = L.colorPitch, .origin = gcm::TransferOrigin::CORNER,
                                           .interpolator = gcm::TransferInterpolator::FOH}) &&
           c.put(a::NV3089_IMAGE_IN_OFFSET{.offset = L.rt[0]}) && c.put(a::NV3089_IMAGE_IN{.x = 0, .y = 0}));
-    return passEnd(w, kPassResolve);
+    return {};
 }
 
 }  // namespace cf::render

@@ -29,7 +29,7 @@ Status writeSetup(alloc::SubListWriter& w, const PassContext& ctx) {
           c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
           c.put(a::NV4097_SET_CULL_FACE{.face = gcm::CullFace::BACK}) &&
           c.put(a::NV4097_SET_FRONT_FACE{.face = gcm::FrontFace::CCW}));
-    return passEnd(w, kPassSetup);
+    return {};
 }
 
 }  // namespace cf::render

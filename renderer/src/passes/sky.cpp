@@ -22,8 +22,7 @@ Status writeSky(alloc::SubListWriter& w, const PassContext& ctx) {
     CHECK(c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
           c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
           c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
-    if (Status s = fullScreenTriangle(w, res.fullScreenVb); !s) return s;
-    return passEnd(w, kPassSky);
+    return fullScreenTriangle(w, res.fullScreenVb);
 }
 
 }  // namespace cf::render

@@ -48,7 +48,7 @@ Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx) {
         CHECK(bindTexture(c, 0, GpuTexture{L.resolved, W, H, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE));
     }
     if (Status s = fullScreenTriangle(w, res.fullScreenVb); !s) return s;
-    return passEnd(w, kPassToneMap);
+    return {};
 }
 
 }  // namespace cf::render

@@ -1,0 +1,160 @@
+#include "frame_passes.h"
+
+#include <string>
+
+#include "common/check.h"
+#include "programs.h"
+
+namespace cf::render {
+
+using display::ListJob;
+
+void FrameWork::reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights) {
+    fv = view;
+    t = time;
+    tPrev = timePrev;
+    split = std::move(geometry);
+    visible.store(0, std::memory_order_relaxed);
+    triangles.store(0, std::memory_order_relaxed);
+    casters.store(0, std::memory_order_relaxed);
+    modes.assign(lights, LightMode::kCulled);
+    shadowed.assign(lights, 0);
+}
+
+namespace {
+
+// The geometry jobs: the PPU's split, one job per part.
+std::vector<ListJob> geometryJobs(const PassContext& ctx, FrameWork& work) {
+    std::vector<ListJob> jobs;
+    for (size_t j = 0; j < work.split.parts.size(); ++j)
+        jobs.push_back({"geometry " + std::to_string(j), [&ctx, &work, j](alloc::SubListWriter& w, int) {
+                            return writeGeometry(w, ctx, work.split.parts[j], work.fv, work.t, work.tPrev, work.visible, work.triangles);
+                        }});
+    return jobs;
+}
+
+// The lights: one job each, out of order on the SPUs like every other list. A shadow-casting spot
+// takes three slots: its query, then its shadow map (its own job, under conditional rendering on
+// that query), then its shading.
+std::vector<ListJob> lightJobs(const PassContext& ctx, FrameWork& work) {
+    std::vector<ListJob> jobs;
+    const size_t lightCount = ctx.opt.lights ? ctx.scene.lights.size() : 0;
+    for (size_t i = 0; i < lightCount; ++i) {
+        const uint32_t li = static_cast<uint32_t>(i);
+        if (!shadowCandidate(ctx.scene, ctx.opt, li)) {
+            jobs.push_back({"light " + std::to_string(i), [&ctx, &work, li](alloc::SubListWriter& w, int) -> Status {
+                                Status s = writeLightState(w, ctx);
+                                if (s) s = writeLight(w, ctx, li, work.fv, LightPart::kWhole);
+                                work.modes[li] = planLight(ctx, li, work.fv).mode;
+                                return s;
+                            }});
+            continue;
+        }
+        jobs.push_back({"light " + std::to_string(i) + " query", [&ctx, &work, li](alloc::SubListWriter& w, int) -> Status {
+                            Status s = writeLightState(w, ctx);
+                            return s ? writeLight(w, ctx, li, work.fv, LightPart::kBeforeShade) : s;
+                        }});
+        jobs.push_back({"shadow map " + std::to_string(i), [&ctx, &work, li](alloc::SubListWriter& w, int) -> Status {
+                            uint64_t n = 0;
+                            Status s = writeShadowMap(w, ctx, li, work.fv, work.t, n);
+                            work.casters.fetch_add(n, std::memory_order_relaxed);
+                            return s;
+                        }});
+        jobs.push_back({"light " + std::to_string(i) + " shade", [&ctx, &work, li](alloc::SubListWriter& w, int) -> Status {
+                            Status s = writeLightState(w, ctx);
+                            if (s) s = writeLight(w, ctx, li, work.fv, LightPart::kShade);
+                            const LightPlan plan = planLight(ctx, li, work.fv);
+                            work.modes[li] = plan.mode;
+                            work.shadowed[li] = plan.mode != LightMode::kCulled && plan.shadowStrength > 0.0f;
+                            return s;
+                        }});
+    }
+    return jobs;
+}
+
+// A pass of one job.
+template <typename Write>
+FrameGraph::Record oneJob(const char* name, Write write) {
+    return [name, write](const FrameGraph&) {
+        return std::vector<ListJob>{{name, [write](alloc::SubListWriter& w, int) { return write(w); }}};
+    };
+}
+
+}  // namespace
+
+FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, FrameWork& work) {
+    const RenderOptions& opt = ctx.opt;
+    FrameSurfaces s;
+    const char* const rtNames[4] = {"RT0 light accumulation", "RT1 normal", "RT2 motion, specular", "RT3 albedo, sun occlusion"};
+    graph.addPass(
+        "setup",
+        [&](PassBuilder& b) {
+            for (int i = 0; i < 4; ++i) s.rt[i] = b.create({rtNames[i], opt.width, opt.height, opt.msaa, SurfaceFormat::kA8R8G8B8});
+            s.depth = b.create({"depth, stencil", opt.width, opt.height, opt.msaa, SurfaceFormat::kD24S8});
+        },
+        oneJob("setup", [&ctx](alloc::SubListWriter& w) { return writeSetup(w, ctx); }));
+    graph.addPass(
+        "geometry",
+        [&](PassBuilder& b) {
+            b.read(s.depth);
+            for (SurfaceId rt : s.rt) b.write(rt);
+            b.write(s.depth);
+        },
+        [&ctx, &work](const FrameGraph&) { return geometryJobs(ctx, work); });
+    graph.addPass(
+        "sky",
+        [&](PassBuilder& b) {
+            b.read(s.depth);
+            for (SurfaceId rt : s.rt) b.write(rt);
+        },
+        oneJob("sky", [&ctx](alloc::SubListWriter& w) { return writeSky(w, ctx); }));
+    graph.addPass(
+        "lights",
+        [&](PassBuilder& b) {
+            for (uint32_t i = 0; i < ctx.scene.lights.size(); ++i)
+                if (shadowCandidate(ctx.scene, opt, i))
+                    s.shadowMaps.push_back(
+                        b.create({"shadow map " + std::to_string(i), kShadowMapSize, kShadowMapSize, 1, SurfaceFormat::kD24S8}));
+            for (SurfaceId rt : s.rt) b.read(rt);
+            b.read(s.depth);
+            b.write(s.rt[0]);
+            b.write(s.depth);  // the volumes' stencil marks
+        },
+        [&ctx, &work](const FrameGraph&) { return lightJobs(ctx, work); });
+    graph.addPass(
+        "resolve",
+        [&](PassBuilder& b) {
+            b.read(s.rt[0]);
+            s.resolved = b.create({"resolved", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
+        },
+        oneJob("resolve", [&ctx](alloc::SubListWriter& w) { return writeResolve(w, ctx); }));
+    graph.addPass(
+        "tonemap",
+        [&](PassBuilder& b) {
+            b.read(s.resolved);
+            s.ldr = b.create({"LDR", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
+        },
+        oneJob("tonemap", [&ctx](alloc::SubListWriter& w) { return writeToneMap(w, ctx); }));
+    // The host reads the image, the resolved HDR image and every G-buffer layer after the frame.
+    for (SurfaceId rt : s.rt) graph.exportSurface(rt);
+    graph.exportSurface(s.depth);
+    graph.exportSurface(s.resolved);
+    graph.exportSurface(s.ldr);
+    return s;
+}
+
+Layout layoutFromGraph(const FrameGraph& graph, const FrameSurfaces& s, const RenderOptions& opt) {
+    Layout L;
+    L.sx = opt.msaa >= 2 ? 2 : 1;
+    L.sy = opt.msaa == 4 ? 2 : 1;
+    L.colorPitch = opt.width * L.sx * 4;
+    L.zetaPitch = L.colorPitch;
+    for (int i = 0; i < 4; ++i) L.rt[i] = graph.offset(s.rt[i]);
+    L.zeta = graph.offset(s.depth);
+    L.resolved = graph.offset(s.resolved);
+    L.ldr = graph.offset(s.ldr);
+    L.end = graph.end();
+    return L;
+}
+
+}  // namespace cf::render

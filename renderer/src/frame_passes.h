@@ -1,0 +1,44 @@
+// The frame as a pass graph (docs/RENDERER.md "The pass graph"): the passes, the surfaces each
+// creates, reads and writes, and the display-list jobs each records per frame. The graph is
+// declared and compiled once per renderer (the surfaces' places do not change between frames);
+// the records read the frame being built from a FrameWork the renderer refills every frame.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include "frame_graph.h"
+#include "frame_view.h"
+#include "passes/passes.h"
+
+namespace cf::render {
+
+// What one frame's jobs read and count. Filled by the PPU before the jobs run; the counters are
+// written by the SPU jobs (atomics, or one element per light written by that light's last job).
+struct FrameWork {
+    FrameView fv;
+    double t = 0, tPrev = 0;
+    GeometrySplit split;
+    std::atomic<uint64_t> visible{0}, triangles{0}, casters{0};
+    std::vector<LightMode> modes;   // per light
+    std::vector<uint8_t> shadowed;  // per light
+
+    void reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights);
+};
+
+// The frame's surfaces in the graph.
+struct FrameSurfaces {
+    SurfaceId rt[4] = {}, depth = 0, resolved = 0, ldr = 0;
+    std::vector<SurfaceId> shadowMaps;  // per shadow candidate light, in light order
+};
+
+// Declares the passes — setup, geometry, sky, lights (with the shadow maps between each spot's
+// query and its shading), resolve, tone map — into `graph` (not compiled). `ctx` and `work` must
+// outlive the graph's records.
+FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, FrameWork& work);
+
+// The surface layout the passes address, from the compiled graph.
+Layout layoutFromGraph(const FrameGraph& graph, const FrameSurfaces& surfaces, const RenderOptions& opt);
+
+}  // namespace cf::render
