@@ -7,7 +7,7 @@ cellframe_module(renderer
           src/gltf_loader.cpp src/gltf_export.cpp src/image_io.cpp
           src/frame.cpp src/frame_view.cpp src/frame_resources.cpp src/frame_stats.cpp src/frame_images.cpp
           src/frame_graph.cpp
-          src/frame_passes.cpp
+          src/frame_passes.cpp src/sun_cascades.cpp
           src/passes/commands.cpp src/passes/setup.cpp src/passes/geometry.cpp src/passes/sky.cpp
           src/passes/lights.cpp src/passes/shadow_maps.cpp src/passes/resolve.cpp src/passes/tone_map.cpp
           src/frame_stress.cpp src/programs.cpp src/scene_spec.cpp

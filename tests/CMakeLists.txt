@@ -232,6 +232,13 @@ cellframe_test(renderer_frame_graph_test
   LABELS "renderer;memory")
 target_include_directories(renderer_frame_graph_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
 
+# The sun's cascades (renderer/src/sun_cascades.h): the split, the fit, the stable fit's promises.
+cellframe_test(renderer_sun_cascades_test
+  SOURCES renderer/sun_cascades_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer")
+target_include_directories(renderer_sun_cascades_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+
 cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp
   DEPS cellframe::renderer
