@@ -238,6 +238,11 @@ cellframe_test(renderer_sun_cascades_test
   DEPS cellframe::renderer
   LABELS "renderer")
 target_include_directories(renderer_sun_cascades_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+cellframe_test(renderer_sun_test
+  SOURCES renderer/sun_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer")
+target_include_directories(renderer_sun_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src ${CMAKE_CURRENT_SOURCE_DIR})
 
 cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp

@@ -94,6 +94,15 @@ int main(int argc, char** argv) {
     renderCmd->add_flag("--no-depth-bounds", render.noDepthBounds, "Lights without the depth bounds test");
     renderCmd->add_flag("--no-light-queries", render.noLightQueries, "Lights without occlusion queries and conditional rendering");
     renderCmd->add_flag("--no-zcull", render.noZcull, "The RSX without ZCULL (coarse per-block rejection): more per-sample work, the same image");
+    renderCmd->add_flag("--no-sun", render.noSun, "No sunlight (the baked sun occlusion still darkens nothing)");
+    renderCmd->add_option("--sun-cascades", render.sunCascades, "The sun's cascades, 1 … 4 (the furthest is unshadowed)");
+    renderCmd->add_option("--sun-distance", render.sunDistance, "The view depth the cascades split up to (the last reaches on to infinity)");
+    renderCmd->add_flag("--no-stable-csm", render.noStableCsm, "Unstable cascades: axes turning with the camera, tight fit, no texel snapping (shimmer)");
+    renderCmd->add_flag("--no-sun-mask", render.noSunMask, "The sun's passes without the sun-occlusion stencil mask");
+    renderCmd->add_flag("--no-cascade-depth-bounds", render.noCascadeDepthBounds,
+                        "The sun's cascade passes without depth bounds (each would light every pixel: for the cost only)");
+    renderCmd->add_flag("--no-caster-culling", render.noCasterCulling, "Every shadow caster into every sun cascade");
+    renderCmd->add_option("--sun-msaa", render.sunMsaa, "The sun's MSAA mode: per-cascade (default), full or reduced");
     renderCmd->add_option("--small-light", render.smallLightFraction, "Lights smaller than this fraction of the diagonal FOV skip the stencil pass");
     renderCmd->add_option("--frames", render.frames, "Frames to render (scene time advances 1/30 s a frame); images of the last");
     renderCmd->add_option("--out", render.outDir, "Output directory");

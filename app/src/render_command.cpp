@@ -1,6 +1,7 @@
 #include "app/render_command.h"
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -48,6 +49,12 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     if (o.msaa != 1 && o.msaa != 2 && o.msaa != 4)
         return fail(Error{"bad MSAA mode", "--msaa", std::to_string(o.msaa) + " is not 1, 2 or 4", ExitCode::kUsage});
     if (o.spus < 1 || o.spus > 6) return fail(Error{"bad SPU count", "--spus", std::to_string(o.spus) + " is not 1 … 6", ExitCode::kUsage});
+    if (o.sunMsaa != "full" && o.sunMsaa != "reduced" && o.sunMsaa != "per-cascade")
+        return fail(Error{"bad sun MSAA mode", "--sun-msaa", "'" + o.sunMsaa + "' is not per-cascade, full or reduced", ExitCode::kUsage});
+    if (o.sunCascades < 1 || o.sunCascades > 4)
+        return fail(Error{"bad cascade count", "--sun-cascades", std::to_string(o.sunCascades) + " is not 1 … 4", ExitCode::kUsage});
+    if (!(o.sunDistance > 0.0f) || !std::isfinite(o.sunDistance) || o.sunDistance > 1e6f)
+        return fail(Error{"bad sun distance", "--sun-distance", "must be a positive number of world units (at most 1e6)", ExitCode::kUsage});
     if (!o.capturePath.empty())
         return fail(Error{"captures are not written yet", "--capture", "the capture file format is not implemented", ExitCode::kUsage});
 
@@ -83,6 +90,15 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.lightDepthBounds = !o.noDepthBounds;
     ro.lightQueries = !o.noLightQueries;
     ro.smallLightFraction = o.smallLightFraction;
+    ro.sun = !o.noSun;
+    ro.sunCascades = o.sunCascades;
+    ro.sunDistance = o.sunDistance;
+    ro.sunStable = !o.noStableCsm;
+    ro.sunMask = !o.noSunMask;
+    ro.sunDepthBounds = !o.noCascadeDepthBounds;
+    ro.sunCasterCulling = !o.noCasterCulling;
+    ro.sunMsaa = o.sunMsaa == "full" ? render::RenderOptions::SunMsaa::kFull
+               : o.sunMsaa == "reduced" ? render::RenderOptions::SunMsaa::kReduced : render::RenderOptions::SunMsaa::kPerCascade;
     ro.exposure = o.exposure;
     ro.rasterThreads = o.rasterThreads;
     ro.trace = o.tracePath.empty() ? nullptr : &trace;

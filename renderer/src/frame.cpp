@@ -64,6 +64,10 @@ Status FrameRenderer::Impl::init() {
                      std::to_string(opt.blockBytes) + " is not a multiple of 16 in " + std::to_string(kMinBlockBytes) +
                          " … 1048576 bytes (a block must hold a light's descriptors and volume passes)",
                      ExitCode::kUsage};
+    if (opt.sunCascades < 1 || opt.sunCascades > kMaxSunCascades)
+        return Error{"bad cascade count", "--sun-cascades", std::to_string(opt.sunCascades) + " is not 1 … 4", ExitCode::kUsage};
+    if (!(opt.sunDistance > 0.0f) || !(opt.sunDistance <= 1e6f) || !(opt.sunLambda >= 0.0f) || !(opt.sunLambda <= 1.0f))
+        return Error{"bad sun cascades", "--sun-distance", "the distance must be in (0, 1e6] and the split's λ in [0, 1]", ExitCode::kUsage};
     if (opt.inject != alloc::Injection::kNone && opt.allocator != alloc::StrategyKind::kFencedBlocks)
         return Error{"bad option", "--inject", "the injections are bugs of the fenced blocks: use --allocator blocks", ExitCode::kUsage};
     registerPrograms(programs);
@@ -105,6 +109,7 @@ Status FrameRenderer::Impl::init() {
     res.shadowMaps.assign(scene.lights.size(), 0);
     for (uint32_t i = 0, k = 0; i < scene.lights.size(); ++i)
         if (shadowCandidate(scene, opt, i)) res.shadowMaps[i] = graph.offset(surfaces.shadowMaps[k++]);
+    for (SurfaceId m : surfaces.sunMaps) res.sunMaps.push_back(graph.offset(m));
     return {};
 }
 
@@ -118,6 +123,7 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
 
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     work.reset(fv, t, tPrev, splitGeometry(ctx, fv, t), lightCount);
+    work.sun = planSun(ctx, camera, fv, t);
     const std::vector<ListJob> jobs = graph.jobs();
 
     observer.begin(graph.passNames());
@@ -176,6 +182,25 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     if (!opt.lights) st.lights.culled = st.lights.total;
     for (uint8_t v : work.shadowed) st.lights.shadowed += v;
     st.lights.shadowCasters = work.casters.load();
+    for (uint32_t i = 0; i < work.sun.count; ++i) {
+        const SunCascadePlan& cp = work.sun.cascades[i];
+        const SunCasterCounts& cc = work.sunCasters[i];
+        FrameStats::SunCascade sc;
+        sc.zNear = work.sun.splits[i];
+        sc.zFar = i + 1 == work.sun.count ? 0.0f : work.sun.splits[i + 1];  // 0: to infinity
+        sc.texel = cp.shadowed ? cp.fit.texel : 0.0f;
+        sc.mapSize = cp.shadowed ? cp.fit.mapSize : 0;
+        sc.taps = cp.shadowed ? cp.taps : 0;
+        sc.reduced = cp.reduced;
+        sc.casters = cc.considered, sc.culledFrustum = cc.culledFrustum, sc.culledReach = cc.culledReach;
+        sc.culledSize = cc.culledSize, sc.drawn = cc.drawn;
+        if (opt.sunMapsReadBack && cp.shadowed && i < res.sunMaps.size()) {
+            std::vector<uint8_t> map(size_t{cp.fit.mapSize} * cp.fit.mapSize * 4);
+            CHECK(runner->rsx().memory().readLocal(res.sunMaps[i], std::as_writable_bytes(std::span(map))));
+            sc.mapHash = fnv1a(map.data(), map.size());
+        }
+        st.sunCascades.push_back(sc);
+    }
     if (opt.trace && opt.trace->enabled()) {
         const TraceTrack track{TraceRecorder::kHostPid, 900};
         opt.trace->nameThread(track, "RSX passes");

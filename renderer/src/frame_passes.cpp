@@ -1,5 +1,6 @@
 #include "frame_passes.h"
 
+#include <algorithm>
 #include <string>
 
 #include "common/check.h"
@@ -19,6 +20,7 @@ void FrameWork::reset(const FrameView& view, double time, double timePrev, Geome
     casters.store(0, std::memory_order_relaxed);
     modes.assign(lights, LightMode::kCulled);
     shadowed.assign(lights, 0);
+    sunCasters = {};
 }
 
 namespace {
@@ -67,6 +69,24 @@ std::vector<ListJob> lightJobs(const PassContext& ctx, FrameWork& work) {
                             work.modes[li] = plan.mode;
                             work.shadowed[li] = plan.mode != LightMode::kCulled && plan.shadowStrength > 0.0f;
                             return s;
+                        }});
+    }
+    return jobs;
+}
+
+// The sun: the mask, then per cascade its shadow map (shadowed cascades) and its shading.
+std::vector<ListJob> sunJobs(const PassContext& ctx, FrameWork& work) {
+    std::vector<ListJob> jobs;
+    if (!work.sun.enabled) return jobs;
+    if (ctx.opt.sunMask) jobs.push_back({"sun mask", [&ctx](alloc::SubListWriter& w, int) { return writeSunMask(w, ctx); }});
+    for (uint32_t i = 0; i < work.sun.count; ++i) {
+        const uint32_t map = i < ctx.res.sunMaps.size() ? ctx.res.sunMaps[i] : 0;
+        if (work.sun.cascades[i].shadowed)
+            jobs.push_back({"sun cascade " + std::to_string(i) + " shadow map", [&ctx, &work, i, map](alloc::SubListWriter& w, int) {
+                                return writeSunShadowMap(w, ctx, work.sun, i, map, work.fv, work.t, work.sunCasters[i]);
+                            }});
+        jobs.push_back({"sun cascade " + std::to_string(i), [&ctx, &work, i, map](alloc::SubListWriter& w, int) {
+                            return writeSunCascade(w, ctx, work.sun, i, map, work.fv);
                         }});
     }
     return jobs;
@@ -121,6 +141,22 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
             b.write(s.depth);  // the volumes' stencil marks
         },
         [&ctx, &work](const FrameGraph&) { return lightJobs(ctx, work); });
+    if (sunEnabled(ctx.scene, opt)) {
+        graph.addPass(
+            "sun",
+            [&](PassBuilder& b) {
+                const uint32_t shadowedCascades = std::clamp(opt.sunCascades, 1u, kMaxSunCascades) - 1;
+                for (uint32_t i = 0; i < shadowedCascades; ++i) {
+                    const uint32_t S = sunCascadeMapSize(i);
+                    s.sunMaps.push_back(b.create({"sun cascade " + std::to_string(i) + " map", S, S, 1, SurfaceFormat::kD24S8}));
+                }
+                for (SurfaceId rt : s.rt) b.read(rt);
+                b.read(s.depth);
+                b.write(s.rt[0]);
+                b.write(s.depth);  // the mask's stencil bit
+            },
+            [&ctx, &work](const FrameGraph&) { return sunJobs(ctx, work); });
+    }
     graph.addPass(
         "resolve",
         [&](PassBuilder& b) {
@@ -140,6 +176,8 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
     graph.exportSurface(s.depth);
     graph.exportSurface(s.resolved);
     graph.exportSurface(s.ldr);
+    if (opt.sunMapsReadBack)
+        for (SurfaceId m : s.sunMaps) graph.exportSurface(m);
     return s;
 }
 

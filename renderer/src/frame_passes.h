@@ -4,6 +4,7 @@
 // the records read the frame being built from a FrameWork the renderer refills every frame.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <vector>
@@ -23,6 +24,8 @@ struct FrameWork {
     std::atomic<uint64_t> visible{0}, triangles{0}, casters{0};
     std::vector<LightMode> modes;   // per light
     std::vector<uint8_t> shadowed;  // per light
+    SunPlan sun;
+    std::array<SunCasterCounts, kMaxSunCascades> sunCasters{};  // each written by its cascade's shadow job
 
     void reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights);
 };
@@ -31,6 +34,7 @@ struct FrameWork {
 struct FrameSurfaces {
     SurfaceId rt[4] = {}, depth = 0, resolved = 0, ldr = 0;
     std::vector<SurfaceId> shadowMaps;  // per shadow candidate light, in light order
+    std::vector<SurfaceId> sunMaps;     // per shadowed sun cascade, nearest first
 };
 
 // Declares the passes — setup, geometry, sky, lights (with the shadow maps between each spot's

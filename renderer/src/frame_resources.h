@@ -36,6 +36,7 @@ struct FrameResources {
     std::vector<uint32_t> baked;  // per object: local offset of its baked stream (0 = none)
     uint32_t fullScreenVb = 0;
     uint32_t sphereVb = 0, sphereIb = 0, sphereIndices = 0, coneVb = 0, coneIb = 0, coneIndices = 0;
+    std::vector<uint32_t> sunMaps;     // per shadowed sun cascade: local offset of its map (the frame graph's)
     std::vector<uint32_t> shadowMaps;  // per light: local offset of its shadow map (0 = none; placed by the frame graph)
 };
 

@@ -57,6 +57,28 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
                     {"shadow_casters", s.lights.shadowCasters}}},
         {"reference", o.reference},
     };
+    if (!s.sunCascades.empty()) {
+        json cascades = json::array();
+        for (const FrameStats::SunCascade& c : s.sunCascades) {
+            json cj = {{"near", c.zNear},
+                       {"far", c.zFar > 0 ? json(c.zFar) : json(nullptr)},
+                       {"shadowed", c.mapSize > 0},
+                       {"map_size", c.mapSize},
+                       {"texel", c.texel},
+                       {"pcf_taps", c.taps},
+                       {"msaa", c.reduced ? "reduced" : "full"},
+                       {"casters", {{"considered", c.casters}, {"culled_frustum", c.culledFrustum}, {"culled_reach", c.culledReach},
+                                    {"culled_size", c.culledSize}, {"drawn", c.drawn}}}};
+            if (o.sunMapsReadBack && c.mapSize > 0) {
+                char mh[24];
+                std::snprintf(mh, sizeof mh, "%016llx", static_cast<unsigned long long>(c.mapHash));
+                cj["map_hash"] = mh;
+            }
+            cascades.push_back(cj);
+        }
+        j["sun"] = {{"cascades", cascades}, {"split_lambda", o.sunLambda}, {"distance", o.sunDistance}, {"stable", o.sunStable},
+                    {"mask", o.sunMask}, {"depth_bounds", o.sunDepthBounds}, {"caster_culling", o.sunCasterCulling}};
+    }
     if (s.reuseChecked)
         j["reuse_check"] = {{"blocks_checked", s.reuseClaimsChecked}, {"reads_checked", s.reuseReadsChecked},
                             {"violations", s.reuseViolations},

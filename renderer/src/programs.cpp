@@ -197,6 +197,21 @@ inline float smoothstep(float e0, float e1, float x) {
     return t * t * (3.0f - 2.0f * t);
 }
 
+// Blinn-Phong's normalised specular term at view-space position P (V = −P / |P|) from RT2's
+// encoded power and intensity.
+inline float blinnPhong(const float N[3], const float L[3], const float P[3], float powerCode, float intensity) {
+    if (intensity <= 0.0f) return 0.0f;
+    const float plen = std::sqrt(dot3(P, P));
+    if (plen <= 0.0f) return 0.0f;
+    const float V[3] = {-P[0] / plen, -P[1] / plen, -P[2] / plen};
+    const float Hv[3] = {L[0] + V[0], L[1] + V[1], L[2] + V[2]};
+    const float hl = std::sqrt(dot3(Hv, Hv));
+    const float ndoth = hl > 0 ? std::max(0.0f, dot3(N, Hv) / hl) : 0.0f;
+    if (ndoth <= 0.0f) return 0.0f;
+    const float power = std::exp2(powerCode * kSpecPowerLog2Range);
+    return intensity * (power + 8.0f) * (1.0f / 8.0f) * std::exp2(power * std::log2(ndoth));
+}
+
 // The Poisson disk of the shadow filter (unit disk, sorted by angle: taken every n-th, each of n
 // samples gets taps spread around the circle).
 constexpr float kPoisson[kPcfTaps][2] = {{-0.7094f, -0.1199f}, {-0.1990f, -0.1623f}, {-0.2308f, -0.9390f}, {0.3328f, -0.7148f},
@@ -331,6 +346,169 @@ void fpLight(FragmentQuad& q) {
     }
 }
 
+// A sun cascade's shadow map: object → world, then light space, then whole texels from the
+// snapped origin (the subtraction before the scale, so a whole-texel move of the origin moves
+// every window position by exactly that many texels), then clip. Orthographic: w = 1.
+void vpSunShadow(const VertexIn& in, const float* c, VertexOut& out) {
+    const float p[4] = {in.attr[0][0], in.attr[0][1], in.attr[0][2], 1.0f};
+    const float w[4] = {dot4(constant(c, 0), p), dot4(constant(c, 1), p), dot4(constant(c, 2), p), 1.0f};
+    const float* scale = constant(c, 6);
+    for (int i = 0; i < 2; ++i) {
+        const float texels = (dot3(constant(c, 3 + static_cast<uint32_t>(i)), w) + constant(c, 3 + static_cast<uint32_t>(i))[3]) * scale[0];
+        out.position[i] = texels * scale[1] - 1.0f;
+    }
+    out.position[2] = (dot3(constant(c, 5), w) + constant(c, 5)[3]) * scale[2];
+    out.position[3] = 1.0f;
+}
+
+// The Poisson sets of the sun's PCF, one per tap count (unit disk, sorted by angle, centroid near
+// 0: every n-th tap of a set is still spread around the disk).
+constexpr float kSunPoisson8[8][2] = {{-0.7021f, -0.1956f}, {-0.1032f, -0.3497f}, {0.0909f, -0.7583f}, {0.4690f, -0.3742f},
+                                      {0.5344f, 0.2194f},   {0.0165f, 0.2648f},   {0.0396f, 0.9168f},  {-0.5043f, 0.3159f}};
+constexpr float kSunPoisson4[4][2] = {{-0.3000f, -0.6500f}, {0.6500f, -0.3000f}, {0.3000f, 0.6500f}, {-0.6500f, 0.3000f}};
+
+// The sun-occlusion mask: a pixel lives (and the stencil marks it) when any of its samples has a
+// baked sun occlusion above 0. The sky and surfaces facing away from the sun have 0.
+void fpSunMask(FragmentQuad& q) {
+    const float* k = q.constants;
+    const float W = k[0], H = k[1];
+    const uint32_t sx = static_cast<uint32_t>(k[2]), sy = static_cast<uint32_t>(k[3]);
+    const float texW = W * static_cast<float>(sx), texH = H * static_cast<float>(sy);
+    bool lit[4] = {};
+    for (uint32_t s = 0; s < sx * sy; ++s) {
+        float u[4], v[4], rt3[4][4];
+        for (int p = 0; p < 4; ++p) {
+            u[p] = (std::floor(q.x[p]) * static_cast<float>(sx) + static_cast<float>(s % sx) + 0.5f) / texW;
+            v[p] = (std::floor(q.y[p]) * static_cast<float>(sy) + static_cast<float>(s / sx) + 0.5f) / texH;
+        }
+        gpu::quadSample(q, 3, u, v, rt3);
+        for (int p = 0; p < 4; ++p) lit[p] |= rt3[p][3] > 0.5f / 255.0f;
+    }
+    for (int p = 0; p < 4; ++p) {
+        if (!lit[p]) q.kill |= static_cast<uint8_t>(1u << p);
+        for (int i = 0; i < 4; ++i) q.color[0][i][p] = 0.0f;
+    }
+}
+
+// The sun, one cascade: once per pixel, as the lights (their MSAA rule: the pixel's centre for
+// every sample's screen position, each sample's own depth, normal and material, the average
+// written). Per sample: the real-time shadow (the cascade's PCF, its taps split among the samples)
+// and the baked sun occlusion (RT3.a); the sun's visibility is their minimum. Full: each sample
+// its own lighting equation. Reduced: one equation for the closest sample with the samples'
+// averaged albedo, scaled by each sample's visibility.
+template <bool kReduced>
+void fpSun(FragmentQuad& q) {
+    const float* k = q.constants;
+    const float L[3] = {k[0], k[1], k[2]};
+    const bool shadowed = k[8] > 0.5f, allTaps = k[10] > 0.5f;
+    const uint32_t tapCount = static_cast<uint32_t>(k[9]);
+    const float W = k[32], H = k[33];
+    const uint32_t sx = static_cast<uint32_t>(k[34]), sy = static_cast<uint32_t>(k[35]);
+    const uint32_t samples = sx * sy;
+    const float bias = k[52], radius = k[53];
+    // The cascade's range on the stored 24-bit depth, as the depth bounds test compares it.
+    constexpr float kDepthMax = 16777215.0f;
+    const long dbMin = std::lround(k[12] * kDepthMax), dbMax = std::lround(k[13] * kDepthMax);
+    const float texW = W * static_cast<float>(sx), texH = H * static_cast<float>(sy);
+    const float (*set)[2] = tapCount >= 12 ? kPoisson : tapCount >= 8 ? kSunPoisson8 : kSunPoisson4;
+    const uint32_t taps = tapCount >= 12 ? 12u : tapCount >= 8 ? 8u : 4u;
+    float sum[4][3] = {};
+    // Reduced: the closest sample's equation, the averaged albedo and visibility.
+    float closest[4], albedoSum[4][3] = {}, visSum[4] = {}, eqN[4][3] = {}, eqP[4][3] = {}, eqSpec[4][2] = {};
+    for (float& c : closest) c = 2.0f;
+    for (uint32_t s = 0; s < samples; ++s) {
+        float u[4], v[4];
+        for (int p = 0; p < 4; ++p) {
+            u[p] = (std::floor(q.x[p]) * static_cast<float>(sx) + static_cast<float>(s % sx) + 0.5f) / texW;
+            v[p] = (std::floor(q.y[p]) * static_cast<float>(sy) + static_cast<float>(s / sx) + 0.5f) / texH;
+        }
+        float depth[4][4], rt1[4][4], rt2[4][4], rt3[4][4];
+        gpu::quadSample(q, 0, u, v, depth);
+        float P[4][3];
+        bool valid[4], any = false;
+        for (int p = 0; p < 4; ++p) {
+            const float d = depth[p][0];
+            const float ndc[4] = {2.0f * q.x[p] / W - 1.0f, 1.0f - 2.0f * q.y[p] / H, 2.0f * d - 1.0f, 1.0f};
+            float h[4];
+            for (int i = 0; i < 4; ++i) h[i] = dot4(k + 16 + 4 * i, ndc);
+            const long zi = std::lround(d * kDepthMax);
+            valid[p] = d < 1.0f && h[3] != 0.0f && zi >= dbMin && zi <= dbMax;
+            for (int i = 0; i < 3; ++i) P[p][i] = valid[p] ? h[i] / h[3] : 0.0f;
+            any |= valid[p];
+        }
+        if (!any) continue;
+        gpu::quadSample(q, 1, u, v, rt1);
+        gpu::quadSample(q, 2, u, v, rt2);
+        gpu::quadSample(q, 3, u, v, rt3);
+        float shadow[4] = {1.0f, 1.0f, 1.0f, 1.0f};
+        if (shadowed) {
+            float su[4], sv[4], ref[4];
+            bool inMap[4];
+            for (int p = 0; p < 4; ++p) {
+                const float pv[4] = {P[p][0], P[p][1], P[p][2], 1.0f};
+                float c[4];
+                for (int i = 0; i < 4; ++i) c[i] = dot4(k + 36 + 4 * i, pv);
+                su[p] = c[0] * 0.5f + 0.5f;
+                sv[p] = 0.5f - c[1] * 0.5f;
+                ref[p] = std::clamp(c[2] - bias, 0.0f, 1.0f);
+                inMap[p] = valid[p] && su[p] >= 0.0f && su[p] <= 1.0f && sv[p] >= 0.0f && sv[p] <= 1.0f;
+            }
+            const uint32_t first = allTaps ? 0 : s % taps, step = allTaps ? 1 : std::max(1u, std::min(samples, taps));
+            float lit[4] = {}, n = 0.0f;
+            for (uint32_t t = first; t < taps; t += step) {
+                float tu[4], tv[4], r[4];
+                for (int p = 0; p < 4; ++p) tu[p] = su[p] + set[t][0] * radius, tv[p] = sv[p] + set[t][1] * radius;
+                gpu::quadCompare(q, 4, tu, tv, ref, r);
+                for (int p = 0; p < 4; ++p) lit[p] += r[p];
+                n += 1.0f;
+            }
+            for (int p = 0; p < 4; ++p)
+                if (inMap[p] && n > 0) shadow[p] = lit[p] / n;
+        }
+        for (int p = 0; p < 4; ++p) {
+            if (!valid[p]) continue;
+            const float visibility = std::min(shadow[p], rt3[p][3]);
+            const auto byte = [](float c) { return static_cast<uint32_t>(c * 255.0f + 0.5f); };
+            const uint16_t hx = static_cast<uint16_t>(byte(rt1[p][0]) << 8 | byte(rt1[p][1]));
+            const uint16_t hy = static_cast<uint16_t>(byte(rt1[p][2]) << 8 | byte(rt1[p][3]));
+            float N[3] = {cf::halfToFloat(hx), cf::halfToFloat(hy), 0.0f};
+            N[2] = std::sqrt(std::max(0.0f, 1.0f - N[0] * N[0] - N[1] * N[1]));
+            if constexpr (kReduced) {
+                for (int i = 0; i < 3; ++i) albedoSum[p][i] += rt3[p][i] * rt3[p][i];
+                visSum[p] += visibility;
+                if (depth[p][0] < closest[p]) {
+                    closest[p] = depth[p][0];
+                    for (int i = 0; i < 3; ++i) eqN[p][i] = N[i], eqP[p][i] = P[p][i];
+                    eqSpec[p][0] = rt2[p][2], eqSpec[p][1] = rt2[p][3];
+                }
+                continue;
+            }
+            if (visibility <= 0.0f) continue;
+            const float ndotl = dot3(N, L);
+            if (ndotl <= 0.0f) continue;
+            const float spec = blinnPhong(N, L, P[p], rt2[p][2], rt2[p][3]);
+            for (int i = 0; i < 3; ++i) sum[p][i] += k[4 + i] * visibility * ndotl * (rt3[p][i] * rt3[p][i] + spec);
+        }
+    }
+    if constexpr (kReduced) {
+        for (int p = 0; p < 4; ++p) {
+            if (closest[p] > 1.0f) continue;
+            const float ndotl = dot3(eqN[p], L);
+            if (ndotl <= 0.0f || visSum[p] <= 0.0f) continue;
+            const float spec = blinnPhong(eqN[p], L, eqP[p], eqSpec[p][0], eqSpec[p][1]);
+            const float inv = 1.0f / static_cast<float>(samples);
+            // sum over samples of radiance · visibility_s · N·L · (avg albedo + spec): the average
+            // below divides by the sample count.
+            for (int i = 0; i < 3; ++i) sum[p][i] = k[4 + i] * visSum[p] * ndotl * (albedoSum[p][i] * inv + spec);
+        }
+    }
+    const float inv = 1.0f / static_cast<float>(samples);
+    for (int p = 0; p < 4; ++p) {
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = sum[p][i] * inv * (1.0f / kAccumScale);
+        q.color[0][3][p] = (0.2126f * sum[p][0] + 0.7152f * sum[p][1] + 0.0722f * sum[p][2]) * inv * (1.0f / kAccumScale);
+    }
+}
+
 }  // namespace
 
 void registerPrograms(gpu::ProgramRegistry& r) {
@@ -346,6 +524,10 @@ void registerPrograms(gpu::ProgramRegistry& r) {
     r.addFragment(kFpLightSpot, {"spot light", fpLight<kFpLightSpot, false>, 0, false});
     r.addFragment(kFpLightFrankenstein, {"Frankenstein light (point part)", fpLight<kFpLightFrankenstein, false>, 0, false});
     r.addFragment(kFpLightSpotShadowed, {"spot light (shadowed)", fpLight<kFpLightSpot, true>, 0, false});
+    r.addVertex(kVpSunShadow, {"sun cascade shadow map", vpSunShadow, 0});
+    r.addFragment(kFpSunMask, {"sun-occlusion mask", fpSunMask, 0, true});
+    r.addFragment(kFpSun, {"sun cascade", fpSun<false>, 0, false});
+    r.addFragment(kFpSunReduced, {"sun cascade (reduced MSAA)", fpSun<true>, 0, false});
 }
 
 }  // namespace cf::render

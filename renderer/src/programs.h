@@ -13,6 +13,7 @@ inline constexpr uint32_t kVpGeometryStatic = 0;   // baked vertex light (attrib
 inline constexpr uint32_t kVpGeometryDynamic = 1;  // per-object SH
 inline constexpr uint32_t kVpFullScreen = 2;       // attribute 0 = NDC xy
 inline constexpr uint32_t kVpLightVolume = 3;      // attribute 0 = position, constants 0–3 = MVP
+inline constexpr uint32_t kVpSunShadow = 4;        // attribute 0 = position; a cascade's map (below)
 
 // Fragment program ids (the first word of a program descriptor).
 inline constexpr uint32_t kFpGBuffer = 1;
@@ -23,6 +24,9 @@ inline constexpr uint32_t kFpLightPoint = 20;
 inline constexpr uint32_t kFpLightSpot = 21;
 inline constexpr uint32_t kFpLightFrankenstein = 22;  // its point part (outside the cone); the cone is a spot
 inline constexpr uint32_t kFpLightSpotShadowed = 23;
+inline constexpr uint32_t kFpSunMask = 24;     // kills pixels whose samples all have sun occlusion 0
+inline constexpr uint32_t kFpSun = 25;         // one sun cascade, every sample lit
+inline constexpr uint32_t kFpSunReduced = 26;  // one lighting equation per pixel (the closest sample)
 inline constexpr uint32_t kShadowMapSize = 512;  // D24S8, one per shadow-casting spot / Frankenstein light
 
 // Fragment constants of the light programs (vec4 each). Units 0–3: depth (DEPTH24_D8, raw),
@@ -36,6 +40,22 @@ inline constexpr uint32_t kShadowMapSize = 512;  // D24S8, one per shadow-castin
 inline constexpr uint32_t kLightFpConstants = 9;
 inline constexpr uint32_t kShadowedLightFpConstants = 14;
 inline constexpr uint32_t kPcfTaps = 12;
+
+// Fragment constants of the sun programs (vec4 each), laid out as the lights' where they share:
+//   0: direction towards the sun (view space) xyz, 0      1: radiance rgb, 0
+//   2: shadowed (1/0), PCF taps, 1 = every sample takes every tap (reference), 0
+//   3: the cascade's window depth range (min, max): samples outside it are not this cascade's
+//      (what depth bounds reject before shading; the program's own test when they are off), 0, 0
+//   4–7: inverse projection rows                          8: width, height, samples across, down
+//   9–12: view space → the cascade map's clip rows        13: depth bias, tap radius (uv), 0, 0
+// Unit 4: the cascade's map (DEPTH24_D8, zfunc LEQUAL: PCF). The Poisson sets hold 12, 8 or 4 taps.
+inline constexpr uint32_t kSunFpConstants = 14;
+
+// Transform constants of a sun cascade's shadow map draw (vec4 slots): 0–2 object → world rows;
+// 3–5 the light-space axes (right, up, forward) with −origin.x, −origin.y, −depth min in w; 6: 1 /
+// texel, 2 / map size, 1 / depth range, 0. Window x = (right · p − origin.x) / texel, computed in
+// that order so whole-texel moves of the origin are exact (sun_cascades.h).
+inline constexpr uint32_t kSunShadowConstants = 7;
 
 // Vertex attributes of the geometry pass.
 inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrUv = 2, kAttrTangent = 3, kAttrBaked = 4;

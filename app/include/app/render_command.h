@@ -28,6 +28,11 @@ struct RenderCommandOptions {
     bool reference = false;
     bool noLights = false, noShadows = false, noLightStencil = false, noDepthBounds = false, noLightQueries = false;
     float smallLightFraction = 0.2f;
+    // The sun (RenderOptions' sun switches).
+    bool noSun = false, noStableCsm = false, noSunMask = false, noCascadeDepthBounds = false, noCasterCulling = false;
+    uint32_t sunCascades = 4;
+    float sunDistance = 60.0f;
+    std::string sunMsaa = "per-cascade";
     uint32_t frames = 1;
     std::string outDir = "out";
     std::string statsPath;       // also write the stats here

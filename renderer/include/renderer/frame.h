@@ -45,6 +45,19 @@ struct RenderOptions {
     bool lightQueries = true;       // occlusion query on a null-program pass, conditional shading
     bool shadows = true;            // shadow maps for shadow-casting spot and Frankenstein lights
     float smallLightFraction = 0.2f;  // below this angular size (of the diagonal FOV): no stencil pass
+    // The sun (docs/RENDERER.md "The sun"): a sun-occlusion stencil mask, then per cascade its
+    // shadow map and a full-screen pass under depth bounds = the cascade's depth range. The
+    // switches below `sunCascades` turn single optimisations off.
+    bool sun = true;
+    uint32_t sunCascades = 4;          // 1 … 4; the furthest is unshadowed
+    float sunDistance = 60.0f;         // the cascades split [znear, sunDistance]; the last reaches to infinity
+    float sunLambda = 0.75f;           // the practical split's blend (1 = logarithmic)
+    bool sunStable = true;             // stable cascades (sphere fit, world-fixed axes, texel snapping)
+    bool sunMask = true;               // the sun-occlusion stencil mask
+    bool sunDepthBounds = true;        // each cascade's pass under depth bounds = its range
+    bool sunCasterCulling = true;
+    enum class SunMsaa : uint8_t { kPerCascade, kFull, kReduced } sunMsaa = SunMsaa::kPerCascade;
+    bool sunMapsReadBack = false;      // keep the cascades' maps to the end of the frame (their hashes in the stats)
     // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
     // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes
     // render() fail with kCheckFailed. `inject` plants one of the allocator's deliberate bugs
@@ -101,6 +114,15 @@ struct FrameStats {
     bool reuseChecked = false;
     uint64_t reuseClaimsChecked = 0, reuseReadsChecked = 0, reuseViolations = 0;
     std::string firstViolation;
+    // The sun's cascades (empty without the sun).
+    struct SunCascade {
+        float zNear = 0, zFar = 0, texel = 0;
+        uint32_t mapSize = 0, taps = 0;  // 0: unshadowed
+        bool reduced = false;
+        uint64_t casters = 0, culledFrustum = 0, culledReach = 0, culledSize = 0, drawn = 0;
+        uint64_t mapHash = 0;            // RenderOptions::sunMapsReadBack only
+    };
+    std::vector<SunCascade> sunCascades;
     uint64_t imageHash = 0;     // the final LDR image
     uint64_t gbufferHash = 0;   // every G-buffer surface, all samples
 };

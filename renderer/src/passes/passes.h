@@ -4,6 +4,7 @@
 // view, and the sub-list writer of its job.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <span>
@@ -20,6 +21,7 @@
 
 #include "frame_resources.h"
 #include "frame_view.h"
+#include "sun_cascades.h"
 
 namespace cf::render {
 
@@ -84,6 +86,42 @@ Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t inde
 // shadow_maps.cpp: light `index`'s shadow map, with its casters counted.
 Status writeShadowMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, double t,
                       uint64_t& casters);
+
+// sun.cpp: the sun (docs/RENDERER.md "The sun"), planned on the PPU once per frame.
+struct SunCascadePlan {
+    CascadeFit fit;
+    bool shadowed = false;
+    uint32_t taps = 0;        // PCF taps: 12, 8 or 4
+    bool reduced = false;     // one lighting equation per pixel
+    float casterBias = 1.0f;  // scales the casters' size thresholds
+    float dbMin = 0, dbMax = 1;  // the cascade's window depth range (depth bounds)
+};
+struct SunPlan {
+    bool enabled = false;
+    uint32_t count = 0;
+    std::vector<float> splits;
+    std::array<SunCascadePlan, kMaxSunCascades> cascades{};
+    glm::vec3 towardsSunView{0, 0, 1};
+    glm::vec3 radiance{0};
+};
+// Per cascade, its shadow job's caster culling (written by that job only).
+struct SunCasterCounts {
+    uint64_t considered = 0, culledFrustum = 0, culledReach = 0, culledSize = 0, drawn = 0;
+};
+// The scene's extent at time 0, fixed for the run: the cascades' light-space depth range.
+Bounds sunSceneBounds(const Scene& scene);
+// The map size of cascade `cascade` (its quality row; the furthest cascade has no map).
+uint32_t sunCascadeMapSize(uint32_t cascade);
+// The sun runs in this frame's options and scene (a sun with intensity, opt.sun).
+bool sunEnabled(const Scene& scene, const RenderOptions& opt);
+SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& fv, double t);
+// The mask: stencil bit kSunStencilBit where any sample's baked sun occlusion is above 0.
+inline constexpr uint32_t kSunStencilBit = 0x80;
+Status writeSunMask(alloc::SubListWriter& w, const PassContext& ctx);
+Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const SunPlan& plan, uint32_t cascade, uint32_t mapOffset,
+                         const FrameView& fv, double t, SunCasterCounts& counts);
+Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const SunPlan& plan, uint32_t cascade, uint32_t mapOffset,
+                       const FrameView& fv);
 
 // resolve.cpp, tone_map.cpp: the post chain (provisional).
 Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx);

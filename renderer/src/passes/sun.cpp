@@ -1,0 +1,244 @@
+// The sun (docs/RENDERER.md "The sun"; the notes, "Sunlight is our global infinite light"): a
+// sun-occlusion stencil mask, then per cascade its shadow map (its own SPU job) and one
+// full-screen pass under depth bounds = the cascade's depth range, on the marked pixels only.
+#include "passes/commands.h"
+
+#include <cmath>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "programs.h"
+
+namespace cf::render {
+
+namespace a = cmdbuf::args;
+namespace gcm = cmdbuf::gcm;
+using cmdbuf::Method;
+
+namespace {
+
+// Per cascade (nearest first): map size, PCF taps, reduced MSAA, caster bias. The furthest
+// cascade is unshadowed whatever its row says.
+struct CascadeQuality {
+    uint32_t mapSize, taps;
+    bool reduced;
+    float casterBias;
+};
+constexpr CascadeQuality kQuality[kMaxSunCascades] = {{1024, 12, false, 1.0f}, {1024, 8, false, 1.5f}, {512, 4, true, 2.0f}, {512, 4, true, 3.0f}};
+
+}  // namespace
+
+Bounds sunSceneBounds(const Scene& scene) {
+    Bounds b;
+    for (uint32_t oi = 0; oi < scene.objects.size(); ++oi) {
+        const Object& o = scene.objects[oi];
+        if (o.mesh < 0) continue;
+        b.extend(scene.meshes[static_cast<size_t>(o.mesh)].bounds.transformed(scene.objectWorld(oi, 0.0)));
+    }
+    return b;
+}
+
+uint32_t sunCascadeMapSize(uint32_t cascade) { return kQuality[std::min(cascade, kMaxSunCascades - 1)].mapSize; }
+
+bool sunEnabled(const Scene& scene, const RenderOptions& opt) {
+    return opt.sun && scene.sun.intensity > 0.0f && glm::length(scene.sun.direction) > 0.0f;
+}
+
+SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& fv, double t) {
+    (void)t;
+    const Scene& scene = ctx.scene;
+    const RenderOptions& opt = ctx.opt;
+    SunPlan plan;
+    plan.enabled = sunEnabled(scene, opt);
+    if (!plan.enabled) return plan;
+    plan.count = std::clamp(opt.sunCascades, 1u, kMaxSunCascades);
+    const float znear = std::max(camera.znear, 1e-3f);
+    plan.splits = cascadeSplits(plan.count, znear, std::max(opt.sunDistance, znear * 2.0f), opt.sunLambda);
+    const Bounds bounds = sunSceneBounds(scene);
+    const float aspect = static_cast<float>(opt.width) / static_cast<float>(opt.height);
+    // The cascades' boundaries on the 24-bit depth the depth bounds test compares (it rounds the
+    // bounds to it): cascade i owns [B_i, B_i+1 − 1], so every stored depth has one cascade.
+    constexpr double kDepthMax = 16777215.0;
+    auto boundary = [&](float viewDepth) {
+        const glm::vec4 c = fv.proj * glm::vec4(0, 0, -viewDepth, 1);
+        return std::llround(std::clamp(c.z / c.w * 0.5 + 0.5, 0.0, 1.0) * kDepthMax);
+    };
+    for (uint32_t i = 0; i < plan.count; ++i) {
+        SunCascadePlan& c = plan.cascades[i];
+        const bool last = i + 1 == plan.count;
+        c.shadowed = !last;
+        c.taps = kQuality[i].taps;
+        c.casterBias = kQuality[i].casterBias;
+        c.reduced = opt.sunMsaa == RenderOptions::SunMsaa::kReduced || (opt.sunMsaa == RenderOptions::SunMsaa::kPerCascade && kQuality[i].reduced);
+        if (opt.msaa == 1) c.reduced = false;
+        c.fit = fitCascade(camera, aspect, plan.splits[i], plan.splits[i + 1], scene.sun.direction, bounds, kQuality[i].mapSize, opt.sunStable);
+        if (!c.shadowed) c.fit.zFar = std::numeric_limits<float>::infinity();
+        // Window depth ranges that partition [0, 1]: each sample is lit by exactly one cascade.
+        const long long lo = i == 0 ? 0 : boundary(plan.splits[i]);
+        const long long hi = last ? static_cast<long long>(kDepthMax) : boundary(plan.splits[i + 1]) - 1;
+        c.dbMin = static_cast<float>(static_cast<double>(lo) / kDepthMax);
+        c.dbMax = static_cast<float>(static_cast<double>(std::max(lo, hi)) / kDepthMax);
+    }
+    plan.towardsSunView = glm::normalize(glm::mat3(fv.view) * scene.sun.direction);
+    plan.radiance = scene.sun.color * scene.sun.intensity;
+    return plan;
+}
+
+Status writeSunMask(alloc::SubListWriter& w, const PassContext& ctx) {
+    const RenderOptions& opt = ctx.opt;
+    const Layout& L = ctx.res.layout;
+    if (Status s = writeLightState(w, ctx); !s) return s;
+    const uint32_t desc[6] = {kFpSunMask, 1, f2u(static_cast<float>(opt.width)), f2u(static_cast<float>(opt.height)),
+                              f2u(static_cast<float>(L.sx)), f2u(static_cast<float>(L.sy))};
+    constexpr uint32_t kStateWords = 2 * 12;
+    auto io = w.embedData(desc, kStateWords + 2 + kFullScreenTriangleWords);
+    if (!io) return io.error();
+    if (Status s = w.ensure(kStateWords + 2); !s) return s;
+    cmdbuf::CommandWriter& c = w.writer();
+    CHECK(c.put(a::NV4097_SET_COLOR_MASK{}) && c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) &&
+          c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+          c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
+          c.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::ALWAYS}) &&
+          c.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = kSunStencilBit}) && c.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = 0xFF}) &&
+          c.put(a::NV4097_SET_STENCIL_MASK{.mask = kSunStencilBit}) && c.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::KEEP}) &&
+          c.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = gcm::StencilOp::KEEP}) &&
+          c.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::REPLACE}) &&
+          c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
+    return fullScreenTriangle(w, ctx.res.fullScreenVb);
+}
+
+Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const SunPlan& plan, uint32_t cascade, uint32_t mapOffset,
+                         const FrameView& fv, double t, SunCasterCounts& counts) {
+    const Scene& scene = ctx.scene;
+    const RenderOptions& opt = ctx.opt;
+    const FrameResources& res = ctx.res;
+    const SunCascadePlan& cp = plan.cascades[cascade];
+    const CascadeFit& fit = cp.fit;
+    const uint32_t S = fit.mapSize;
+    const float scale[4] = {S / 2.0f, -(S / 2.0f), 1.0f, 0.0f}, offset[4] = {S / 2.0f, S / 2.0f, 0.0f, 0.0f};
+    uint32_t sw[4], ow[4];
+    for (int i = 0; i < 4; ++i) sw[i] = f2u(scale[i]), ow[i] = f2u(offset[i]);
+    constexpr uint32_t kStateWords = 2 * 26 + 2 * 5 + 10;
+    if (Status s = w.ensure(kStateWords); !s) return s;
+    cmdbuf::CommandWriter& c = w.writer();
+    bool ok =
+        c.put(a::NV4097_SET_SURFACE_FORMAT{.color = gcm::SurfaceColorFormat::A8R8G8B8, .depth = gcm::SurfaceDepthFormat::Z24S8,
+                                           .type = gcm::SurfaceType::PITCH, .antialias = gcm::SurfaceAntialias::CENTER_1}) &&
+        c.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::NONE}) &&
+        c.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = mapOffset}) && c.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = S * 4}) &&
+        c.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = S}) && c.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = S}) &&
+        c.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = S}) && c.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = S}) &&
+        c.putArray(Method::NV4097_SET_VIEWPORT_SCALE, 0, sw) && c.putArray(Method::NV4097_SET_VIEWPORT_OFFSET, 0, ow) &&
+        c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
+        c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && c.put(a::NV4097_SET_COLOR_MASK{}) &&
+        c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
+        c.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+        c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}) &&
+        c.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = 0, .depth = 0xFFFFFF}) && c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) &&
+        c.putRaw(Method::NV4097_CLEAR_SURFACE, 0, 0x3) &&
+        c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program: depth only */ &&
+        c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpSunShadow});
+    for (uint32_t i = 1; i <= kAttrBaked; ++i)
+        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+    CHECK(ok);
+
+    // The cascade's light box: its map's square across, from the scene's sun side to its far side.
+    const float extent = fit.texel * static_cast<float>(S);
+    const glm::vec3 forward = fit.axes[2];
+    const float farSide = fit.depthMin + fit.depthRange;
+    for (uint32_t oi = 0; oi < scene.objects.size(); ++oi) {
+        const Object& o = scene.objects[oi];
+        if (!o.castsShadows || o.mesh < 0) continue;
+        const GpuMesh& gm = res.meshes[static_cast<size_t>(o.mesh)];
+        if (gm.indexCount == 0) continue;
+        ++counts.considered;
+        const glm::mat4 world = scene.objectWorld(oi, t);
+        const Bounds b = scene.meshes[static_cast<size_t>(o.mesh)].bounds.transformed(world);
+        if (opt.sunCasterCulling) {
+            // Shadow-caster culling (the notes): in the cascade's light box; its shadow (the bounds
+            // swept along the light to the scene's far side) reaching the camera's frustum; big
+            // enough on screen and in the map (per-object thresholds, scaled by the cascade's bias).
+            const glm::vec3 centre = b.center();
+            const float r = b.radius();
+            const float lx = glm::dot(fit.axes[0], centre) - fit.origin.x, ly = glm::dot(fit.axes[1], centre) - fit.origin.y;
+            if (lx + r < 0 || lx - r > extent || ly + r < 0 || ly - r > extent) {
+                ++counts.culledFrustum;
+                continue;
+            }
+            Bounds swept = b;
+            const float sweep = std::max(0.0f, farSide - glm::dot(forward, centre));
+            swept.extend(b.transformed(glm::translate(glm::mat4(1.0f), forward * sweep)));
+            if (!fv.frustum.visible(swept)) {
+                ++counts.culledReach;
+                continue;
+            }
+            const float dc = glm::length(centre - fv.eye);
+            const float onScreen = dc > r ? 2.0f * std::asin(r / dc) : 3.14159265f;
+            const float inMap = 2.0f * r / extent * fv.diagonalFov;  // a map-wide caster counts as the whole view
+            if (onScreen < o.minScreenSize * cp.casterBias || inMap < o.minShadowMapSize * cp.casterBias) {
+                ++counts.culledSize;
+                continue;
+            }
+        }
+        ++counts.drawn;
+        std::vector<float> k;
+        pushRows(k, world, 3);
+        for (int i = 0; i < 2; ++i) k.insert(k.end(), {fit.axes[i].x, fit.axes[i].y, fit.axes[i].z, -fit.origin[i]});
+        k.insert(k.end(), {forward.x, forward.y, forward.z, -fit.depthMin});
+        k.insert(k.end(), {1.0f / fit.texel, 2.0f / static_cast<float>(S), 1.0f / fit.depthRange, 0.0f});
+        if (Status s = w.ensure(constantWords(k.size()) + 16); !s) return s;
+        cmdbuf::CommandWriter& cw = w.writer();
+        CHECK(putConstants(cw, 0, k) &&
+              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
+              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
+              cw.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
+              cw.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
+              cw.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}));
+        if (Status s = drawIndexedAndEnd(w, gm.indexCount); !s) return s;
+    }
+    return {};
+}
+
+Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const SunPlan& plan, uint32_t cascade, uint32_t mapOffset,
+                       const FrameView& fv) {
+    const RenderOptions& opt = ctx.opt;
+    const FrameResources& res = ctx.res;
+    const SunCascadePlan& cp = plan.cascades[cascade];
+    if (Status s = writeLightState(w, ctx); !s) return s;
+    std::vector<float> k = {plan.towardsSunView.x, plan.towardsSunView.y, plan.towardsSunView.z, 0.0f,
+                            plan.radiance.x,       plan.radiance.y,       plan.radiance.z,       0.0f,
+                            cp.shadowed ? 1.0f : 0.0f, static_cast<float>(cp.taps), opt.reference ? 1.0f : 0.0f, 0.0f,
+                            cp.dbMin, cp.dbMax, 0.0f, 0.0f};
+    pushRows(k, fv.invProj);
+    k.insert(k.end(), {static_cast<float>(opt.width), static_cast<float>(opt.height), static_cast<float>(res.layout.sx),
+                       static_cast<float>(res.layout.sy)});
+    pushRows(k, cp.fit.worldToClip() * glm::inverse(fv.view));
+    // Depth bias: one and a half texels of the map's depth slope at 45°, in map depth units.
+    const float bias = 1.5f * cp.fit.texel / cp.fit.depthRange;
+    k.insert(k.end(), {bias, 1.5f / static_cast<float>(std::max(cp.fit.mapSize, 1u)), 0.0f, 0.0f});
+    std::vector<uint32_t> desc = {cp.reduced ? kFpSunReduced : kFpSun, kSunFpConstants};
+    for (float f : k) desc.push_back(f2u(f));
+    constexpr uint32_t kStateWords = 2 * 20 + 16;
+    auto io = w.embedData(desc, kStateWords + 2 + kFullScreenTriangleWords);
+    if (!io) return io.error();
+    if (Status s = w.ensure(kStateWords + 2); !s) return s;
+    cmdbuf::CommandWriter& c = w.writer();
+    bool ok = c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
+              c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+              c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = opt.sunDepthBounds}) &&
+              c.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = cp.dbMin}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = cp.dbMax}) &&
+              c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = opt.sunMask}) &&
+              c.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::EQUAL}) &&
+              c.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = kSunStencilBit}) && c.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = kSunStencilBit}) &&
+              c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0}) && c.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::KEEP}) &&
+              c.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = gcm::StencilOp::KEEP}) && c.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::KEEP});
+    if (cp.shadowed)
+        ok = ok && bindTexture(c, 4, GpuTexture{mapOffset, cp.fit.mapSize, cp.fit.mapSize, 1}, true, gcm::TextureWrap::CLAMP_TO_EDGE,
+                               gcm::TextureFormat::DEPTH24_D8) &&
+             c.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = gcm::TextureWrap::CLAMP_TO_EDGE, .wrap_t = gcm::TextureWrap::CLAMP_TO_EDGE,
+                                                 .wrap_r = gcm::TextureWrap::CLAMP_TO_EDGE, .zfunc = gcm::TextureZfunc::LEQUAL}, 4);
+    CHECK(ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
+    return fullScreenTriangle(w, res.fullScreenVb);
+}
+
+}  // namespace cf::render
