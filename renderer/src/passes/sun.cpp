@@ -207,7 +207,7 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
     if (Status s = writeLightState(w, ctx); !s) return s;
     std::vector<float> k = {plan.towardsSunView.x, plan.towardsSunView.y, plan.towardsSunView.z, 0.0f,
                             plan.radiance.x,       plan.radiance.y,       plan.radiance.z,       0.0f,
-                            cp.shadowed ? 1.0f : 0.0f, static_cast<float>(cp.taps), opt.reference ? 1.0f : 0.0f, 0.0f,
+                            cp.shadowed ? 1.0f : 0.0f, static_cast<float>(cp.taps), 0.0f /* the reference is not built */, 0.0f,
                             cp.dbMin, cp.dbMax, 0.0f, 0.0f};
     pushRows(k, fv.invProj);
     k.insert(k.end(), {static_cast<float>(opt.width), static_cast<float>(opt.height), static_cast<float>(res.layout.sx),
