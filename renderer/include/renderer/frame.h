@@ -2,9 +2,11 @@
 // display-list jobs that SPU threads write into the allocator's blocks, out of order, behind the
 // slots of the PPU's main list; every GPU effect goes through commands.
 //
-// The passes so far: setup (surfaces, clears) → geometry (the G-buffer, split into several jobs
-// that cull and draw their share of the objects) → sky → resolve (NV3089) → tone map
-// (provisional: exposure and a filmic curve; the real post chain comes later).
+// The passes, a linear pass graph (renderer/src/frame_graph.h): setup (surfaces, clears) →
+// geometry (the G-buffer, split into several jobs that cull and draw their share of the objects)
+// → sky → lights (stencil volumes, depth bounds, queries, shadow maps) → sun (occlusion mask,
+// stable cascaded shadow maps) → resolve (NV3089) → tone map (provisional: exposure and a filmic
+// curve; the forward pass and the post chain are not built yet).
 #pragma once
 
 #include <cstdint>
