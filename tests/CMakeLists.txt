@@ -178,6 +178,11 @@ add_test(NAME cli.render_5000_objects_with_the_default_blocks
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DSRC=${PROJECT_SOURCE_DIR} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_many_objects.cmake)
 set_tests_properties(cli.render_5000_objects_with_the_default_blocks PROPERTIES LABELS "app;cli;renderer" TIMEOUT 300)
+add_test(NAME cli.render_camera_move
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_camera_move.cmake)
+set_tests_properties(cli.render_camera_move PROPERTIES LABELS "app;cli;renderer" TIMEOUT 600)
+cellframe_cli_test(render_bad_camera_move ARGS "render;--camera-move;1,2;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--camera-move")
 cellframe_cli_test(render_gltf_box ARGS "render;--scene;/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf;--size;128x96;--out;render_box;--quiet" EXIT 0 MATCH "wrote render_box/frame.png")
 cellframe_cli_test(render_bad_gltf ARGS "render;--scene;/usr/share/assimp/models/glTF2/IndexOutOfRange/IndexOutOfRange.gltf;--out;render_bad" EXIT 3 MATCH "IndexOutOfRange.gltf")
 cellframe_cli_test(render_missing_scene ARGS "render;--scene;no-such-file.glb;--out;render_bad" EXIT 3 MATCH "no-such-file.glb")
@@ -225,6 +230,13 @@ cellframe_test(renderer_frame_graph_test
   DEPS cellframe::renderer
   LABELS "renderer;memory")
 target_include_directories(renderer_frame_graph_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+
+# The frame's state across frames: camera motion in RT2, per-frame probe light of dynamic objects.
+cellframe_test(renderer_frame_history_test
+  SOURCES renderer/frame_history_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer")
+target_include_directories(renderer_frame_history_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp

@@ -96,6 +96,8 @@ int main(int argc, char** argv) {
     renderCmd->add_flag("--no-zcull", render.noZcull, "The RSX without ZCULL (coarse per-block rejection): more per-sample work, the same image");
     renderCmd->add_option("--small-light", render.smallLightFraction, "Lights smaller than this fraction of the diagonal FOV skip the stencil pass");
     renderCmd->add_option("--frames", render.frames, "Frames to render (scene time advances 1/30 s a frame); images of the last");
+    renderCmd->add_option("--camera-move", render.cameraMove,
+                          "Move the camera DX,DY,DZ metres every frame along its own axes (X right, Y up, Z back); RT2 carries the motion");
     renderCmd->add_option("--out", render.outDir, "Output directory");
     renderCmd->add_option("--stats", render.statsPath, "Also write the stats JSON to FILE");
     renderCmd->add_option("--trace", render.tracePath, "Write a Chrome/Perfetto trace (SPU jobs, RSX passes) to FILE");

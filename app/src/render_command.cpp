@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
 #include "renderer/bake.h"
@@ -30,6 +32,16 @@ std::string fmtMs(double ms) {
     return b;
 }
 
+// --camera-move DX,DY,DZ: metres per frame along the camera's own axes (X right, Y up, Z back).
+Result<glm::vec3> parseCameraMove(const std::string& s) {
+    if (s.empty()) return glm::vec3(0.0f);
+    float x = 0, y = 0, z = 0;
+    char extra = 0;
+    if (std::sscanf(s.c_str(), "%f,%f,%f%c", &x, &y, &z, &extra) != 3 || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+        return Error{"bad camera move", "--camera-move", "'" + s + "' is not DX,DY,DZ (metres per frame, e.g. 0.1,0,0)", ExitCode::kUsage};
+    return glm::vec3(x, y, z);
+}
+
 }  // namespace
 
 int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& err) {
@@ -48,6 +60,8 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     if (o.msaa != 1 && o.msaa != 2 && o.msaa != 4)
         return fail(Error{"bad MSAA mode", "--msaa", std::to_string(o.msaa) + " is not 1, 2 or 4", ExitCode::kUsage});
     if (o.spus < 1 || o.spus > 6) return fail(Error{"bad SPU count", "--spus", std::to_string(o.spus) + " is not 1 … 6", ExitCode::kUsage});
+    const auto cameraMove = parseCameraMove(o.cameraMove);
+    if (!cameraMove) return fail(cameraMove.error());
     if (!o.capturePath.empty())
         return fail(Error{"captures are not written yet", "--capture", "the capture file format is not implemented", ExitCode::kUsage});
 
@@ -92,7 +106,10 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     std::optional<render::FrameResult> last;
     std::vector<double> hostMs;
     for (uint32_t f = 0; f < o.frames; ++f) {
-        auto r = (*renderer)->render(f, *camera, f + 1 == o.frames);
+        // Frame f's camera: the chosen one moved f steps along its own axes.
+        render::Camera frameCamera = *camera;
+        if (f > 0 && *cameraMove != glm::vec3(0.0f)) frameCamera.world = glm::translate(camera->world, *cameraMove * static_cast<float>(f));
+        auto r = (*renderer)->render(f, frameCamera, f + 1 == o.frames);
         if (!r) {
             if (o.frames > 1 && !o.quiet) err << "\n";
             return fail(r.error());
@@ -118,6 +135,7 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     std::sort(sorted.begin(), sorted.end());
     stats["host_ms_median"] = sorted[sorted.size() / 2];
     stats["camera"] = camera->name;
+    if (!o.cameraMove.empty()) stats["camera_move"] = {cameraMove->x, cameraMove->y, cameraMove->z};
     stats["triangles"] = scene->triangleCount();
     const std::string text = stats.dump(2) + "\n";
     const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(text.data()), text.size());

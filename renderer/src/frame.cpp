@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,7 @@ public:
     PassObserver observer;
     std::unique_ptr<display::DisplayRunner> runner;
     FrameResources res;
+    std::optional<FrameView> lastView;  // the previous render()'s view: RT2's camera motion
 };
 
 Status FrameRenderer::Impl::init() {
@@ -100,7 +102,8 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     st.frame = frame;
     const double t = static_cast<double>(frame) * opt.frameSeconds;
     const double tPrev = t - opt.frameSeconds;
-    const FrameView fv = FrameView::from(camera, opt.width, opt.height);
+    const FrameView fv = FrameView::from(camera, opt.width, opt.height, frame, lastView ? &*lastView : nullptr);
+    lastView = fv;
 
     const PassContext ctx{scene, opt, res};
     const GeometrySplit split = splitGeometry(ctx, fv, t);

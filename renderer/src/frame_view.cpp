@@ -38,14 +38,18 @@ glm::mat4 projection(const Camera& c, float viewportAspect) {
     return glm::perspective(c.yfov, aspect, c.znear, c.zfar);
 }
 
-FrameView FrameView::from(const Camera& camera, uint32_t width, uint32_t height) {
+FrameView FrameView::from(const Camera& camera, uint32_t width, uint32_t height, uint64_t frame, const FrameView* previous) {
     FrameView v;
+    v.frame = frame;
     const float aspect = static_cast<float>(width) / static_cast<float>(height);
     v.view = glm::inverse(camera.world);
     v.proj = projection(camera, aspect);
     v.invProj = glm::inverse(v.proj);
     v.viewProj = v.proj * v.view;
-    v.prevViewProj = v.viewProj;  // a still camera: motion comes from moving objects
+    // The camera's history: last frame's view-projection when the last frame rendered was this
+    // one's predecessor; otherwise a still camera (motion comes from moving objects only).
+    const bool history = previous && previous->frame + 1 == frame;
+    v.prevViewProj = history ? previous->viewProj : v.viewProj;
     v.eye = glm::vec3(camera.world[3]);
     v.znear = camera.znear;
     v.frustum = Frustum::from(v.viewProj, camera.perspective && camera.zfar <= 0);

@@ -29,6 +29,7 @@ struct RenderCommandOptions {
     bool noLights = false, noShadows = false, noLightStencil = false, noDepthBounds = false, noLightQueries = false;
     float smallLightFraction = 0.2f;
     uint32_t frames = 1;
+    std::string cameraMove;      // "DX,DY,DZ": metres per frame along the camera's axes; empty = still
     std::string outDir = "out";
     std::string statsPath;       // also write the stats here
     std::string tracePath;

@@ -131,7 +131,8 @@ public:
     ~FrameRenderer();
 
     // Renders frame `frame` (scene time frame · frameSeconds) from `camera`. `readImages`: read
-    // back the images (the benchmark skips it).
+    // back the images (the benchmark skips it). RT2's motion vectors carry the camera's motion
+    // from the previous call when that call rendered frame − 1 (docs/RENDERER.md "Motion").
     Result<FrameResult> render(uint64_t frame, const Camera& camera, bool readImages = true);
 
     const RenderOptions& options() const;
