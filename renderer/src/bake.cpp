@@ -28,7 +28,7 @@
 namespace cf::render {
 namespace {
 
-constexpr uint32_t kBakeVersion = 1;  // bump when the method or the file layout changes
+constexpr uint32_t kBakeVersion = 2;  // bump when the method or the file layout changes (2: dynamic objects at frame 0)
 constexpr char kMagic[8] = {'C', 'F', 'B', 'A', 'K', 'E', '\r', '\n'};
 constexpr uint32_t kMaxMapEdge = 4096;
 constexpr int kMaxProbesPerAxis = 64;
@@ -268,10 +268,6 @@ glm::vec3 probePosition(const ProbeGrid& g, size_t i) {
     return g.bounds.min + (g.bounds.max - g.bounds.min) * f;
 }
 
-glm::vec3 objectCentre(const Scene& scene, const Object& o) {
-    return scene.meshes[static_cast<size_t>(o.mesh)].bounds.transformed(o.world).center();
-}
-
 // ---- The cache key and file ------------------------------------------------------------------
 
 class Hasher {
@@ -458,6 +454,10 @@ uint64_t bakeKey(const Scene& scene, const BakeOptions& o) {
     h.value(static_cast<uint64_t>(scene.objects.size()));
     for (const Object& obj : scene.objects) {
         h.value(obj.mesh), h.value(obj.world), h.value(obj.dynamic), h.value(obj.castsShadows);
+        if (obj.dynamic) {  // its frame-0 position
+            const Motion& m = obj.motion;
+            h.value(m.amplitude), h.value(m.frequency), h.value(m.phase), h.value(m.spinAxis), h.value(m.spin);
+        }
     }
     h.value(static_cast<uint64_t>(scene.meshes.size()));
     for (const Mesh& m : scene.meshes) {
@@ -527,9 +527,10 @@ BakeStats bake(Scene& scene, const BakeOptions& options) {
     parallelFor(scene.probes.sh.size(), threads, 64, [&](size_t begin, size_t end) {
         for (size_t i = begin; i < end; ++i) baker.probe(probePosition(scene.probes, i), scene.probes.sh[i], scene.probes.sunVisibility[i]);
     });
-    for (Object& o : scene.objects) {
-        if (!o.dynamic) continue;
-        o.sh = scene.probes.sample(objectCentre(scene, o), &o.sunVisibility);
+    // Dynamic objects: the probes where they are at frame 0 (the renderer re-samples every frame).
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+        Object& o = scene.objects[i];
+        if (o.dynamic) o.sh = scene.probeLight(i, scene.objectWorld(i, 0.0), &o.sunVisibility);
     }
 
     if (!options.cacheDir.empty()) stats.cacheWritten = writeCache(stats.cacheFile, stats.key, scene);

@@ -51,6 +51,15 @@ glm::mat4 Scene::objectWorld(size_t i, double t) const {
     return w;
 }
 
+SH9 Scene::probeLight(size_t i, const glm::mat4& world, float* sunVisibility) const {
+    const Object& o = objects[i];
+    if (probes.sh.empty()) {
+        if (sunVisibility) *sunVisibility = o.sunVisibility;
+        return o.sh;
+    }
+    return probes.sample(meshes[static_cast<size_t>(o.mesh)].bounds.transformed(world).center(), sunVisibility);
+}
+
 size_t Scene::triangleCount() const {
     size_t n = 0;
     for (const Object& o : objects)

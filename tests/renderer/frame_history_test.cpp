@@ -1,6 +1,7 @@
-// The frame's state across frames (docs/RENDERER.md "Across frames"): RT2's motion vectors
-// carry the camera's motion from the previous frame. The expected values are computed here from
-// the cameras and the scene's known geometry.
+// The frame's state across frames (docs/RENDERER.md "Across frames"): RT2's motion
+// vectors carry the camera's motion from the previous frame, and a moving dynamic object takes
+// its SH and sun visibility from the probe grid where it is in each frame. The expected values are
+// computed here from the cameras, the scene's known geometry and the hand-built probe grid.
 #include <cmath>
 #include <memory>
 #include <string>
@@ -167,4 +168,117 @@ TEST(FrameHistory, StillCameraAndNoHistoryGiveNoMotion) {
         EXPECT_TRUE(zeroMotion(renderWith(*r, 1, c1)));  // the first frame this renderer draws
         EXPECT_TRUE(zeroMotion(renderWith(*r, 5, c0)));  // not frame 2: no history
     }
+}
+
+namespace {
+
+// A 2×2×2 probe grid over x, y ∈ [−4, 4], z ∈ [−10, 0] whose light depends on x only: SH band 0
+// (grey) 0.5 and sun visibility 0 at x = −4, 2.5 and 1 at x = +4. The trilinear blend at x is
+// then f = (x + 4) / 8 of the way.
+ProbeGrid xRampGrid() {
+    ProbeGrid g;
+    g.bounds.min = {-4, -4, -10};
+    g.bounds.max = {4, 4, 0};
+    g.dims = {2, 2, 2};
+    g.sh.assign(8, SH9{});
+    g.sunVisibility.assign(8, 0.0f);
+    for (size_t i = 0; i < 8; ++i) {
+        const bool right = (i % 2) == 1;  // x fastest
+        g.sh[i][0] = glm::vec3(right ? 2.5f : 0.5f);
+        g.sunVisibility[i] = right ? 1.0f : 0.0f;
+    }
+    return g;
+}
+
+// The grid's prediction at x: SH with band 0 only, and the sun visibility.
+SH9 predictedSh(float x) {
+    const float f = (x + 4.0f) / 8.0f;
+    SH9 sh{};
+    sh[0] = glm::vec3(0.5f + 2.0f * f);
+    return sh;
+}
+
+constexpr float kMoverZ = -5.0f;
+
+// The wall, a mover (dynamic, x = 3 · sin(2π · 0.25 · t)) and a still dynamic object at x = −2,
+// both facing the camera; neither carries baked SH of its own (as if never baked): what they show
+// comes from the grid in the frame.
+Scene probeScene() {
+    Scene s = wallScene();
+    Material white;
+    white.name = "white";
+    white.albedo = glm::vec3(1.0f);
+    s.materials.push_back(white);
+    s.meshes.push_back(quad(0.5f, 1));
+    Object mover;
+    mover.name = "mover";
+    mover.mesh = 1;
+    mover.dynamic = true;
+    mover.world = glm::translate(glm::mat4(1), glm::vec3(0, 0, kMoverZ));
+    mover.motion.amplitude = glm::vec3(3.0f, 0, 0);
+    mover.motion.frequency = 0.25f;
+    Object still = mover;
+    still.name = "still";
+    still.world = glm::translate(glm::mat4(1), glm::vec3(-2.0f, 1.5f, kMoverZ));
+    still.motion = {};
+    s.objects.push_back(mover);
+    s.objects.push_back(still);
+    s.probes = xRampGrid();
+    return s;
+}
+
+// RT0 of a white, unlit, non-emissive surface facing +Z lit by `sh`: E / π + ambient.
+float expectedAccum(const Scene& s, const SH9& sh) { return shIrradiance(sh, {0, 0, 1}).r / 3.14159265f + s.ambient.r; }
+
+glm::ivec2 pixelOf(const Camera& c, const glm::vec3& p) { return glm::ivec2(glm::floor(window(viewProj(c), p))); }
+
+}  // namespace
+
+// The mover's SH and sun visibility follow it through the grid: at t = 0 it is at x = 0
+// (halfway), at t = 1 s at x = 3 (7/8 of the way to the bright, sunlit side). The still object
+// and the static wall keep theirs.
+TEST(FrameHistory, MovingObjectResamplesTheProbesEveryFrame) {
+    const Scene s = probeScene();
+    const Camera c = s.cameras[0];
+    auto r = renderer(s);
+    ASSERT_TRUE(r);
+    const FrameResult f0 = renderWith(*r, 0, c);
+    const FrameResult f30 = renderWith(*r, 30, c);  // t = 30 / 30 s = 1 s
+    const float x0 = 0.0f, x30 = 3.0f * static_cast<float>(std::sin(2.0 * M_PI * 0.25 * 1.0));
+    ASSERT_NEAR(x30, 3.0f, 1e-5f);
+    const glm::ivec2 p0 = pixelOf(c, {x0, 0, kMoverZ}), p30 = pixelOf(c, {x30, 0, kMoverZ});
+    ASSERT_GT(p30.x, p0.x + 20);  // it moved across the screen
+    ASSERT_LT(p30.x, static_cast<int>(kWidth));
+    const auto pick = [](const FrameResult& f, const std::string& name, glm::ivec2 p) {
+        return at(f, name, static_cast<uint32_t>(p.x), static_cast<uint32_t>(p.y));
+    };
+    constexpr float kByte = 1.0f / 255.0f, kAccumStep = 4.0f / 255.0f;
+    // Sun visibility (RT3.a, 8 bits): f = (x + 4) / 8.
+    EXPECT_NEAR(pick(f0, "sun.occlusion", p0), 0.5f, kByte);
+    EXPECT_NEAR(pick(f30, "sun.occlusion", p30), 0.875f, kByte);
+    // The SH's irradiance in RT0 (8 bits over [0, 4]).
+    EXPECT_NEAR(pick(f0, "accum.R", p0), expectedAccum(s, predictedSh(x0)), kAccumStep);
+    EXPECT_NEAR(pick(f30, "accum.R", p30), expectedAccum(s, predictedSh(x30)), kAccumStep);
+    EXPECT_GT(pick(f30, "accum.R", p30), pick(f0, "accum.R", p0) + 3 * kAccumStep);
+
+    // The still dynamic object: the grid's light at x = −2 in both frames, the same bits.
+    const glm::ivec2 ps = pixelOf(c, {-2.0f, 1.5f, kMoverZ});
+    EXPECT_NEAR(pick(f0, "sun.occlusion", ps), 0.25f, kByte);
+    EXPECT_NEAR(pick(f0, "accum.R", ps), expectedAccum(s, predictedSh(-2.0f)), kAccumStep);
+    EXPECT_EQ(pick(f0, "sun.occlusion", ps), pick(f30, "sun.occlusion", ps));
+    EXPECT_EQ(pick(f0, "accum.R", ps), pick(f30, "accum.R", ps));
+    // The static wall (its baked vertex light), away from both objects: unchanged.
+    for (const glm::ivec2 pw : {glm::ivec2(4, 60), glm::ivec2(90, 4)}) {
+        EXPECT_EQ(pick(f0, "sun.occlusion", pw), pick(f30, "sun.occlusion", pw));
+        EXPECT_EQ(pick(f0, "accum.R", pw), pick(f30, "accum.R", pw));
+        EXPECT_NEAR(pick(f0, "sun.occlusion", pw), 1.0f, kByte);
+    }
+
+    // Deterministic on the SPUs: the same frame with one SPU and one geometry job.
+    RenderOptions one = small();
+    one.spus = 1;
+    one.geometryJobs = 1;
+    auto r1 = renderer(s, one);
+    ASSERT_TRUE(r1);
+    EXPECT_EQ(renderWith(*r1, 30, c).stats.gbufferHash, f30.stats.gbufferHash);
 }

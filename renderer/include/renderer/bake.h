@@ -4,7 +4,8 @@
 // irradiance from the sky and the bounce, a = sun visibility in [0, 1] (the pre-rendered sun
 // shadow the frame writes as RT3's sun occlusion and mins with the real-time cascades). Dynamic
 // objects get Object::sh and Object::sunVisibility from a probe grid (Scene::probes) baked the
-// same way, sampled at the object's centre.
+// same way, sampled at the object's centre at frame 0; the frame re-samples the grid for each
+// dynamic object every frame where it is then (Scene::probeLight).
 //
 // Visibility comes from orthographic depth maps of the static geometry, rasterized on the CPU:
 // one from the sun, and one per direction of a Fibonacci set over the upper hemisphere. The
@@ -40,8 +41,9 @@ struct BakeStats {
     std::string cacheFile;     // when cacheDir is set
 };
 
-// Hash of everything bake() reads (static geometry, transforms, materials' alpha masks, sun,
-// sky and ground colours, the options that change the result): the disk cache's key.
+// Hash of everything bake() reads (static geometry, transforms, dynamic objects' motion,
+// materials' alpha masks, sun, sky and ground colours, the options that change the result): the
+// disk cache's key.
 uint64_t bakeKey(const Scene& scene, const BakeOptions& options = {});
 
 // Bakes `scene` in place. With options.cacheDir set, a valid `<cacheDir>/bake-<key>.bin` is

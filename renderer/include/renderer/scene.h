@@ -101,7 +101,8 @@ struct Object {
 
     // Baked at load (bake.h). Static objects: one per vertex of the mesh, rgb = indirect
     // irradiance (linear), a = sun visibility in [0, 1]. Dynamic objects: empty, and `sh` holds
-    // the object's irradiance SH from the probe grid (refreshed per frame by the renderer).
+    // the object's irradiance SH from the probe grid at its frame-0 position; the renderer
+    // re-samples the grid every frame where the object is then (Scene::probeLight).
     std::vector<glm::vec4> bakedVertexLight;
     SH9 sh{};
     float sunVisibility = 1.0f;   // dynamic objects: baked sun visibility at the object's centre
@@ -171,6 +172,11 @@ struct Scene {
     Bounds worldBounds() const;
     // Object `i`'s object-to-world transform at time t (seconds).
     glm::mat4 objectWorld(size_t i, double t) const;
+    // A dynamic object's light with the object at `world` (objectWorld(i, t)): the probe grid's
+    // blend at the centre of its bounds there, and (into *sunVisibility) the grid's baked sun
+    // visibility there. A scene without a probe grid (not baked) gives the object's own
+    // `sh` and `sunVisibility`.
+    SH9 probeLight(size_t i, const glm::mat4& world, float* sunVisibility = nullptr) const;
     size_t triangleCount() const;
 };
 

@@ -78,9 +78,13 @@ Status writeGeometry(alloc::SubListWriter& w, const PassContext& ctx, std::span<
         pushRows3(consts, glm::transpose(glm::inverse(glm::mat3(fv.view * world))));
         const bool dynamic = o.dynamic;
         if (dynamic) {
-            for (const glm::vec3& c : o.sh) consts.insert(consts.end(), {c.x, c.y, c.z, 0.0f});
+            // "A unique SH … for that object and frame": the probe blend and baked sun
+            // visibility where the object is now.
+            float sunVisibility = 1.0f;
+            const SH9 sh = scene.probeLight(oi, world, &sunVisibility);
+            for (const glm::vec3& c : sh) consts.insert(consts.end(), {c.x, c.y, c.z, 0.0f});
             pushRows3(consts, glm::transpose(glm::inverse(glm::mat3(world))));
-            consts.insert(consts.end(), {o.sunVisibility, 0.0f, 0.0f, 0.0f});
+            consts.insert(consts.end(), {sunVisibility, 0.0f, 0.0f, 0.0f});
         }
         const float fp[kGBufferFpConstants * 4] = {
             mat.albedo.x, mat.albedo.y, mat.albedo.z, mat.alpha,
