@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,7 @@ public:
     FrameGraph graph;
     FrameSurfaces surfaces;
     FrameWork work;  // the frame being built, read by the graph's records
+    std::optional<FrameView> lastView;  // the previous render()'s view: RT2's camera motion
 };
 
 Status FrameRenderer::Impl::init() {
@@ -114,7 +116,8 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     st.frame = frame;
     const double t = static_cast<double>(frame) * opt.frameSeconds;
     const double tPrev = t - opt.frameSeconds;
-    const FrameView fv = FrameView::from(camera, opt.width, opt.height);
+    const FrameView fv = FrameView::from(camera, opt.width, opt.height, frame, lastView ? &*lastView : nullptr);
+    lastView = fv;
 
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     work.reset(fv, t, tPrev, splitGeometry(ctx, fv, t), lightCount);
