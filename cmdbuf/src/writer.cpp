@@ -35,6 +35,20 @@ bool CommandWriter::putNonIncreasing(Method m, uint32_t index, std::span<const u
     return true;
 }
 
+bool CommandWriter::putPacket(Method first, std::span<const uint32_t> values) {
+    CHECK_LE(values.size(), kMaxPacketCount);
+    const uint32_t start = methodInfo(first).address(0);
+    for (size_t i = 0; i < values.size(); ++i) {
+        const RegisterRef r = lookupRegister(start + 4 * static_cast<uint32_t>(i));
+        CHECK_MSG(r.valid() && methodInfo(r.id()).stride == 4, "a packet over registers that are not consecutive methods");
+    }
+    if (!reserve(values.size() + 1)) return false;
+    m_words[m_pos++] = methodHeader(start, static_cast<uint32_t>(values.size()));
+    std::copy_n(values.begin(), values.size(), m_words.begin() + static_cast<ptrdiff_t>(m_pos));
+    m_pos += values.size();
+    return true;
+}
+
 bool CommandWriter::nop(size_t n) {
     if (!reserve(n)) return false;
     std::fill_n(m_words.begin() + static_cast<ptrdiff_t>(m_pos), n, 0u);

@@ -5,6 +5,10 @@
 // much space a command needs before writing it, so an allocator can chain a new block first
 // (the block's last words are then a JUMP to the next block).
 //
+// A writer may have an overflow handler (libgcm's reserve callback): when a command does not fit,
+// the handler is asked to make room — SubListWriter ends the chunk with a JUMP to a new one and
+// rebind()s the writer to it — and the command is written there, whole. A packet is never split.
+//
 // Offsets: `baseOffset` is the RSX IO offset of words[0], so jumpToSelf() and offset() give
 // addresses the RSX understands.
 #pragma once
@@ -19,6 +23,17 @@
 #include "common/check.h"
 
 namespace cmdbuf {
+
+class CommandWriter;
+
+// Called when a command of `words` words does not fit in what is left of the writer's span.
+// Returns true once it fits (the handler rebind()s the writer to new memory); false to fail the
+// command. Commands the handler itself writes through the writer do not call it again.
+class OverflowHandler {
+public:
+    virtual ~OverflowHandler() = default;
+    virtual bool makeRoom(CommandWriter& w, size_t words) = 0;
+};
 
 class CommandWriter {
 public:
@@ -49,6 +64,10 @@ public:
     [[nodiscard]] bool putArray(Method m, uint32_t first, std::span<const uint32_t> values);
     // Every value to the same register (non-increasing header), e.g. batched DRAW_ARRAYS.
     [[nodiscard]] bool putNonIncreasing(Method m, uint32_t index, std::span<const uint32_t> values);
+    // One increasing packet of `values` from register `first` over consecutive registers of
+    // different methods (e.g. SET_SEMAPHORE_OFFSET + BACK_END_WRITE_SEMAPHORE_RELEASE); each
+    // register the packet reaches must be a method with stride 4 registers. At most 2047 values.
+    [[nodiscard]] bool putPacket(Method first, std::span<const uint32_t> values);
 
     [[nodiscard]] bool jump(uint32_t target) { return putWord(oldJumpWord(target)); }
     [[nodiscard]] bool jumpNew(uint32_t target) { return putWord(newJumpWord(target)); }
@@ -74,9 +93,24 @@ public:
     uint32_t baseOffset() const { return m_base; }
     std::span<const uint32_t> written() const { return m_words.first(m_pos); }
 
+    void setOverflowHandler(OverflowHandler* h) { m_handler = h; }
+    // Goes on writing at the start of `words` (IO offset `baseOffset`); what was written stays
+    // where it is. size(), written() and offset() then speak of the new span.
+    void rebind(std::span<uint32_t> words, uint32_t baseOffset) {
+        m_words = words;
+        m_base = baseOffset;
+        m_pos = 0;
+    }
+
 private:
     bool reserve(size_t n) {
         if (n <= remaining()) return true;
+        if (m_handler && !m_inHandler) {
+            m_inHandler = true;
+            const bool made = m_handler->makeRoom(*this, n);
+            m_inHandler = false;
+            if (made && n <= remaining()) return true;
+        }
         m_overflowed = true;
         return false;
     }
@@ -85,6 +119,8 @@ private:
     uint32_t m_base;
     size_t m_pos = 0;
     bool m_overflowed = false;
+    OverflowHandler* m_handler = nullptr;
+    bool m_inHandler = false;
 };
 
 }  // namespace cmdbuf
