@@ -141,13 +141,22 @@ SubListWriter::SubListWriter(CommandAllocator& allocator, WriterId writer, ListS
 
 void SubListWriter::openStaging() {
     m_staging.assign(m_chunk.words, 0);
-    m_writer.emplace(std::span<uint32_t>(m_staging), m_chunk.io);
+    // The chunk's last word is kept for its tail (JUMP to itself, then to the next chunk) or RETURN.
+    const std::span<uint32_t> commands = std::span<uint32_t>(m_staging).first(m_chunk.words - 1);
+    if (m_writer) {
+        m_writer->rebind(commands, m_chunk.io);
+    } else {
+        m_writer.emplace(commands, m_chunk.io);
+        m_writer->setOverflowHandler(this);
+    }
+    m_reservedUntil = 0;
 }
 
-void SubListWriter::publishAndLink() {
-    const auto words = m_writer->written();
-    m_totalWords += words.size();
-    CommandAllocator::publish(m_chunk.host, words);
+void SubListWriter::publishAndLink(uint32_t tail) {
+    const size_t n = m_writer->size();
+    m_staging[n] = tail;
+    m_totalWords += n + 1;
+    CommandAllocator::publish(m_chunk.host, std::span<const uint32_t>(m_staging).first(n + 1));
     // The link: a release store the RSX's acquire load pairs with — it sees the chunk's words
     // (and, for the last chunk, the epilogue after the slot) once it sees the link.
     if (m_prevTail) {
@@ -171,9 +180,32 @@ Status SubListWriter::begin() {
 
 Status SubListWriter::ensure(uint32_t words) {
     CHECK(m_writer);
-    CHECK_MSG(!m_closed, "a sub-list written on after a failed chain");
-    // One word is always kept for the chunk's last word: its tail (JUMP to itself) or RETURN.
-    if (m_writer->fits(size_t{words} + 1)) return {};
+    if (m_closed) return m_error ? Status(*m_error) : Status(Error{"a sub-list written on after it was closed", "command memory", "", ExitCode::kCheckFailed});
+    if (m_writer->fits(words)) return {};
+    return chain(words);
+}
+
+bool SubListWriter::makeRoom(cmdbuf::CommandWriter& w, size_t words) {
+    CHECK_EQ(&w, &*m_writer);
+    if (m_closed) return false;
+    // The commands that read embedded data must stay in its chunk (embedData).
+    CHECK_MSG(m_writer->size() >= m_reservedUntil,
+              "the commands that read embedded data outgrew the words embedData() reserved for them");
+    if (Status s = chain(static_cast<uint32_t>(words)); !s) {
+        m_error = s.error();
+        return false;
+    }
+    return true;
+}
+
+Status SubListWriter::result(bool wrote) const {
+    if (wrote) return {};
+    if (m_error) return *m_error;
+    return Error{"a command did not fit", "command memory", "a command could not be written into the sub-list",
+                 ExitCode::kCheckFailed};
+}
+
+Status SubListWriter::chain(uint32_t words) {
     const uint32_t need = words + 1 + 2 * CommandAllocator::kSyncWords;
     if (need > m_alloc.config().blockBytes / 4)
         return Error{"a block is too small", "command memory",
@@ -184,10 +216,9 @@ Status SubListWriter::ensure(uint32_t words) {
     // chunk is claimed, so the RSX can execute it (and free its predecessor) while this writer
     // waits for memory: a writer never holds more than its current chunk against the RSX
     // (docs/ALLOCATOR.md "Progress").
-    const uint32_t tailIo = m_writer->jumpToSelf();
-    CHECK_NE(tailIo, ~0u);
-    const uint32_t used = static_cast<uint32_t>(m_writer->size());
-    publishAndLink();
+    const uint32_t tailIo = m_writer->offset();
+    const uint32_t used = static_cast<uint32_t>(m_writer->size()) + 1;
+    publishAndLink(cmdbuf::oldJumpWord(tailIo));
     uint32_t* tail = m_chunk.host + (tailIo - m_chunk.io) / 4;
     auto next = m_alloc.acquire(m_id, &m_chunk, need);
     if (!next) {
@@ -197,6 +228,7 @@ Status SubListWriter::ensure(uint32_t words) {
         std::atomic_ref<uint32_t>(*tail).store(cmdbuf::kReturnWord, std::memory_order_release);
         m_closed = true;
         m_alloc.finishList(m_id, m_chunk, used);
+        m_writer->rebind({}, m_chunk.io);  // nothing more is written
         return next.error();
     }
     m_prevTail = tail;
@@ -224,17 +256,17 @@ Result<uint32_t> SubListWriter::embedData(std::span<const uint32_t> data, uint32
     const uint32_t at = m_writer->offset();
     for (uint32_t w : data) CHECK(m_writer->putWord(w));
     m_dataWords += data.size();
+    m_reservedUntil = m_writer->size() + consumerWords;
     return at;
 }
 
 Status SubListWriter::finish() {
     CHECK(m_writer);
     if (m_closed) return {};  // a failed chain already ended the list
-    CHECK(m_writer->ret());
-    const uint32_t used = static_cast<uint32_t>(m_writer->size());
+    const uint32_t used = static_cast<uint32_t>(m_writer->size()) + 1;
     // The epilogue after the slot, before the link that makes the RETURN reachable.
     writeEpilogue();
-    publishAndLink();
+    publishAndLink(cmdbuf::kReturnWord);
     m_prevTail = nullptr;
     m_closed = true;
     m_alloc.finishList(m_id, m_chunk, used);

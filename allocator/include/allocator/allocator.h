@@ -223,25 +223,41 @@ struct ListSlot {
 // RSX chases the writer, and a sub-list of any length needs at most two chunks at a time.
 // Words are staged locally (the SPU's local store) and published with relaxed atomic stores (the
 // DMA put) before the release store that links them.
-class SubListWriter {
+//
+// Chaining is per packet (libgcm's reserve callback): the writer's overflow handler is this
+// class, so a command that does not fit in what is left of the chunk claims the next chunk and
+// is written there, whole — callers write commands and never size them. A packet is never split
+// across chunks. When the chain fails (no memory, the run aborted, a packet larger than a chunk)
+// the command returns false and result() gives the reason. The one reservation a caller makes is
+// embedData()'s: the data and the commands that read it share a chunk.
+class SubListWriter final : private cmdbuf::OverflowHandler {
 public:
     SubListWriter(CommandAllocator& allocator, WriterId writer, ListSlot slot = {});
+    SubListWriter(const SubListWriter&) = delete;
+    SubListWriter& operator=(const SubListWriter&) = delete;
     // Takes the first chunk.
     Status begin();
-    // Makes sure `words` more words fit in the current chunk (chaining a new one when not). A
-    // request larger than a chunk can hold is an error (kUsage: the block size is too small).
+    // Makes sure `words` more words fit in the current chunk (chaining a new one when not), so a
+    // group of commands lands in one chunk. A request larger than a chunk can hold is an error
+    // (kUsage: the block size is too small). Writing commands needs no ensure(): they chain.
     Status ensure(uint32_t words);
+    // The writer: every command either fits in the current chunk or chains to the next one.
     cmdbuf::CommandWriter& writer() { return *m_writer; }
+    // {} when `wrote` (the commands of a group all succeeded); else why they failed: the chain's
+    // error (no memory, aborted, a packet larger than a chunk).
+    Status result(bool wrote) const;
     // Per-frame GPU data (fragment-program descriptors and their constants) in the sub-list's own
     // memory: a JUMP over `data`, then `data`; returns the data's IO offset. The data and the next
     // `consumerWords` words — the commands that read it — go into the same chunk, so the data is
     // freed with its chunk by the fence at the start of the next chunk, which the back end
     // executes only after those draws completed (docs/ALLOCATOR.md "Root cause"). The caller
-    // writes the consumer right after (its own ensure() calls within the reservation never chain);
-    // the reuse checker proves at run time that no draw reads data whose chunk was freed.
+    // writes the consumer right after; a consumer that outgrows `consumerWords` (which would chain
+    // away from its data) is a CHECK failure, so `consumerWords` must be computed (the helpers'
+    // word counts, cmdbuf/gcm.h), never guessed. The reuse checker proves at run time that no draw
+    // reads data whose chunk was freed.
     Result<uint32_t> embedData(std::span<const uint32_t> data, uint32_t consumerWords);
     // Ends the sub-list with RETURN, writes the list epilogue after the slot and links the last
-    // chunk. Also the way out after a failed ensure(): what was written so far is closed cleanly
+    // chunk. Also the way out after a failed chain: what was written so far is closed cleanly
     // (the caller reports the failure), so the RSX never waits on an abandoned chunk.
     Status finish();
     bool begun() const { return m_writer.has_value(); }
@@ -254,9 +270,13 @@ public:
     uint64_t dataWords() const { return m_dataWords; }  // of wordsWritten, embedded data
 
 private:
+    bool makeRoom(cmdbuf::CommandWriter& w, size_t words) override;
+    // Ends the chunk with its tail and continues in a new chunk of room for `words` more.
+    Status chain(uint32_t words);
     void openStaging();
-    // Publishes the current chunk's staged words and links it into the stream.
-    void publishAndLink();
+    // Publishes the current chunk's staged words (and its last word, `tail`) and links it into
+    // the stream.
+    void publishAndLink(uint32_t tail);
     // The strategy's list epilogue into the words after the slot (frees the current chunk).
     void writeEpilogue();
 
@@ -264,12 +284,14 @@ private:
     WriterId m_id;
     ListSlot m_slot;
     Chunk m_chunk;
-    std::vector<uint32_t> m_staging;
+    std::vector<uint32_t> m_staging;  // the chunk's words; the writer gets all but the last (the tail)
     std::optional<cmdbuf::CommandWriter> m_writer;
     uint32_t m_start = 0;
     uint32_t* m_prevTail = nullptr;  // host address of the linked chunk's tail (JUMP to itself)
     bool m_linked = false;
     bool m_closed = false;           // RETURN is in the stream: nothing more may be written
+    std::optional<Error> m_error;    // why the last chain failed
+    size_t m_reservedUntil = 0;      // embedData: the consumer's words end here in this chunk
     uint64_t m_totalWords = 0;
     uint64_t m_dataWords = 0;
 };
