@@ -51,7 +51,7 @@ Status FrameRenderer::Impl::init() {
         return Error{"bad block count", "--blocks", std::to_string(opt.blockCount) + " is not 2 … " + std::to_string(display::labels::kMaxBlocks),
                      ExitCode::kUsage};
     // A block must hold the frame's largest command group: a light's program descriptors with the
-    // volume passes that read them (kLightCommandWords and the descriptors: under 3 KiB).
+    // volume passes that read them (measured per light, passes/lights.cpp: under 3 KiB).
     if (opt.blockBytes < kMinBlockBytes || opt.blockBytes > (1u << 20) || opt.blockBytes % 16 != 0)
         return Error{"bad block size", "--block-size",
                      std::to_string(opt.blockBytes) + " is not a multiple of 16 in " + std::to_string(kMinBlockBytes) +

@@ -9,7 +9,6 @@
 namespace cf::render {
 
 namespace a = cmdbuf::args;
-namespace gcm = cmdbuf::gcm;
 using cmdbuf::Method;
 
 GeometrySplit splitGeometry(const PassContext& ctx, const FrameView& fv, double t) {
@@ -50,12 +49,11 @@ Status writeGeometry(alloc::SubListWriter& w, const PassContext& ctx, std::span<
     const FrameResources& res = ctx.res;
     // Every job sets the state it relies on: jobs run in any order, and the RSX state a job's
     // list starts with is whatever the previous slot's list left.
-    if (Status s = w.ensure(80); !s) return s;
-    if (Status s = surfaceGBuffer(w.writer(), opt, res.layout); !s) return s;
-    CHECK(w.writer().put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
-          w.writer().put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
-          w.writer().put(a::NV4097_SET_DEPTH_MASK{.enable = true}) &&
-          w.writer().put(a::NV4097_SET_BLEND_ENABLE{.enable = false}));
+    cmdbuf::CommandWriter& cw = w.writer();
+    const bool target = surfaceGBuffer(cw, opt, res.layout) && cw.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+                        cw.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) && cw.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) &&
+                        cw.put(a::NV4097_SET_BLEND_ENABLE{.enable = false});
+    if (!target) return w.result(false);
     int lastAlbedo = -2, lastNormal = -2, lastCull = -1;
     std::vector<float> consts;
     consts.reserve(kDynamicConstants * 4);
@@ -92,12 +90,21 @@ Status writeGeometry(alloc::SubListWriter& w, const PassContext& ctx, std::span<
         desc[0] = mat.alphaMask ? kFpGBufferMasked : kFpGBuffer;
         desc[1] = kGBufferFpConstants;
         for (size_t i = 0; i < std::size(fp); ++i) desc[2 + i] = f2u(fp[i]);
-        const uint32_t stateWords = constantWords(consts.size()) + 5 * 4 + 2 * 16 + 16 + 12;
         // The object's state, then its program and draw (drawIndexedWithProgram places the
-        // program's descriptor in the chunk of the commands that read it).
+        // program's descriptor in the chunk of the commands that read it). What the state writes
+        // is decided here, so its word count is exact.
+        const bool baked = !dynamic && res.baked[oi];
+        const bool bindAlbedo = mat.albedoTexture != lastAlbedo && mat.albedoTexture >= 0;
+        const bool bindNormal = mat.normalTexture != lastNormal && mat.normalTexture >= 0;
+        const int cull = mat.doubleSided ? 0 : 1;
+        const bool setCull = cull != lastCull;
+        lastAlbedo = mat.albedoTexture, lastNormal = mat.normalTexture, lastCull = cull;
+        const size_t stateWords = gcm::kPutWords * (1 + 8 + (baked ? 2 : 1) + (setCull ? 1 : 0) + 2) +
+                                  gcm::transformConstantWords(consts.size()) +
+                                  gcm::kBindTexture2DWords * ((bindAlbedo ? 1 : 0) + (bindNormal ? 1 : 0));
         auto writeState = [&](cmdbuf::CommandWriter& c) {
             bool ok = c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{dynamic ? kVpGeometryDynamic : kVpGeometryStatic}) &&
-                      putConstants(c, 0, consts);
+                      gcm::setTransformConstants(c, 0, std::span<const float>(consts));
             const uint32_t vb = gm.vertices;
             ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, kAttrPosition) &&
                  c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb}, kAttrPosition) &&
@@ -107,27 +114,19 @@ Status writeGeometry(alloc::SubListWriter& w, const PassContext& ctx, std::span<
                  c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 24}, kAttrUv) &&
                  c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = kMeshVertexStride}, kAttrTangent) &&
                  c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = vb + 32}, kAttrTangent);
-            if (!dynamic && res.baked[oi])
+            if (baked)
                 ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = 16}, kAttrBaked) &&
                      c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = res.baked[oi]}, kAttrBaked);
             else
                 ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, kAttrBaked);
-            if (mat.albedoTexture != lastAlbedo && mat.albedoTexture >= 0) {
-                ok = ok && bindTexture(c, 0, res.textures[static_cast<size_t>(mat.albedoTexture)], true, gcm::TextureWrap::WRAP);
-            }
-            lastAlbedo = mat.albedoTexture;
-            if (mat.normalTexture != lastNormal && mat.normalTexture >= 0) {
-                ok = ok && bindTexture(c, 1, res.textures[static_cast<size_t>(mat.normalTexture)], true, gcm::TextureWrap::WRAP);
-            }
-            lastNormal = mat.normalTexture;
-            const int cull = mat.doubleSided ? 0 : 1;
-            if (cull != lastCull) ok = ok && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = cull == 1});
-            lastCull = cull;
+            if (bindAlbedo) ok = ok && bindTexture(c, 0, res.textures[static_cast<size_t>(mat.albedoTexture)], true, gcm::TextureWrap::WRAP);
+            if (bindNormal) ok = ok && bindTexture(c, 1, res.textures[static_cast<size_t>(mat.normalTexture)], true, gcm::TextureWrap::WRAP);
+            if (setCull) ok = ok && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = cull == 1});
             ok = ok && c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
                  c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32});
             return ok;
         };
-        if (Status s = drawIndexedWithProgram(w, desc, gm.indexCount, stateWords, writeState); !s) return s;
+        if (Status s = drawIndexedWithProgram(w, desc, gm.indexCount, static_cast<uint32_t>(stateWords), writeState); !s) return s;
     }
     visibleCount.fetch_add(visible, std::memory_order_relaxed);
     triangleCount.fetch_add(triangles, std::memory_order_relaxed);

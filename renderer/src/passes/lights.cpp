@@ -12,7 +12,6 @@
 namespace cf::render {
 
 namespace a = cmdbuf::args;
-namespace gcm = cmdbuf::gcm;
 using cmdbuf::Method;
 
 LightPlan planLight(const PassContext& ctx, uint32_t index, const FrameView& fv) {
@@ -53,16 +52,13 @@ LightPlan planLight(const PassContext& ctx, uint32_t index, const FrameView& fv)
 
 // RT0 only, additive, the G-buffer's depth and stencil and its layers on units 0–3.
 Status writeLightState(alloc::SubListWriter& w, const PassContext& ctx) {
-    if (Status s = w.ensure(160); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
-    if (Status s = surfaceGBuffer(c, ctx.opt, ctx.res.layout); !s) return s;
-    CHECK(c.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::TARGET_0}) &&
-          c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) && c.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}) &&
-          c.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = gcm::BlendFactor::ONE, .alpha = gcm::BlendFactor::ONE}) &&
-          c.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = gcm::BlendFactor::ONE, .alpha = gcm::BlendFactor::ONE}) &&
-          c.put(a::NV4097_SET_BLEND_EQUATION{.rgb = gcm::BlendEquation::FUNC_ADD, .alpha = gcm::BlendEquation::FUNC_ADD}) &&
-          bindGBuffer(c, ctx.opt, ctx.res.layout));
-    return {};
+    gcm::SurfaceDesc target = gbufferSurface(ctx.opt, ctx.res.layout);
+    target.target = gcm::SurfaceTarget::TARGET_0;
+    return w.result(gcm::setRenderTarget(c, target) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+                    gcm::setBlend(c, {.enable = true, .srcRgb = gcm::BlendFactor::ONE, .srcAlpha = gcm::BlendFactor::ONE,
+                                      .dstRgb = gcm::BlendFactor::ONE, .dstAlpha = gcm::BlendFactor::ONE}) &&
+                    bindGBuffer(c, ctx.opt, ctx.res.layout));
 }
 
 Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, LightPart part) {
@@ -86,7 +82,7 @@ Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t inde
 
     // The program descriptor: the light in view space, the inverse projection, the shadow map.
     const bool frankenstein = l.type == LightType::kFrankenstein;
-    std::optional<uint32_t> io, ioPoint;
+    std::vector<uint32_t> desc, pointDesc;
     if (shading) {
         const glm::vec3 pv = glm::vec3(fv.view * glm::vec4(l.position, 1.0f));
         const glm::vec3 dv = glm::normalize(glm::mat3(fv.view) * l.direction);
@@ -99,12 +95,8 @@ Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t inde
                            static_cast<float>(res.layout.sy)});
         if (frankenstein) {
             // The point part (outside the cone, unshadowed) has its own descriptor.
-            std::vector<uint32_t> pd = {kFpLightFrankenstein, kLightFpConstants};
-            for (float f : k) pd.push_back(f2u(f));
-            // Both descriptors and the light's commands share one chunk.
-            auto d = w.embedData(pd, static_cast<uint32_t>(2 + k.size() + (shadowed ? 20 : 0)) + 1 + kLightCommandWords);
-            if (!d) return d.error();
-            ioPoint = *d;
+            pointDesc = {kFpLightFrankenstein, kLightFpConstants};
+            for (float f : k) pointDesc.push_back(f2u(f));
         }
         // The light (a Frankenstein light's cone part is a spot).
         uint32_t program = l.type == LightType::kPoint ? kFpLightPoint : kFpLightSpot;
@@ -113,11 +105,8 @@ Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t inde
             pushRows(k, plan.shadowViewProj * glm::inverse(fv.view));
             k.insert(k.end(), {plan.shadowStrength, l.depthBias, 2.0f / static_cast<float>(kShadowMapSize), opt.reference ? 1.0f : 0.0f});
         }
-        std::vector<uint32_t> desc = {program, shadowed ? kShadowedLightFpConstants : kLightFpConstants};
+        desc = {program, shadowed ? kShadowedLightFpConstants : kLightFpConstants};
         for (float f : k) desc.push_back(f2u(f));
-        auto d = w.embedData(desc, kLightCommandWords);
-        if (!d) return d.error();
-        io = *d;
     }
     // The volumes: a sphere of the range; a cone of the range along the light's axis (the outer
     // angle; a Frankenstein light also uses its inner cone for the stencil composition).
@@ -143,126 +132,138 @@ Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t inde
     const bool query = opt.lightQueries && (mode == LightMode::kStencil || mode == LightMode::kDepthBoundsOnly);
     const uint32_t report = (kFirstLightReport + index) * gpu::kReportStride;
 
-    if (Status s = w.ensure(kLightVolumeWords); !s) return s;
-    cmdbuf::CommandWriter& c = w.writer();
-    auto volume = [&](uint32_t cullFace, uint32_t depthFunc) {
-        bool ok = c.put(a::NV4097_SET_CULL_FACE{.face = cullFace}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = depthFunc}) &&
-                  c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES});
-        const uint32_t drawWords = (count + 255) / 256;
-        for (uint32_t first = 0, i = 0; i < drawWords; ++i, first += 256)
-            ok = ok && c.put(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = std::min(256u, count - first)});
-        return ok && c.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END});
-    };
-    auto colorWrites = [&](bool on) {
-        return c.put(a::NV4097_SET_COLOR_MASK{.b = on, .g = on, .r = on, .a = on});
-    };
-    auto stencil = [&](bool enable, uint32_t func, uint32_t zpass, uint32_t zfail, uint32_t ref = 1, uint32_t funcMask = 0xFF,
-                       uint32_t writeMask = 0xFF) {
-        return c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = enable}) && c.put(a::NV4097_SET_STENCIL_FUNC{.func = func}) &&
-               c.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = ref}) && c.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = funcMask}) &&
-               c.put(a::NV4097_SET_STENCIL_MASK{.mask = writeMask}) && c.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::KEEP}) &&
-               c.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = zfail}) && c.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = zpass});
-    };
-    bool ok = c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = depthBounds}) &&
-              c.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = dbMin}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = dbMax});
-    if (shadowed && shading)
-        ok = ok && bindTexture(c, 4, GpuTexture{res.shadowMaps[index], kShadowMapSize, kShadowMapSize, 1}, true,
-                               gcm::TextureWrap::CLAMP_TO_EDGE, gcm::TextureFormat::DEPTH24_D8) &&
-             c.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = gcm::TextureWrap::CLAMP_TO_EDGE, .wrap_t = gcm::TextureWrap::CLAMP_TO_EDGE,
-                                                 .wrap_r = gcm::TextureWrap::CLAMP_TO_EDGE, .zfunc = gcm::TextureZfunc::LEQUAL}, 4);
-    if (mode == LightMode::kFullScreen) {
-        CHECK(ok && stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) &&
-              c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-              colorWrites(true));
-        if (frankenstein) {
-            CHECK(c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *ioPoint}));
-            if (Status s = fullScreenTriangle(w, res.fullScreenVb); !s) return s;
-            if (Status s = w.ensure(4); !s) return s;
+    // The light's commands, written by `commands` with the descriptors at `io` / `ioPoint`. Their
+    // word count depends only on the plan, so a dry run into a scratch chunk measures it exactly;
+    // the descriptors are then embedded with that many words reserved for the commands that read
+    // them (SubListWriter::embedData).
+    auto commands = [&](cmdbuf::CommandWriter& c, uint32_t io, uint32_t ioPoint) -> bool {
+        auto volume = [&](uint32_t cullFace, uint32_t depthFunc) {
+            return c.put(a::NV4097_SET_CULL_FACE{.face = cullFace}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = depthFunc}) &&
+                   gcm::drawIndexed(c, gcm::Primitive::TRIANGLES, 0, count);
+        };
+        auto colorWrites = [&](bool on) {
+            return c.put(a::NV4097_SET_COLOR_MASK{.b = on, .g = on, .r = on, .a = on});
+        };
+        auto stencil = [&](bool enable, uint32_t func, uint32_t zpass, uint32_t zfail, uint32_t ref = 1, uint32_t funcMask = 0xFF,
+                           uint32_t writeMask = 0xFF) {
+            return c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = enable}) &&
+                   gcm::setStencilFace(c, {.func = func, .ref = ref, .funcMask = funcMask, .writeMask = writeMask, .zfail = zfail, .zpass = zpass});
+        };
+        bool ok = c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = depthBounds}) &&
+                  c.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = dbMin}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = dbMax});
+        if (shadowed && shading) {
+            gcm::TextureDesc shadowMap = textureDesc(GpuTexture{res.shadowMaps[index], kShadowMapSize, kShadowMapSize, 1}, true,
+                                                     gcm::TextureWrap::CLAMP_TO_EDGE, gcm::TextureFormat::DEPTH24_D8);
+            shadowMap.zfunc = gcm::TextureZfunc::LEQUAL;  // the hardware depth compare
+            ok = ok && gcm::bindTexture2D(c, 4, shadowMap);
         }
-        CHECK(w.writer().put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
-        return fullScreenTriangle(w, res.fullScreenVb);
-    }
-    auto bindVolume = [&](Volume v) {
-        const bool isCone = v != Volume::kSphere;
-        std::vector<float> mvp;
-        pushRows(mvp, fv.viewProj * (isCone ? coneModel(v == Volume::kCone ? l.outerCone : l.innerCone) : sphereModel));
-        count = isCone ? res.coneIndices : res.sphereIndices;
-        return putConstants(c, 0, mvp) &&
-               c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = isCone ? res.coneVb : res.sphereVb}, 0) &&
-               c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = isCone ? res.coneIb : res.sphereIb});
+        if (mode == LightMode::kFullScreen) {
+            ok = ok && stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) &&
+                 c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+                 colorWrites(true);
+            if (frankenstein)
+                ok = ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = ioPoint}) &&
+                     fullScreenTriangle(c, res.fullScreenVb);
+            return ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+                   fullScreenTriangle(c, res.fullScreenVb);
+        }
+        auto bindVolume = [&](Volume v) {
+            const bool isCone = v != Volume::kSphere;
+            std::vector<float> mvp;
+            pushRows(mvp, fv.viewProj * (isCone ? coneModel(v == Volume::kCone ? l.outerCone : l.innerCone) : sphereModel));
+            count = isCone ? res.coneIndices : res.sphereIndices;
+            return gcm::setTransformConstants(c, 0, std::span<const float>(mvp)) &&
+                   c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = isCone ? res.coneVb : res.sphereVb}, 0) &&
+                   c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = isCone ? res.coneIb : res.sphereIb});
+        };
+        // The light's own volume (a Frankenstein light's first one is its sphere).
+        const Volume own = spot ? Volume::kCone : Volume::kSphere;
+        ok = ok && c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}) &&
+             c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpLightVolume}) &&
+             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = 12}, 0);
+        for (uint32_t i = 1; i <= kAttrBaked; ++i)
+            ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+        ok = ok && c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) && bindVolume(own);
+        if (mode == LightMode::kInside) {
+            // Back faces with GEQUAL: the pixels in front of the volume's far boundary. A Frankenstein
+            // light: its point part in the sphere, then its spot part in the cone.
+            ok = ok && stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) && colorWrites(true);
+            if (frankenstein)
+                ok = ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = ioPoint}) &&
+                     volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL) && bindVolume(Volume::kCone);
+            return ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+                   volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL);
+        }
+        if (mode == LightMode::kStencil && beforeShade) {
+            // Mark: back faces GEQUAL write 1 where they pass (0 where not), no colour, null program.
+            ok = ok && colorWrites(false) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program */ &&
+                 stencil(true, gcm::CompareFunc::ALWAYS, gcm::StencilOp::REPLACE, gcm::StencilOp::ZERO) &&
+                 volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL);
+        }
+        const bool useStencil = mode == LightMode::kStencil;
+        // Front faces LEQUAL (+ stencil = 1). The query pass clears the marks that fail the depth
+        // test; the shade pass the ones that pass, so the stencil is 0 again after every light.
+        if (query && beforeShade) {
+            ok = ok && colorWrites(false) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program */ &&
+                 stencil(useStencil, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::ZERO) &&
+                 c.put(a::NV4097_CLEAR_REPORT_VALUE{.type = gcm::ReportType::ZPASS_PIXEL_CNT}) &&
+                 c.put(a::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE{.enable = true}) && volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) &&
+                 c.put(a::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE{.enable = false}) &&
+                 c.put(a::NV4097_GET_REPORT{.offset = report, .type = gcm::ReportType::ZPASS_PIXEL_CNT});
+        }
+        if (!shading) return ok;
+        if (query) ok = ok && c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = report});
+        if (frankenstein && useStencil) {
+            // The notes' stencil composition. Bit 0 marks the sphere (above); bit 1 marks the inner
+            // cone (back faces GEQUAL set it, front faces clear it where they fail LEQUAL), where the
+            // point part is zero. The point part shades the sphere outside the inner cone, the spot
+            // part (shadowed) the cone; a last pass clears both bits.
+            ok = ok && colorWrites(false) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) && bindVolume(Volume::kInnerCone) &&
+                 stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::REPLACE, gcm::StencilOp::KEEP, 3, 1, 2) &&
+                 volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL) &&
+                 stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::ZERO, 3, 1, 2) &&
+                 volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && colorWrites(true) && bindVolume(Volume::kSphere) &&
+                 c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = ioPoint}) &&
+                 stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP, 1, 3, 0) &&
+                 volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && bindVolume(Volume::kCone) &&
+                 c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+                 stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP, 1, 1, 0) &&
+                 volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && colorWrites(false) && bindVolume(Volume::kSphere) &&
+                 c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) &&
+                 stencil(true, gcm::CompareFunc::ALWAYS, gcm::StencilOp::ZERO, gcm::StencilOp::ZERO, 0, 0xFF, 3) &&
+                 volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL);
+        } else {
+            if (frankenstein)  // without stencil: the point part in the sphere, then the spot part in the cone
+                ok = ok && colorWrites(true) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = ioPoint}) &&
+                     stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) &&
+                     volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && bindVolume(Volume::kCone);
+            ok = ok && colorWrites(true) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+                 stencil(useStencil, gcm::CompareFunc::EQUAL, gcm::StencilOp::ZERO, gcm::StencilOp::ZERO) &&
+                 volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL);
+        }
+        if (query) ok = ok && c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0});
+        return ok;
     };
-    // The light's own volume (a Frankenstein light's first one is its sphere).
-    const Volume own = spot ? Volume::kCone : Volume::kSphere;
-    ok = ok && c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}) &&
-         c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpLightVolume}) &&
-         c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = 12}, 0);
-    for (uint32_t i = 1; i <= kAttrBaked; ++i)
-        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
-    ok = ok && c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) && bindVolume(own);
-    if (mode == LightMode::kInside) {
-        // Back faces with GEQUAL: the pixels in front of the volume's far boundary. A Frankenstein
-        // light: its point part in the sphere, then its spot part in the cone.
-        ok = ok && stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) && colorWrites(true);
-        if (frankenstein)
-            ok = ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *ioPoint}) &&
-                 volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL) && bindVolume(Volume::kCone);
-        CHECK(ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
-              volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL));
-        return {};
+    cmdbuf::CommandWriter& out = w.writer();
+    if (!shading) return w.result(commands(out, 0, 0));  // no descriptors: the commands chain freely
+    std::vector<uint32_t> scratch(w.lastChunk().words);
+    cmdbuf::CommandWriter dry(scratch);
+    if (!commands(dry, 0, 0))
+        return Error{"a block is too small", "command memory", "a light's commands do not fit in a block", ExitCode::kUsage};
+    const uint32_t words = static_cast<uint32_t>(dry.size());
+    uint32_t ioPoint = 0;
+    if (frankenstein) {
+        // Both descriptors and the light's commands share one chunk.
+        auto d = w.embedData(pointDesc, static_cast<uint32_t>(desc.size()) + 1 + words);
+        if (!d) return d.error();
+        ioPoint = *d;
     }
-    if (mode == LightMode::kStencil && beforeShade) {
-        // Mark: back faces GEQUAL write 1 where they pass (0 where not), no colour, null program.
-        ok = ok && colorWrites(false) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program */ &&
-             stencil(true, gcm::CompareFunc::ALWAYS, gcm::StencilOp::REPLACE, gcm::StencilOp::ZERO) &&
-             volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL);
-    }
-    const bool useStencil = mode == LightMode::kStencil;
-    // Front faces LEQUAL (+ stencil = 1). The query pass clears the marks that fail the depth
-    // test; the shade pass the ones that pass, so the stencil is 0 again after every light.
-    if (query && beforeShade) {
-        ok = ok && colorWrites(false) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program */ &&
-             stencil(useStencil, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::ZERO) &&
-             c.put(a::NV4097_CLEAR_REPORT_VALUE{.type = gcm::ReportType::ZPASS_PIXEL_CNT}) &&
-             c.put(a::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE{.enable = true}) && volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) &&
-             c.put(a::NV4097_SET_ZPASS_PIXEL_COUNT_ENABLE{.enable = false}) &&
-             c.put(a::NV4097_GET_REPORT{.offset = report, .type = gcm::ReportType::ZPASS_PIXEL_CNT});
-    }
-    if (!shading) {
-        CHECK(ok);
-        return {};
-    }
-    if (query) ok = ok && c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = report});
-    if (frankenstein && useStencil) {
-        // The notes' stencil composition. Bit 0 marks the sphere (above); bit 1 marks the inner
-        // cone (back faces GEQUAL set it, front faces clear it where they fail LEQUAL), where the
-        // point part is zero. The point part shades the sphere outside the inner cone, the spot
-        // part (shadowed) the cone; a last pass clears both bits.
-        ok = ok && colorWrites(false) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) && bindVolume(Volume::kInnerCone) &&
-             stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::REPLACE, gcm::StencilOp::KEEP, 3, 1, 2) &&
-             volume(gcm::CullFace::FRONT, gcm::CompareFunc::GEQUAL) &&
-             stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::ZERO, 3, 1, 2) &&
-             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && colorWrites(true) && bindVolume(Volume::kSphere) &&
-             c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *ioPoint}) &&
-             stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP, 1, 3, 0) &&
-             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && bindVolume(Volume::kCone) &&
-             c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
-             stencil(true, gcm::CompareFunc::EQUAL, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP, 1, 1, 0) &&
-             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && colorWrites(false) && bindVolume(Volume::kSphere) &&
-             c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) &&
-             stencil(true, gcm::CompareFunc::ALWAYS, gcm::StencilOp::ZERO, gcm::StencilOp::ZERO, 0, 0xFF, 3) &&
-             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL);
-    } else {
-        if (frankenstein)  // without stencil: the point part in the sphere, then the spot part in the cone
-            ok = ok && colorWrites(true) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *ioPoint}) &&
-                 stencil(false, gcm::CompareFunc::ALWAYS, gcm::StencilOp::KEEP, gcm::StencilOp::KEEP) &&
-                 volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL) && bindVolume(Volume::kCone);
-        ok = ok && colorWrites(true) && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
-             stencil(useStencil, gcm::CompareFunc::EQUAL, gcm::StencilOp::ZERO, gcm::StencilOp::ZERO) &&
-             volume(gcm::CullFace::BACK, gcm::CompareFunc::LEQUAL);
-    }
-    if (query) ok = ok && c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0});
-    CHECK(ok);
-    return {};
+    auto io = w.embedData(desc, words);
+    if (!io) return io.error();
+    const size_t before = out.size();
+    const bool ok = commands(out, *io, ioPoint);
+    CHECK_MSG(!ok || out.size() - before == words, "a light's commands wrote other than their measured word count");
+    return w.result(ok);
 }
 
 }  // namespace cf::render

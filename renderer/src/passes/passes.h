@@ -30,15 +30,6 @@ inline constexpr uint32_t kPassLabel = display::labels::kPassEnd;
 enum Pass : uint32_t { kPassSetup, kPassGeometry, kPassSky, kPassLights, kPassResolve, kPassToneMap, kPassCount };
 inline constexpr const char* kPassNames[kPassCount] = {"setup", "geometry", "sky", "lights", "resolve", "tonemap"};
 
-// Command words of the writers whose programs read embedded data (the data's consumer must fit in
-// its chunk, SubListWriter::embedData): a full-screen triangle, and a light's volume passes (the
-// volumes' commands, plus a full-screen triangle pair in the reference mode).
-inline constexpr uint32_t kFullScreenTriangleWords = 24;
-inline constexpr uint32_t kLightVolumeWords = 400;
-inline constexpr uint32_t kLightCommandWords = kLightVolumeWords + 2 * kFullScreenTriangleWords + 8;
-static_assert(kLightCommandWords + 2 * (2 + 64) + 2 + 1 + 2 * 4 <= kMinBlockBytes / 4,
-              "the smallest block must hold a light's two descriptors and its commands");
-
 // Light i's occlusion query lands in report entry kFirstLightReport + i (local report area).
 inline constexpr uint32_t kFirstLightReport = 16;
 inline constexpr uint32_t kMaxLights = gpu::kReportCount - kFirstLightReport;

@@ -4,7 +4,6 @@
 namespace cf::render {
 
 namespace a = cmdbuf::args;
-namespace gcm = cmdbuf::gcm;
 using cmdbuf::Method;
 
 Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx) {
@@ -13,9 +12,8 @@ Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx) {
     const Layout& L = res.layout;
     const uint32_t W = opt.width, H = opt.height;
     // Resolve RT0: the NV3089 scaled blit averages the samples of each pixel (box filter).
-    if (Status s = w.ensure(64); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
-    CHECK(c.put(a::NV3089_SET_CONTEXT_DMA_IMAGE{.handle = gcm::ContextDma::MEMORY_FRAME_BUFFER}) &&
+    const bool ok = c.put(a::NV3089_SET_CONTEXT_DMA_IMAGE{.handle = gcm::ContextDma::MEMORY_FRAME_BUFFER}) &&
           c.put(a::NV3089_SET_CONTEXT_SURFACE{.handle = gcm::ContextSurface::SURFACE2D}) &&
           c.put(a::NV3062_SET_CONTEXT_DMA_IMAGE_DESTIN{.handle = gcm::ContextDma::MEMORY_FRAME_BUFFER}) &&
           c.put(a::NV3062_SET_COLOR_FORMAT{.format = gcm::Surface2dFormat::A8R8G8B8}) &&
@@ -29,7 +27,8 @@ Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx) {
           c.put(a::NV3089_IMAGE_IN_SIZE{.width = W * L.sx, .height = H * L.sy}) &&
           c.put(a::NV3089_IMAGE_IN_FORMAT{.pitch = L.colorPitch, .origin = gcm::TransferOrigin::CORNER,
                                           .interpolator = gcm::TransferInterpolator::FOH}) &&
-          c.put(a::NV3089_IMAGE_IN_OFFSET{.offset = L.rt[0]}) && c.put(a::NV3089_IMAGE_IN{.x = 0, .y = 0}));
+          c.put(a::NV3089_IMAGE_IN_OFFSET{.offset = L.rt[0]}) && c.put(a::NV3089_IMAGE_IN{.x = 0, .y = 0});
+    if (!ok) return w.result(ok);
     return passEnd(w, kPassResolve);
 }
 

@@ -4,17 +4,15 @@
 namespace cf::render {
 
 namespace a = cmdbuf::args;
-namespace gcm = cmdbuf::gcm;
 using cmdbuf::Method;
 
 Status writeSetup(alloc::SubListWriter& w, const PassContext& ctx) {
     const RenderOptions& opt = ctx.opt;
     const FrameResources& res = ctx.res;
-    if (Status s = w.ensure(80); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
-    if (Status s = surfaceGBuffer(c, opt, res.layout); !s) return s;
     // Clear colour, depth (far) and stencil of the whole G-buffer.
-    CHECK(c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
+    const bool ok = surfaceGBuffer(c, opt, res.layout) &&
+          c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
           c.put(a::NV4097_SET_COLOR_MASK_MRT{.mrt1_a = true, .mrt1_r = true, .mrt1_g = true, .mrt1_b = true,
                                              .mrt2_a = true, .mrt2_r = true, .mrt2_g = true, .mrt2_b = true,
                                              .mrt3_a = true, .mrt3_r = true, .mrt3_g = true, .mrt3_b = true}) &&
@@ -28,7 +26,8 @@ Status writeSetup(alloc::SubListWriter& w, const PassContext& ctx) {
           c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}) &&
           c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
           c.put(a::NV4097_SET_CULL_FACE{.face = gcm::CullFace::BACK}) &&
-          c.put(a::NV4097_SET_FRONT_FACE{.face = gcm::FrontFace::CCW}));
+          c.put(a::NV4097_SET_FRONT_FACE{.face = gcm::FrontFace::CCW});
+    if (!ok) return w.result(ok);
     return passEnd(w, kPassSetup);
 }
 

@@ -9,7 +9,6 @@
 namespace cf::render {
 
 namespace a = cmdbuf::args;
-namespace gcm = cmdbuf::gcm;
 using cmdbuf::Method;
 
 Status writeShadowMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, double t,
@@ -22,26 +21,13 @@ Status writeShadowMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
     const Light& l = scene.lights[index];
     const bool query = opt.lightQueries && (plan.mode == LightMode::kStencil || plan.mode == LightMode::kDepthBoundsOnly);
     const uint32_t report = (kFirstLightReport + index) * gpu::kReportStride;
-    const float S = static_cast<float>(kShadowMapSize);
-    const float scale[4] = {S / 2, -S / 2, 0.5f, 0.0f}, offset[4] = {S / 2, S / 2, 0.5f, 0.0f};
-    uint32_t sw[4], ow[4];
-    for (int i = 0; i < 4; ++i) sw[i] = f2u(scale[i]), ow[i] = f2u(offset[i]);
-    if (Status s = w.ensure(96); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
     // Under conditional rendering on the light's query: an invisible light renders no shadow map
     // (its clear is skipped too), with no read-back by the CPU.
     bool ok = !query || c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = report});
     ok = ok &&
-         c.put(a::NV4097_SET_SURFACE_FORMAT{.color = gcm::SurfaceColorFormat::A8R8G8B8, .depth = gcm::SurfaceDepthFormat::Z24S8,
-                                            .type = gcm::SurfaceType::PITCH, .antialias = gcm::SurfaceAntialias::CENTER_1}) &&
-         c.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::NONE}) &&
-         c.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = res.shadowMaps[index]}) &&
-         c.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = kShadowMapSize * 4}) &&
-         c.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = kShadowMapSize}) &&
-         c.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = kShadowMapSize}) &&
-         c.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = kShadowMapSize}) &&
-         c.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = kShadowMapSize}) &&
-         c.putArray(Method::NV4097_SET_VIEWPORT_SCALE, 0, sw) && c.putArray(Method::NV4097_SET_VIEWPORT_OFFSET, 0, ow) &&
+         gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::NONE, .zetaOffset = res.shadowMaps[index], .zetaPitch = kShadowMapSize * 4,
+                                  .width = kShadowMapSize, .height = kShadowMapSize}) &&
          c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
          c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && c.put(a::NV4097_SET_COLOR_MASK{}) &&
          c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
@@ -52,7 +38,7 @@ Status writeShadowMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
          c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpLightVolume});
     for (uint32_t i = 1; i <= kAttrBaked; ++i)
         ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
-    CHECK(ok);
+    if (!ok) return w.result(ok);
     // Shadow-caster culling (the notes): an object casts only if it is in the light's frustum and
     // its shadow can fall into the camera's (its bounds swept away from the light to the range),
     // and only if it is big enough on screen and in the shadow map (per-object thresholds, scaled
@@ -81,19 +67,15 @@ Status writeShadowMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
         ++casters;
         std::vector<float> mvp;
         pushRows(mvp, plan.shadowViewProj * world);
-        if (Status s = w.ensure(constantWords(mvp.size()) + 16); !s) return s;
-        cmdbuf::CommandWriter& cw = w.writer();
-        CHECK(putConstants(cw, 0, mvp) &&
-              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
-              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
-              cw.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
-              cw.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
-              cw.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}));
-        if (Status s = drawIndexedAndEnd(w, gm.indexCount); !s) return s;
+        ok = gcm::setTransformConstants(c, 0, std::span<const float>(mvp)) &&
+             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
+             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
+             c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
+             c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
+             gcm::drawIndexed(c, gcm::Primitive::TRIANGLES, 0, gm.indexCount);
+        if (!ok) return w.result(ok);
     }
-    if (Status s = w.ensure(4); !s) return s;
-    CHECK(w.writer().put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}));
-    return {};
+    return w.result(c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}));
 }
 
 }  // namespace cf::render

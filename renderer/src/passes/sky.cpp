@@ -6,7 +6,6 @@
 namespace cf::render {
 
 namespace a = cmdbuf::args;
-namespace gcm = cmdbuf::gcm;
 using cmdbuf::Method;
 
 Status writeSky(alloc::SubListWriter& w, const PassContext& ctx) {
@@ -15,14 +14,14 @@ Status writeSky(alloc::SubListWriter& w, const PassContext& ctx) {
     // A full-screen triangle at the far plane, depth LEQUAL without writes: only pixels no
     // geometry covered pass.
     const uint32_t desc[6] = {kFpSky, 1, f2u(scene.skyColor.x), f2u(scene.skyColor.y), f2u(scene.skyColor.z), 0};
-    auto io = w.embedData(desc, 24 + kFullScreenTriangleWords);
+    auto io = w.embedData(desc, 4 * gcm::kPutWords + kFullScreenTriangleWords);
     if (!io) return io.error();
-    if (Status s = w.ensure(24); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
-    CHECK(c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
-          c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-          c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
-    if (Status s = fullScreenTriangle(w, res.fullScreenVb); !s) return s;
+    const bool ok = c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+                    c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+                    c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
+                    fullScreenTriangle(c, res.fullScreenVb);
+    if (!ok) return w.result(ok);
     return passEnd(w, kPassSky);
 }
 
