@@ -13,6 +13,7 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "cmdbuf/gcm.h"
 #include "cmdbuf/writer.h"
 #include "gpu_emu/programs.h"
 #include "gpu_emu/rsx.h"
@@ -239,23 +240,6 @@ void check(bool ok) {
     }
 }
 
-void putFloats(cmdbuf::CommandWriter& w, Method m, std::initializer_list<float> f) {
-    std::vector<uint32_t> words;
-    for (float x : f) words.push_back(std::bit_cast<uint32_t>(x));
-    check(w.putArray(m, 0, words));
-}
-
-void constants(cmdbuf::CommandWriter& w, uint32_t slot, const float* data, uint32_t vec4s) {
-    check(w.put(a::NV4097_SET_TRANSFORM_CONSTANT_LOAD{.slot = slot}));
-    std::vector<uint32_t> words(data ? vec4s * 4 : 0);
-    for (size_t i = 0; i < words.size(); ++i) words[i] = std::bit_cast<uint32_t>(data[i]);
-    for (size_t i = 0; i < words.size(); i += 32) {
-        const size_t n = std::min<size_t>(32, words.size() - i);
-        if (i) check(w.put(a::NV4097_SET_TRANSFORM_CONSTANT_LOAD{.slot = slot + static_cast<uint32_t>(i / 4)}));
-        check(w.putArray(Method::NV4097_SET_TRANSFORM_CONSTANT, 0, std::span(words).subspan(i, n)));
-    }
-}
-
 uint32_t program(Harness& h, uint32_t id, std::initializer_list<float> c) {
     std::vector<uint32_t> d = {id, static_cast<uint32_t>((c.size() + 3) / 4)};
     for (float f : c) d.push_back(std::bit_cast<uint32_t>(f));
@@ -273,26 +257,14 @@ void surface(cmdbuf::CommandWriter& w, uint32_t samples, uint32_t targets, uint3
     const uint32_t* rt = offsets ? offsets : (msaa ? kRtMsaa : kRt);
     const uint32_t z = zeta ? zeta : (msaa ? kZetaMsaa : kZeta);
     const uint32_t targetEnum = targets == 4 ? g::SurfaceTarget::TARGET_MRT3 : targets == 0 ? g::SurfaceTarget::NONE : g::SurfaceTarget::TARGET_0;
-    check(w.put(a::NV4097_SET_SURFACE_FORMAT{.color = g::SurfaceColorFormat::A8R8G8B8, .depth = g::SurfaceDepthFormat::Z24S8,
-                                             .type = g::SurfaceType::PITCH,
-                                             .antialias = samples == 4   ? g::SurfaceAntialias::SQUARE_CENTERED_4
-                                                          : samples == 2 ? g::SurfaceAntialias::DIAGONAL_CENTERED_2
-                                                                         : g::SurfaceAntialias::CENTER_1}) &&
-          w.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = targetEnum}) &&
-          w.put(a::NV4097_SET_SURFACE_COLOR_AOFFSET{.offset = rt[0]}) && w.put(a::NV4097_SET_SURFACE_PITCH_A{.pitch = width * sx * 4}) &&
-          w.put(a::NV4097_SET_SURFACE_COLOR_BOFFSET{.offset = rt[1]}) && w.put(a::NV4097_SET_SURFACE_PITCH_B{.pitch = width * sx * 4}) &&
-          w.put(a::NV4097_SET_SURFACE_COLOR_COFFSET{.offset = rt[2]}) && w.put(a::NV4097_SET_SURFACE_PITCH_C{.pitch = width * sx * 4}) &&
-          w.put(a::NV4097_SET_SURFACE_COLOR_DOFFSET{.offset = rt[3]}) && w.put(a::NV4097_SET_SURFACE_PITCH_D{.pitch = width * sx * 4}) &&
-          w.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = z}) && w.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = width * sx * 4}) &&
-          w.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = width}) &&
-          w.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = height}) &&
-          w.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = width}) && w.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = height}) &&
+    const uint32_t pitch = width * sx * 4;
+    check(g::setRenderTarget(w, {.antialias = g::antialiasFor(samples), .target = targetEnum, .colorOffset = {rt[0], rt[1], rt[2], rt[3]},
+                                 .colorPitch = {pitch, pitch, pitch, pitch}, .zetaOffset = z, .zetaPitch = pitch,
+                                 .width = width, .height = height}) &&
           w.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
           w.put(a::NV4097_SET_COLOR_MASK_MRT{.mrt1_a = true, .mrt1_r = true, .mrt1_g = true, .mrt1_b = true, .mrt2_a = true,
                                              .mrt2_r = true, .mrt2_g = true, .mrt2_b = true, .mrt3_a = true, .mrt3_r = true,
                                              .mrt3_g = true, .mrt3_b = true}));
-    putFloats(w, Method::NV4097_SET_VIEWPORT_SCALE, {width / 2.0f, -(height / 2.0f), 0.5f, 0});
-    putFloats(w, Method::NV4097_SET_VIEWPORT_OFFSET, {width / 2.0f, height / 2.0f, 0.5f, 0});
 }
 
 void clearAll(cmdbuf::CommandWriter& w) {
@@ -348,12 +320,7 @@ void drawIndexed(cmdbuf::CommandWriter& w, const Mesh& m, uint32_t attributes, u
     }
     check(w.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = m.indexOffset}) &&
           w.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = g::Location::LOCAL, .type = g::IndexType::U32}) &&
-          w.put(a::NV4097_SET_BEGIN_END{.primitive = g::Primitive::TRIANGLES}));
-    std::vector<uint32_t> draws;
-    for (uint32_t first = 0; first < m.indexCount; first += 256)
-        draws.push_back(a::NV4097_DRAW_INDEX_ARRAY{.first = first, .count = std::min(256u, m.indexCount - first)}.pack());
-    check(w.putNonIncreasing(Method::NV4097_DRAW_INDEX_ARRAY, 0, draws));
-    check(w.put(a::NV4097_SET_BEGIN_END{.primitive = g::Primitive::END}));
+          g::drawIndexed(w, g::Primitive::TRIANGLES, 0, m.indexCount));
 }
 
 struct Scene {
@@ -368,7 +335,7 @@ void gridState(Harness& h, cmdbuf::CommandWriter& w, bool depthOnly) {
     for (int r = 0; r < 4; ++r)
         for (int k = 0; k < 4; ++k) c[r * 4 + k] = mvp[k][r];
     c[16] = c[21] = c[26] = 1;  // view rotation = identity
-    constants(w, 0, c, 7);
+    check(g::setTransformConstants(w, 0, std::span<const float>(c, 28)));
     check(w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = kVpGrid}) &&
           w.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}) && w.put(a::NV4097_SET_CULL_FACE{.face = g::CullFace::BACK}) &&
           w.put(a::NV4097_SET_FRONT_FACE{.face = g::FrontFace::CCW}) && w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
@@ -393,16 +360,9 @@ size_t gbufferStream(Harness& h, cmdbuf::CommandWriter& w, const Scene& s, uint3
 
 void textureUnit(cmdbuf::CommandWriter& w, uint32_t unit, uint32_t offset, uint32_t width, uint32_t height, uint32_t format,
                  uint32_t zfunc = g::TextureZfunc::NEVER, bool linearFilter = false) {
-    check(w.put(a::NV4097_SET_TEXTURE_OFFSET{.offset = offset}, unit) &&
-          w.put(a::NV4097_SET_TEXTURE_FORMAT{.location = g::LocationPlus1::LOCAL, .dimension = 2, .format = format, .linear = true,
-                                             .format_bit7 = true, .mipmap = 1}, unit) &&
-          w.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = g::TextureWrap::CLAMP_TO_EDGE, .wrap_t = g::TextureWrap::CLAMP_TO_EDGE,
-                                              .wrap_r = g::TextureWrap::CLAMP_TO_EDGE, .zfunc = zfunc}, unit) &&
-          w.put(a::NV4097_SET_TEXTURE_CONTROL0{.max_lod = 12 * 256, .enable = true}, unit) &&
-          w.put(a::NV4097_SET_TEXTURE_FILTER{.min = linearFilter ? g::TextureMinFilter::LINEAR : g::TextureMinFilter::NEAREST,
-                                             .mag = linearFilter ? g::TextureMagFilter::LINEAR : g::TextureMagFilter::NEAREST}, unit) &&
-          w.put(a::NV4097_SET_TEXTURE_IMAGE_RECT{.height = height, .width = width}, unit) &&
-          w.put(a::NV4097_SET_TEXTURE_CONTROL3{.pitch = width * 4, .depth = 1}, unit));
+    check(g::bindTexture2D(w, unit, {.offset = offset, .format = format, .width = width, .height = height, .zfunc = zfunc,
+                                     .minFilter = linearFilter ? g::TextureMinFilter::LINEAR : g::TextureMinFilter::NEAREST,
+                                     .magFilter = linearFilter ? g::TextureMagFilter::LINEAR : g::TextureMagFilter::NEAREST}));
 }
 
 Mesh fullscreenTriangle(Harness& h) {
@@ -432,15 +392,13 @@ size_t sunStream(Harness& h, cmdbuf::CommandWriter& w, bool pcf) {
     check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = prog}) &&
           w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = kVpFullscreen}) &&
           w.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) &&
-          w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) && w.put(a::NV4097_SET_BLEND_ENABLE{.enable = true}) &&
-          w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = g::BlendFactor::ONE, .alpha = g::BlendFactor::ONE}) &&
-          w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = g::BlendFactor::ONE, .alpha = g::BlendFactor::ONE}) &&
-          w.put(a::NV4097_SET_BLEND_EQUATION{.rgb = g::BlendEquation::FUNC_ADD, .alpha = g::BlendEquation::FUNC_ADD}));
+          w.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
+          g::setBlend(w, {.enable = true, .srcRgb = g::BlendFactor::ONE, .srcAlpha = g::BlendFactor::ONE, .dstRgb = g::BlendFactor::ONE,
+                          .dstAlpha = g::BlendFactor::ONE}));
     check(w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{}, 1) && w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{}, 2) &&
           w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = g::VertexType::F, .size = 2, .stride = 8}, 0) &&
           w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = tri.vertexOffset}, 0) &&
-          w.put(a::NV4097_SET_BEGIN_END{.primitive = g::Primitive::TRIANGLES}) &&
-          w.put(a::NV4097_DRAW_ARRAYS{.first = 0, .count = 3}) && w.put(a::NV4097_SET_BEGIN_END{.primitive = g::Primitive::END}));
+          g::drawArrays(w, g::Primitive::TRIANGLES, 0, 3));
     return w.size();
 }
 
@@ -491,7 +449,7 @@ size_t lightsStream(Harness& h, cmdbuf::CommandWriter& w) {
         float c[16];
         for (int rr = 0; rr < 4; ++rr)
             for (int k = 0; k < 4; ++k) c[rr * 4 + k] = mvp[k][rr];
-        constants(w, 0, c, 4);
+        check(g::setTransformConstants(w, 0, std::span<const float>(c, 16)));
         const glm::vec4 clip = proj * glm::vec4(x, y, z, 1);
         const float su = clip.x / clip.w * 0.5f + 0.5f, sv = 0.5f - clip.y / clip.w * 0.5f;
         const uint32_t prog = program(h, kFpLight, {su, sv, 0, r, rnd(), rnd(), rnd(), 1});

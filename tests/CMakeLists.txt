@@ -25,7 +25,7 @@ cellframe_test(cmdbuf_table_test
   LABELS "cmdbuf")
 
 cellframe_test(cmdbuf_codec_test
-  SOURCES cmdbuf/writer_test.cpp cmdbuf/decoder_test.cpp cmdbuf/disasm_test.cpp
+  SOURCES cmdbuf/writer_test.cpp cmdbuf/decoder_test.cpp cmdbuf/disasm_test.cpp cmdbuf/gcm_test.cpp
   DEPS cellframe::cmdbuf
   LABELS "cmdbuf;memory")
 

@@ -149,7 +149,17 @@ void SubListWriter::openStaging() {
         m_writer.emplace(commands, m_chunk.io);
         m_writer->setOverflowHandler(this);
     }
-    m_reservedUntil = 0;
+}
+
+void SubListWriter::beginConsumer(uint32_t words) {
+    CHECK(!m_inConsumer);
+    m_inConsumer = true;
+    m_writer->setSpan(std::span<uint32_t>(m_staging).first(m_writer->size() + words));
+}
+
+void SubListWriter::endConsumer() {
+    m_inConsumer = false;
+    if (!m_closed) m_writer->setSpan(std::span<uint32_t>(m_staging).first(m_chunk.words - 1));
 }
 
 void SubListWriter::publishAndLink(uint32_t tail) {
@@ -188,9 +198,8 @@ Status SubListWriter::ensure(uint32_t words) {
 bool SubListWriter::makeRoom(cmdbuf::CommandWriter& w, size_t words) {
     CHECK_EQ(&w, &*m_writer);
     if (m_closed) return false;
-    // The commands that read embedded data must stay in its chunk (embedData).
-    CHECK_MSG(m_writer->size() >= m_reservedUntil,
-              "the commands that read embedded data outgrew the words embedData() reserved for them");
+    // The commands that read embedded data must stay in its chunk (embed).
+    CHECK_MSG(!m_inConsumer, "the commands that read embedded data outgrew the words embed() reserved for them");
     if (Status s = chain(static_cast<uint32_t>(words)); !s) {
         m_error = s.error();
         return false;
@@ -256,7 +265,6 @@ Result<uint32_t> SubListWriter::embedData(std::span<const uint32_t> data, uint32
     const uint32_t at = m_writer->offset();
     for (uint32_t w : data) CHECK(m_writer->putWord(w));
     m_dataWords += data.size();
-    m_reservedUntil = m_writer->size() + consumerWords;
     return at;
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <bit>
 #include <atomic>
 #include <thread>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "allocator/allocator.h"
 #include "allocator/checker.h"
 #include "cmdbuf/decoder.h"
+#include "cmdbuf/gcm.h"
 
 namespace cf::alloc {
 namespace {
@@ -226,6 +228,198 @@ TEST(SubListWriter, LinksEachChunkBehindTheTailOfThePreviousOne) {
     for (uint32_t i = 0; i < 16; ++i) linked |= mem[i] == cmdbuf::oldJumpWord(a->ioBase() + 64);
     EXPECT_TRUE(linked);
     EXPECT_EQ(main[2], (72u + static_cast<uint32_t>(w.lastChunk().block)) * kLabelStride);  // the epilogue frees the last block
+}
+
+// The stream a sub-list left in memory, followed from its first chunk through the JUMPs to its
+// RETURN, decoding each chunk within its own bounds: a packet split across chunks would be a
+// partial packet at a chunk's end. Returns the registers written, without the chain prologues.
+struct Walked {
+    std::vector<std::pair<cmdbuf::Method, uint32_t>> calls;
+    std::vector<uint32_t> jumps;  // the chunk-boundary JUMP targets, in order
+    bool partial = false, returned = false;
+};
+Walked walk(const CommandAllocator& a, uint32_t start, uint32_t chunkBytes) {
+    struct V : cmdbuf::DecoderVisitor {
+        Walked* out;
+        bool jumped = false, ret = false;
+        uint32_t target = 0;
+        bool onMethod(size_t, const cmdbuf::MethodCall& c) {
+            if (c.method != cmdbuf::Method::NV4097_SET_SEMAPHORE_OFFSET && c.method != cmdbuf::Method::NV4097_BACK_END_WRITE_SEMAPHORE_RELEASE)
+                out->calls.emplace_back(c.method, c.value);
+            return true;
+        }
+        void onJump(size_t, uint32_t t, bool) { jumped = true, target = t; }
+        void onReturn(size_t) { ret = true; }
+    };
+    Walked w;
+    const uint32_t* mem = static_cast<const uint32_t*>(const_cast<CommandAllocator&>(a).regionHost());
+    uint32_t io = start;
+    for (int chunks = 0; chunks < 64 && !w.returned && !w.partial; ++chunks) {
+        const uint32_t chunkStart = io - (io - a.ioBase()) % chunkBytes;
+        const std::span<const uint32_t> words(mem + (chunkStart - a.ioBase()) / 4, chunkBytes / 4);
+        for (size_t at = (io - chunkStart) / 4; at < words.size();) {
+            V v;
+            v.out = &w;
+            const size_t n = cmdbuf::decodePacket(words.subspan(at), v);
+            if (n == 0) {
+                w.partial = true;
+                break;
+            }
+            at += n;
+            if (v.ret) {
+                w.returned = true;
+                break;
+            }
+            if (v.jumped) {
+                // A JUMP over embedded data stays in the chunk; the tail leaves it.
+                if (v.target >= chunkStart && v.target < chunkStart + chunkBytes) {
+                    at = (v.target - chunkStart) / 4;
+                    continue;
+                }
+                w.jumps.push_back(v.target);
+                io = v.target;
+                break;
+            }
+        }
+    }
+    return w;
+}
+
+TEST(SubListWriter, APacketLargerThanWhatIsLeftChainsWholeBehindAJump) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(4, 64), labels);  // 16 words a block: 15 for commands, the tail
+    a->initLabels();
+    SubListWriter w(*a, WriterId{});
+    ASSERT_TRUE(w.begin().ok());
+    cmdbuf::CommandWriter& c = w.writer();
+    for (int i = 0; i < 6; ++i) ASSERT_TRUE(c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0x100u + static_cast<uint32_t>(i)));
+    EXPECT_EQ(w.chunks(), 1u);
+    EXPECT_EQ(c.remaining(), 3u);
+    // The viewport's scale is one 5-word packet: it does not fit the 3 words left and goes to block 1.
+    ASSERT_TRUE(cmdbuf::gcm::setViewport(c, 0, 0, 64, 32));
+    EXPECT_EQ(w.chunks(), 2u);
+    ASSERT_TRUE(w.finish().ok());
+    const uint32_t* mem = static_cast<const uint32_t*>(a->regionHost());
+    const uint32_t block1 = (w.lastChunk().io - a->ioBase()) / 4;
+    // Block 0 ends with the tail right after its last command: a JUMP to block 1.
+    EXPECT_EQ(mem[12], cmdbuf::oldJumpWord(w.lastChunk().io));
+    // Block 1: the prologue that frees block 0, then the packet, whole.
+    EXPECT_EQ(mem[block1 + 1], 72u * kLabelStride);
+    EXPECT_EQ(mem[block1 + 4], cmdbuf::methodHeader(cmdbuf::methodInfo(cmdbuf::Method::NV4097_SET_VIEWPORT_SCALE).address(0), 4));
+    EXPECT_EQ(mem[block1 + 5], std::bit_cast<uint32_t>(32.0f));
+    const Walked s = walk(*a, a->ioBase(), 64);
+    EXPECT_FALSE(s.partial);
+    EXPECT_TRUE(s.returned);
+    ASSERT_EQ(s.jumps.size(), 1u);
+    EXPECT_EQ(s.jumps[0], w.lastChunk().io);
+    ASSERT_EQ(s.calls.size(), 6u + 8u);
+    EXPECT_EQ(s.calls[5].second, 0x105u);
+    EXPECT_EQ(s.calls[6].first, cmdbuf::Method::NV4097_SET_VIEWPORT_SCALE);
+}
+
+TEST(SubListWriter, PacketsOfEverySizeAreNeverSplitAcrossChunks) {
+    for (uint32_t blockBytes : {192u, 256u, 1024u}) {
+        ArrayLabels labels;
+        auto a = CommandAllocator::create(fenced(64, blockBytes), labels);
+        a->initLabels();
+        SubListWriter w(*a, WriterId{});
+        ASSERT_TRUE(w.begin().ok());
+        cmdbuf::CommandWriter& c = w.writer();
+        std::vector<std::pair<cmdbuf::Method, uint32_t>> expect;
+        uint32_t value = 1;
+        // Constant uploads of 1–24 words (two packets each) and single writes, in a pattern that
+        // meets every remainder of the chunk.
+        for (uint32_t i = 0; i < 200 && w.chunks() < 60; ++i) {
+            const uint32_t n = 1 + (i * 7) % 24;
+            std::vector<uint32_t> values(n);
+            for (uint32_t& v : values) v = value++;
+            ASSERT_TRUE(cmdbuf::gcm::setTransformConstants(c, i % 100, values)) << w.result(false).error().message();
+            expect.emplace_back(cmdbuf::Method::NV4097_SET_TRANSFORM_CONSTANT_LOAD, i % 100);
+            for (uint32_t v : values) expect.emplace_back(cmdbuf::Method::NV4097_SET_TRANSFORM_CONSTANT, v);
+            ASSERT_TRUE(c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MAX, 0, value));
+            expect.emplace_back(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MAX, value++);
+        }
+        ASSERT_TRUE(w.finish().ok());
+        ASSERT_GT(w.chunks(), 3u);
+        const Walked s = walk(*a, w.startOffset(), blockBytes);
+        EXPECT_FALSE(s.partial) << "a packet crosses a chunk boundary (block of " << blockBytes << " bytes)";
+        EXPECT_TRUE(s.returned);
+        EXPECT_EQ(s.jumps.size(), w.chunks() - 1);
+        EXPECT_EQ(s.calls, expect) << "block of " << blockBytes << " bytes";
+    }
+}
+
+TEST(SubListWriter, AFailedChainFailsTheCommandAndTellsWhy) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(2, 64), labels);  // two blocks, nobody frees them
+    a->initLabels();
+    const WriterId head{0, 0, 0, false, 0, "head"};
+    SubListWriter w(*a, head);
+    ASSERT_TRUE(w.begin().ok());
+    cmdbuf::CommandWriter& c = w.writer();
+    bool ok = true;
+    for (int i = 0; i < 40 && ok; ++i) ok = c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0);
+    EXPECT_FALSE(ok) << "wrote more than two blocks hold";
+    const Status s = w.result(ok);
+    ASSERT_FALSE(s.ok());
+    EXPECT_FALSE(c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0)) << "wrote on after the list was closed";
+    EXPECT_TRUE(w.finish().ok());  // already closed by the failed chain
+    // A packet larger than a whole block is a usage error, reported the same way.
+    ArrayLabels labels2;
+    auto b = CommandAllocator::create(fenced(4, 64), labels2);
+    b->initLabels();
+    SubListWriter w2(*b, WriterId{});
+    ASSERT_TRUE(w2.begin().ok());
+    const uint32_t big[20] = {};
+    EXPECT_FALSE(cmdbuf::gcm::setTransformConstants(w2.writer(), 0, big));
+    const Status s2 = w2.result(false);
+    ASSERT_FALSE(s2.ok());
+    EXPECT_EQ(s2.error().code, ExitCode::kUsage);
+    EXPECT_TRUE(w2.finish().ok());
+}
+
+// embed() reserves 4 words for the consumer, which writes 16.
+void overgrowTheReservation() {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(4, 64), labels);
+    a->initLabels();
+    SubListWriter w(*a, WriterId{});
+    (void)w.begin();
+    const uint32_t data[2] = {1, 2};
+    (void)w.embed(data, 4, [](cmdbuf::CommandWriter& c, uint32_t) {
+        bool ok = true;
+        for (int i = 0; i < 8; ++i) ok = ok && c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0);
+        return ok;
+    });
+}
+
+TEST(SubListWriterDeathTest, AConsumerOutgrowingItsReservationIsCaught) {
+    EXPECT_DEATH(overgrowTheReservation(), "outgrew");
+}
+
+TEST(SubListWriter, AConsumerWithinItsReservationStaysBesideItsData) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(4, 128), labels);  // 32 words a block
+    a->initLabels();
+    SubListWriter w(*a, WriterId{});
+    ASSERT_TRUE(w.begin().ok());
+    for (int i = 0; i < 14; ++i) ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));
+    const uint32_t data[2] = {7, 8};
+    uint32_t dataIo = 0, consumerIo = 0;
+    // 2 data words + JUMP + 6 consumer words do not fit the 3 left of block 0: all go to block 1.
+    const Status s = w.embed(data, 6, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+        dataIo = io;
+        consumerIo = c.offset();
+        return cmdbuf::gcm::setScissor(c, 0, 0, 8, 8) && c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MAX, 0, io);
+    });
+    ASSERT_TRUE(s.ok()) << s.error().message();
+    EXPECT_EQ(w.chunks(), 2u);
+    EXPECT_EQ((dataIo - a->ioBase()) / 128, 1u);
+    EXPECT_EQ((consumerIo - a->ioBase()) / 128, 1u);
+    // After the consumer the writer has the whole chunk again (18 words: 9 writes fit), then chains.
+    for (int i = 0; i < 10; ++i) ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));
+    EXPECT_EQ(w.chunks(), 3u);
+    ASSERT_TRUE(w.finish().ok());
 }
 
 TEST(FencedBlocks, TheReserveIsTheHeadsOnly) {

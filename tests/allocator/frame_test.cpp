@@ -61,6 +61,25 @@ TEST(DisplayRunner, CommandStreamIsIdenticalForAnySpuCountTimingAndStrategy) {
     EXPECT_NE(runSynthetic(other).streamHash, ref.streamHash);
 }
 
+// The synthetic lists write commands with no budgets: every command chains per packet when it
+// does not fit. Where the chunk boundaries fall (the block size) changes nothing the RSX
+// executes, and the checker sees no reuse of memory the RSX could still read.
+TEST(DisplayRunner, PerPacketChainingIsInvisibleToTheRsxAndSafeUnderTheChecker) {
+    const SyntheticResult ref = runSynthetic(frames(alloc::StrategyKind::kFencedBlocks, 3, 1, 0));
+    ASSERT_EQ(ref.run.faults, 0u) << ref.run.faultMessage;
+    for (uint32_t blockBytes : {192u, 256u, 384u}) {
+        SyntheticRun c = frames(alloc::StrategyKind::kFencedBlocks, 3, 6, 20);
+        c.runner.alloc.blockBytes = blockBytes;
+        const SyntheticResult r = runSynthetic(c);
+        EXPECT_EQ(r.run.faults, 0u) << r.run.faultMessage;
+        EXPECT_EQ(r.run.listFailures, 0u) << r.run.firstListFailure;
+        EXPECT_EQ(r.reuse.violations, 0u) << (r.reuse.first.empty() ? "" : r.reuse.first[0].describe());
+        EXPECT_GT(r.run.alloc.claims, ref.run.alloc.claims) << "smaller blocks chain more often";
+        EXPECT_EQ(r.streamCommands, ref.streamCommands) << blockBytes;
+        EXPECT_EQ(r.streamHash, ref.streamHash) << "block of " << blockBytes << " bytes";
+    }
+}
+
 TEST(DisplayRunner, BlocksAreReusedUnderPressureWithoutViolations) {
     SyntheticRun c = frames(alloc::StrategyKind::kFencedBlocks, 6, 5, 20);
     c.runner.alloc.blockCount = 6;

@@ -229,7 +229,7 @@ struct ListSlot {
 // is written there, whole — callers write commands and never size them. A packet is never split
 // across chunks. When the chain fails (no memory, the run aborted, a packet larger than a chunk)
 // the command returns false and result() gives the reason. The one reservation a caller makes is
-// embedData()'s: the data and the commands that read it share a chunk.
+// embed()'s: the data and the commands that read it share a chunk.
 class SubListWriter final : private cmdbuf::OverflowHandler {
 public:
     SubListWriter(CommandAllocator& allocator, WriterId writer, ListSlot slot = {});
@@ -251,11 +251,22 @@ public:
     // `consumerWords` words — the commands that read it — go into the same chunk, so the data is
     // freed with its chunk by the fence at the start of the next chunk, which the back end
     // executes only after those draws completed (docs/ALLOCATOR.md "Root cause"). The caller
-    // writes the consumer right after; a consumer that outgrows `consumerWords` (which would chain
-    // away from its data) is a CHECK failure, so `consumerWords` must be computed (the helpers'
-    // word counts, cmdbuf/gcm.h), never guessed. The reuse checker proves at run time that no draw
-    // reads data whose chunk was freed.
+    // writes the consumer right after; embed() does that and checks it. The reuse checker proves at
+    // run time that no draw reads data whose chunk was freed.
     Result<uint32_t> embedData(std::span<const uint32_t> data, uint32_t consumerWords);
+    // embedData(), then `write(writer, dataIo)` — the consumer — with the writer's end at the
+    // reservation's: a consumer that writes more than `consumerWords` (which would chain away from
+    // its data) is a CHECK failure, so `consumerWords` must be computed (the helpers' word counts,
+    // cmdbuf/gcm.h), never guessed. `write` returns false when a command failed.
+    template <typename Write>
+    Status embed(std::span<const uint32_t> data, uint32_t consumerWords, const Write& write) {
+        auto io = embedData(data, consumerWords);
+        if (!io) return io.error();
+        beginConsumer(consumerWords);
+        const bool wrote = write(*m_writer, *io);
+        endConsumer();
+        return result(wrote);
+    }
     // Ends the sub-list with RETURN, writes the list epilogue after the slot and links the last
     // chunk. Also the way out after a failed chain: what was written so far is closed cleanly
     // (the caller reports the failure), so the RSX never waits on an abandoned chunk.
@@ -274,6 +285,8 @@ private:
     // Ends the chunk with its tail and continues in a new chunk of room for `words` more.
     Status chain(uint32_t words);
     void openStaging();
+    void beginConsumer(uint32_t words);
+    void endConsumer();
     // Publishes the current chunk's staged words (and its last word, `tail`) and links it into
     // the stream.
     void publishAndLink(uint32_t tail);
@@ -291,7 +304,7 @@ private:
     bool m_linked = false;
     bool m_closed = false;           // RETURN is in the stream: nothing more may be written
     std::optional<Error> m_error;    // why the last chain failed
-    size_t m_reservedUntil = 0;      // embedData: the consumer's words end here in this chunk
+    bool m_inConsumer = false;       // embed(): the writer's end is the consumer's reservation
     uint64_t m_totalWords = 0;
     uint64_t m_dataWords = 0;
 };

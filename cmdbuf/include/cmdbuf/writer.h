@@ -102,6 +102,13 @@ public:
         m_pos = 0;
     }
 
+    // The same memory with another end (e.g. a reservation's): keeps what was written.
+    void setSpan(std::span<uint32_t> words) {
+        CHECK(words.data() == m_words.data());
+        CHECK_LE(m_pos, words.size());
+        m_words = words;
+    }
+
 private:
     bool reserve(size_t n) {
         if (n <= remaining()) return true;

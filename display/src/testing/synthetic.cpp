@@ -4,6 +4,7 @@
 #include <bit>
 
 #include "cmdbuf/args.h"
+#include "cmdbuf/gcm.h"
 #include "common/check.h"
 #include "display/testing/rng.h"
 
@@ -19,18 +20,18 @@ Status writeSubList(alloc::SubListWriter& w, const SyntheticWorkload& wl, uint64
     const uint32_t groups = wl.minGroups + rng.below(wl.maxGroups - wl.minGroups + 1);
     uint32_t values[32];
     for (uint32_t g = 0; g < groups; ++g) {
+        // No budgets: each command chains to the next chunk when it does not fit (per packet).
+        cmdbuf::CommandWriter& c = w.writer();
+        bool ok;
         if (rng.below(4) != 0) {
             const uint32_t n = 1 + rng.below(32);
             for (uint32_t i = 0; i < n; ++i) values[i] = std::bit_cast<uint32_t>(static_cast<float>(rng.below(1 << 20)) / 1024.0f);
-            if (Status s = w.ensure(2 + static_cast<uint32_t>(cmdbuf::CommandWriter::wordsForData(n))); !s) return s;
-            CHECK(w.writer().put(args::NV4097_SET_TRANSFORM_CONSTANT_LOAD{(slot * 8 + g) % 400}));
-            CHECK(w.writer().putArray(cmdbuf::Method::NV4097_SET_TRANSFORM_CONSTANT, 0, std::span<const uint32_t>(values, n)));
+            ok = cmdbuf::gcm::setTransformConstants(c, (slot * 8 + g) % 400, std::span<const uint32_t>(values, n));
         } else {
-            if (Status s = w.ensure(4); !s) return s;
             const float lo = static_cast<float>(rng.below(1000)) / 1000.0f;
-            CHECK(w.writer().put(args::NV4097_SET_DEPTH_BOUNDS_MIN{lo}));
-            CHECK(w.writer().put(args::NV4097_SET_DEPTH_BOUNDS_MAX{std::min(1.0f, lo + 0.25f)}));
+            ok = c.put(args::NV4097_SET_DEPTH_BOUNDS_MIN{lo}) && c.put(args::NV4097_SET_DEPTH_BOUNDS_MAX{std::min(1.0f, lo + 0.25f)});
         }
+        if (!ok) return w.result(ok);
     }
     return {};
 }

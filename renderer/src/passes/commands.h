@@ -48,10 +48,11 @@ inline constexpr size_t kFullScreenTriangleWords = gcm::kPutWords * (3 + kAttrBa
 bool fullScreenTriangle(cmdbuf::CommandWriter& w, uint32_t vertexBuffer);
 
 // An indexed TRIANGLES draw with its fragment program `desc` embedded in the chunk of the
-// commands that read it (docs/ALLOCATOR.md "Root cause"): the object's state (`stateWords` words
-// from `writeState`, exactly), SET_SHADER_PROGRAM, the draw. A draw too long for one chunk is
-// split into several draws of consecutive index ranges, each with its own copy of the
-// descriptor; the triangles and their order are the same, so is the image.
+// commands that read it (docs/ALLOCATOR.md "Root cause"): the object's state (the `stateWords`
+// words `writeState` writes, computed; SubListWriter::embed checks), SET_SHADER_PROGRAM, the
+// draw. A draw too long for one chunk is split into several draws of consecutive index ranges,
+// each with its own copy of the descriptor; the triangles and their order are the same, so is
+// the image.
 template <typename WriteState>
 inline Status drawIndexedWithProgram(alloc::SubListWriter& w, std::span<const uint32_t> desc, uint32_t indexCount,
                                      uint32_t stateWords, const WriteState& writeState) {
@@ -69,16 +70,14 @@ inline Status drawIndexedWithProgram(alloc::SubListWriter& w, std::span<const ui
         const uint32_t n = std::min(left, piece(room - prefix));
         const uint32_t count = std::min(n * gcm::kVerticesPerDrawWord, indexCount - first);
         const uint32_t consumer = prefix + static_cast<uint32_t>(gcm::kPutWords + gcm::drawWords(count));
-        auto io = w.embedData(desc, consumer);
-        if (!io) return io.error();
-        cmdbuf::CommandWriter& c = w.writer();
-        const size_t before = c.size();
-        bool ok = !withState || writeState(c);
-        CHECK_MSG(!ok || c.size() - before == prefix, "an object's state wrote other than its computed word count");
+        const bool state = withState;
+        Status s = w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+            return (!state || writeState(c)) &&
+                   c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+                   gcm::drawIndexed(c, gcm::Primitive::TRIANGLES, first, count);
+        });
+        if (!s) return s;
         withState = false;
-        ok = ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
-             gcm::drawIndexed(c, gcm::Primitive::TRIANGLES, first, count);
-        if (!ok) return w.result(false);
         first += count;
         left -= n;
     }

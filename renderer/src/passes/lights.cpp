@@ -135,7 +135,7 @@ Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t inde
     // The light's commands, written by `commands` with the descriptors at `io` / `ioPoint`. Their
     // word count depends only on the plan, so a dry run into a scratch chunk measures it exactly;
     // the descriptors are then embedded with that many words reserved for the commands that read
-    // them (SubListWriter::embedData).
+    // them (SubListWriter::embed).
     auto commands = [&](cmdbuf::CommandWriter& c, uint32_t io, uint32_t ioPoint) -> bool {
         auto volume = [&](uint32_t cullFace, uint32_t depthFunc) {
             return c.put(a::NV4097_SET_CULL_FACE{.face = cullFace}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = depthFunc}) &&
@@ -244,26 +244,18 @@ Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t inde
         if (query) ok = ok && c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0});
         return ok;
     };
-    cmdbuf::CommandWriter& out = w.writer();
-    if (!shading) return w.result(commands(out, 0, 0));  // no descriptors: the commands chain freely
+    if (!shading) return w.result(commands(w.writer(), 0, 0));  // no descriptors: the commands chain freely
     std::vector<uint32_t> scratch(w.lastChunk().words);
     cmdbuf::CommandWriter dry(scratch);
     if (!commands(dry, 0, 0))
         return Error{"a block is too small", "command memory", "a light's commands do not fit in a block", ExitCode::kUsage};
     const uint32_t words = static_cast<uint32_t>(dry.size());
-    uint32_t ioPoint = 0;
-    if (frankenstein) {
-        // Both descriptors and the light's commands share one chunk.
-        auto d = w.embedData(pointDesc, static_cast<uint32_t>(desc.size()) + 1 + words);
-        if (!d) return d.error();
-        ioPoint = *d;
-    }
-    auto io = w.embedData(desc, words);
-    if (!io) return io.error();
-    const size_t before = out.size();
-    const bool ok = commands(out, *io, ioPoint);
-    CHECK_MSG(!ok || out.size() - before == words, "a light's commands wrote other than their measured word count");
-    return w.result(ok);
+    // A Frankenstein light's point descriptor goes first, its spot descriptor right after it.
+    std::vector<uint32_t> data = pointDesc;
+    data.insert(data.end(), desc.begin(), desc.end());
+    return w.embed(data, words, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+        return commands(c, io + 4 * static_cast<uint32_t>(pointDesc.size()), io);
+    });
 }
 
 }  // namespace cf::render

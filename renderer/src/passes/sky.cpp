@@ -14,14 +14,14 @@ Status writeSky(alloc::SubListWriter& w, const PassContext& ctx) {
     // A full-screen triangle at the far plane, depth LEQUAL without writes: only pixels no
     // geometry covered pass.
     const uint32_t desc[6] = {kFpSky, 1, f2u(scene.skyColor.x), f2u(scene.skyColor.y), f2u(scene.skyColor.z), 0};
-    auto io = w.embedData(desc, 4 * gcm::kPutWords + kFullScreenTriangleWords);
-    if (!io) return io.error();
-    cmdbuf::CommandWriter& c = w.writer();
-    const bool ok = c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
-                    c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-                    c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
-                    fullScreenTriangle(c, res.fullScreenVb);
-    if (!ok) return w.result(ok);
+    const uint32_t consumer = 4 * gcm::kPutWords + kFullScreenTriangleWords;
+    Status s = w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+        return c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+               c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+               c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+               fullScreenTriangle(c, res.fullScreenVb);
+    });
+    if (!s) return s;
     return passEnd(w, kPassSky);
 }
 

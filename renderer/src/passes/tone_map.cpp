@@ -26,20 +26,19 @@ Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx) {
         source.magFilter = gcm::TextureMagFilter::CONVOLUTION_MAG;
     }
     constexpr uint32_t kStateWords = 8 * gcm::kPutWords;
-    auto io = w.embedData(desc, static_cast<uint32_t>(gcm::kSetRenderTargetWords + kStateWords + gcm::kBindTexture2DWords +
-                                                      kFullScreenTriangleWords));
-    if (!io) return io.error();
-    cmdbuf::CommandWriter& c = w.writer();
-    const bool ok =
-        gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::TARGET_0, .colorOffset = {L.ldr}, .colorPitch = {W * 4},
-                                 .zetaOffset = L.zeta, .zetaPitch = W * 4, .width = W, .height = H}) &&
-        c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
-        c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
-        c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) &&
-        c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
-        c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}) &&
-        gcm::bindTexture2D(c, 0, source) && fullScreenTriangle(c, res.fullScreenVb);
-    if (!ok) return w.result(ok);
+    const uint32_t consumer =
+        static_cast<uint32_t>(gcm::kSetRenderTargetWords + kStateWords + gcm::kBindTexture2DWords + kFullScreenTriangleWords);
+    Status s = w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+        return gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::TARGET_0, .colorOffset = {L.ldr}, .colorPitch = {W * 4},
+                                        .zetaOffset = L.zeta, .zetaPitch = W * 4, .width = W, .height = H}) &&
+               c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+               c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
+               c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) &&
+               c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
+               c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+               gcm::bindTexture2D(c, 0, source) && fullScreenTriangle(c, res.fullScreenVb);
+    });
+    if (!s) return s;
     return passEnd(w, kPassToneMap);
 }
 
