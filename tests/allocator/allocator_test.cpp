@@ -230,6 +230,17 @@ TEST(SubListWriter, LinksEachChunkBehindTheTailOfThePreviousOne) {
     EXPECT_EQ(main[2], (72u + static_cast<uint32_t>(w.lastChunk().block)) * kLabelStride);  // the epilogue frees the last block
 }
 
+// A fenced allocator and a begun sub-list writer over it.
+struct Writing {
+    Writing(uint32_t blocks, uint32_t bytes, WriterId id = {})
+        : a(CommandAllocator::create(fenced(blocks, bytes), labels)), w((a->initLabels(), *a), id) {
+        EXPECT_TRUE(w.begin().ok());
+    }
+    ArrayLabels labels;
+    std::unique_ptr<CommandAllocator> a;
+    SubListWriter w;
+};
+
 // The stream a sub-list left in memory, followed from its first chunk through the JUMPs to its
 // RETURN, decoding each chunk within its own bounds: a packet split across chunks would be a
 // partial packet at a chunk's end. Returns the registers written, without the chain prologues.
@@ -286,11 +297,9 @@ Walked walk(const CommandAllocator& a, uint32_t start, uint32_t chunkBytes) {
 }
 
 TEST(SubListWriter, APacketLargerThanWhatIsLeftChainsWholeBehindAJump) {
-    ArrayLabels labels;
-    auto a = CommandAllocator::create(fenced(4, 64), labels);  // 16 words a block: 15 for commands, the tail
-    a->initLabels();
-    SubListWriter w(*a, WriterId{});
-    ASSERT_TRUE(w.begin().ok());
+    Writing f(4, 64);  // 16 words a block: 15 for commands, the tail
+    auto& a = f.a;
+    SubListWriter& w = f.w;
     cmdbuf::CommandWriter& c = w.writer();
     for (int i = 0; i < 6; ++i) ASSERT_TRUE(c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0x100u + static_cast<uint32_t>(i)));
     EXPECT_EQ(w.chunks(), 1u);
@@ -319,11 +328,8 @@ TEST(SubListWriter, APacketLargerThanWhatIsLeftChainsWholeBehindAJump) {
 
 TEST(SubListWriter, PacketsOfEverySizeAreNeverSplitAcrossChunks) {
     for (uint32_t blockBytes : {192u, 256u, 1024u}) {
-        ArrayLabels labels;
-        auto a = CommandAllocator::create(fenced(64, blockBytes), labels);
-        a->initLabels();
-        SubListWriter w(*a, WriterId{});
-        ASSERT_TRUE(w.begin().ok());
+        Writing f(64, blockBytes);
+        SubListWriter& w = f.w;
         cmdbuf::CommandWriter& c = w.writer();
         std::vector<std::pair<cmdbuf::Method, uint32_t>> expect;
         uint32_t value = 1;
@@ -341,7 +347,7 @@ TEST(SubListWriter, PacketsOfEverySizeAreNeverSplitAcrossChunks) {
         }
         ASSERT_TRUE(w.finish().ok());
         ASSERT_GT(w.chunks(), 3u);
-        const Walked s = walk(*a, w.startOffset(), blockBytes);
+        const Walked s = walk(*f.a, w.startOffset(), blockBytes);
         EXPECT_FALSE(s.partial) << "a packet crosses a chunk boundary (block of " << blockBytes << " bytes)";
         EXPECT_TRUE(s.returned);
         EXPECT_EQ(s.jumps.size(), w.chunks() - 1);
@@ -350,12 +356,8 @@ TEST(SubListWriter, PacketsOfEverySizeAreNeverSplitAcrossChunks) {
 }
 
 TEST(SubListWriter, AFailedChainFailsTheCommandAndTellsWhy) {
-    ArrayLabels labels;
-    auto a = CommandAllocator::create(fenced(2, 64), labels);  // two blocks, nobody frees them
-    a->initLabels();
-    const WriterId head{0, 0, 0, false, 0, "head"};
-    SubListWriter w(*a, head);
-    ASSERT_TRUE(w.begin().ok());
+    Writing f(2, 64, WriterId{0, 0, 0, false, 0, "head"});  // two blocks, nobody frees them
+    SubListWriter& w = f.w;
     cmdbuf::CommandWriter& c = w.writer();
     bool ok = true;
     for (int i = 0; i < 40 && ok; ++i) ok = c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0);
@@ -365,11 +367,8 @@ TEST(SubListWriter, AFailedChainFailsTheCommandAndTellsWhy) {
     EXPECT_FALSE(c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0)) << "wrote on after the list was closed";
     EXPECT_TRUE(w.finish().ok());  // already closed by the failed chain
     // A packet larger than a whole block is a usage error, reported the same way.
-    ArrayLabels labels2;
-    auto b = CommandAllocator::create(fenced(4, 64), labels2);
-    b->initLabels();
-    SubListWriter w2(*b, WriterId{});
-    ASSERT_TRUE(w2.begin().ok());
+    Writing fb(4, 64);
+    SubListWriter& w2 = fb.w;
     const uint32_t big[20] = {};
     EXPECT_FALSE(cmdbuf::gcm::setTransformConstants(w2.writer(), 0, big));
     const Status s2 = w2.result(false);
@@ -380,13 +379,9 @@ TEST(SubListWriter, AFailedChainFailsTheCommandAndTellsWhy) {
 
 // embed() reserves 4 words for the consumer, which writes 16.
 void overgrowTheReservation() {
-    ArrayLabels labels;
-    auto a = CommandAllocator::create(fenced(4, 64), labels);
-    a->initLabels();
-    SubListWriter w(*a, WriterId{});
-    (void)w.begin();
+    Writing f(4, 64);
     const uint32_t data[2] = {1, 2};
-    (void)w.embed(data, 4, [](cmdbuf::CommandWriter& c, uint32_t) {
+    (void)f.w.embed(data, 4, [](cmdbuf::CommandWriter& c, uint32_t) {
         bool ok = true;
         for (int i = 0; i < 8; ++i) ok = ok && c.putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0);
         return ok;
@@ -398,11 +393,9 @@ TEST(SubListWriterDeathTest, AConsumerOutgrowingItsReservationIsCaught) {
 }
 
 TEST(SubListWriter, AConsumerWithinItsReservationStaysBesideItsData) {
-    ArrayLabels labels;
-    auto a = CommandAllocator::create(fenced(4, 128), labels);  // 32 words a block
-    a->initLabels();
-    SubListWriter w(*a, WriterId{});
-    ASSERT_TRUE(w.begin().ok());
+    Writing f(4, 128);  // 32 words a block
+    auto& a = f.a;
+    SubListWriter& w = f.w;
     for (int i = 0; i < 14; ++i) ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));
     const uint32_t data[2] = {7, 8};
     uint32_t dataIo = 0, consumerIo = 0;
