@@ -12,6 +12,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "cmdbuf/gcm.h"
 #include "cmdbuf/writer.h"
 #include "gpu_emu/rsx.h"
 
@@ -105,8 +106,7 @@ void realisticMix(benchmark::State& state, bool backEndThread) {
                  w.put(a::NV4097_SET_TEXTURE_CONTROL0{.enable = true}, unit) &&
                  w.put(a::NV4097_SET_TEXTURE_IMAGE_RECT{.height = 256, .width = 256}, unit);
         }
-        ok = ok && w.put(a::NV4097_SET_TRANSFORM_CONSTANT_LOAD{.slot = 4 * (draw % 64)}) &&
-             w.putArray(cmdbuf::Method::NV4097_SET_TRANSFORM_CONSTANT, 0, constants) &&
+        ok = ok && gcm::setTransformConstants(w, 4 * (draw % 64), constants) &&
              w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = 12}, 0) &&
              w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = 0}, 0);
         if (draw % 8 == 0)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "../support/png.h"
+#include "cmdbuf/gcm.h"
 #include "harness.h"
 
 using namespace cf::gpu;
@@ -87,25 +88,11 @@ struct Raster : Fifo {
     void surface(uint32_t width, uint32_t height, uint32_t samples = 1,
                  uint32_t format = gcm::SurfaceColorFormat::A8R8G8B8) {
         t = {width, height, samples, format, format == gcm::SurfaceColorFormat::F_W32Z32Y32X32 ? 16u : 4u};
-        const uint32_t aa = samples == 4 ? gcm::SurfaceAntialias::SQUARE_CENTERED_4
-                          : samples == 2 ? gcm::SurfaceAntialias::DIAGONAL_CENTERED_2 : gcm::SurfaceAntialias::CENTER_1;
-        bool ok = w.put(a::NV4097_SET_SURFACE_FORMAT{.color = format, .depth = gcm::SurfaceDepthFormat::Z24S8,
-                                                     .type = gcm::SurfaceType::PITCH, .antialias = aa}) &&
-                  w.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::TARGET_0}) &&
-                  w.put(a::NV4097_SET_SURFACE_COLOR_AOFFSET{.offset = kColorOffset}) &&
-                  w.put(a::NV4097_SET_SURFACE_PITCH_A{.pitch = t.pitch()}) &&
-                  w.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = kZetaOffset}) &&
-                  w.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = t.zpitch()}) &&
-                  w.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = width}) &&
-                  w.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = height}) &&
-                  w.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = width}) &&
-                  w.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = height});
         // NDC +y up maps to row 0 at the top; z in [-1, 1] maps to [0, 1].
-        const float scale[4] = {width / 2.0f, -(height / 2.0f), 0.5f, 0.0f};
-        const float offset[4] = {width / 2.0f, height / 2.0f, 0.5f, 0.0f};
-        uint32_t sw[4], ow[4];
-        for (int i = 0; i < 4; ++i) sw[i] = std::bit_cast<uint32_t>(scale[i]), ow[i] = std::bit_cast<uint32_t>(offset[i]);
-        ok = ok && w.putArray(Method::NV4097_SET_VIEWPORT_SCALE, 0, sw) && w.putArray(Method::NV4097_SET_VIEWPORT_OFFSET, 0, ow);
+        const bool ok = gcm::setRenderTarget(w, {.colorFormat = format, .antialias = gcm::antialiasFor(samples),
+                                                 .target = gcm::SurfaceTarget::TARGET_0, .colorOffset = {kColorOffset},
+                                                 .colorPitch = {t.pitch()}, .zetaOffset = kZetaOffset, .zetaPitch = t.zpitch(),
+                                                 .width = width, .height = height});
         ASSERT_TRUE(ok);
     }
 
@@ -742,9 +729,7 @@ TEST(Golden, LitTexturedCube) {
             for (int k = 0; k < 4; ++k) c[i * 4 + j] += P[i * 4 + k] * M[k * 4 + j];
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) c[16 + i * 4 + j] = R[i * 3 + j];
-    uint32_t cw[28];
-    for (int i = 0; i < 28; ++i) cw[i] = std::bit_cast<uint32_t>(c[i]);
-    ASSERT_TRUE(r.w.put(a::NV4097_SET_TRANSFORM_CONSTANT_LOAD{.slot = 0}) && r.w.putArray(Method::NV4097_SET_TRANSFORM_CONSTANT, 0, cw) &&
+    ASSERT_TRUE(gcm::setTransformConstants(r.w, 0, std::span<const float>(c, 28)) &&
                 r.w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = 1}) &&
                 r.w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && r.w.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}));
     const uint32_t sizes[3] = {3, 3, 2}, offs[3] = {0, 12, 24};

@@ -2,7 +2,6 @@
 // mark, occlusion query and conditional shading, and the Frankenstein light's stencil composition.
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 #include <glm/gtc/matrix_transform.hpp>
 
