@@ -190,7 +190,9 @@ Status SubListWriter::begin() {
 
 Status SubListWriter::ensure(uint32_t words) {
     CHECK(m_writer);
-    if (m_closed) return m_error ? Status(*m_error) : Status(Error{"a sub-list written on after it was closed", "command memory", "", ExitCode::kCheckFailed});
+    if (m_closed)
+        return m_error ? Status(*m_error)
+                       : Status(Error{"a sub-list written on after it was closed", "command memory", "", ExitCode::kCheckFailed});
     if (m_writer->fits(words)) return {};
     return chain(words);
 }

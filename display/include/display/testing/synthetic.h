@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "cmdbuf/gcm.h"
 #include "display/runner.h"
 
 namespace cf::display::testing {
@@ -17,7 +18,9 @@ struct SyntheticWorkload {
     uint32_t minGroups = 2, maxGroups = 48;  // command groups per sub-list (each ≤ kMaxGroupWords)
     uint64_t seed = 1;
 };
-inline constexpr uint32_t kMaxGroupWords = 39;
+// The largest group: an upload of 32 transform constants. Groups are written with no budget; each
+// packet chains to the next chunk when it does not fit.
+inline constexpr uint32_t kMaxGroupWords = static_cast<uint32_t>(cmdbuf::gcm::transformConstantWords(32));
 
 // Frame `frame`'s jobs.
 std::vector<ListJob> syntheticFrame(const SyntheticWorkload& workload, uint64_t frame);
