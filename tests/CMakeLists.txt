@@ -178,6 +178,12 @@ add_test(NAME cli.render_5000_objects_with_the_default_blocks
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DSRC=${PROJECT_SOURCE_DIR} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_many_objects.cmake)
 set_tests_properties(cli.render_5000_objects_with_the_default_blocks PROPERTIES LABELS "app;cli;renderer" TIMEOUT 300)
+# `render --graph`: the pass graph as a dot file Graphviz accepts.
+find_program(DOT_EXECUTABLE dot)
+add_test(NAME cli.render_graph_dot
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DDOT=${DOT_EXECUTABLE} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_graph_dot.cmake)
+set_tests_properties(cli.render_graph_dot PROPERTIES LABELS "app;cli;renderer" TIMEOUT 300)
 cellframe_cli_test(render_gltf_box ARGS "render;--scene;/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf;--size;128x96;--out;render_box;--quiet" EXIT 0 MATCH "wrote render_box/frame.png")
 cellframe_cli_test(render_bad_gltf ARGS "render;--scene;/usr/share/assimp/models/glTF2/IndexOutOfRange/IndexOutOfRange.gltf;--out;render_bad" EXIT 3 MATCH "IndexOutOfRange.gltf")
 cellframe_cli_test(render_missing_scene ARGS "render;--scene;no-such-file.glb;--out;render_bad" EXIT 3 MATCH "no-such-file.glb")
@@ -225,6 +231,13 @@ cellframe_test(renderer_frame_graph_test
   DEPS cellframe::renderer
   LABELS "renderer;memory")
 target_include_directories(renderer_frame_graph_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+
+# The sun's cascades (renderer/src/sun_cascades.h): the split, the fit, the stable fit's promises.
+cellframe_test(renderer_sun_cascades_test
+  SOURCES renderer/sun_cascades_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer")
+target_include_directories(renderer_sun_cascades_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
 
 cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp

@@ -27,8 +27,7 @@ Status writeSetup(alloc::SubListWriter& w, const PassContext& ctx) {
           c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
           c.put(a::NV4097_SET_CULL_FACE{.face = gcm::CullFace::BACK}) &&
           c.put(a::NV4097_SET_FRONT_FACE{.face = gcm::FrontFace::CCW});
-    if (!ok) return w.result(ok);
-    return passEnd(w, kPassSetup);
+    return w.result(ok);
 }
 
 }  // namespace cf::render

@@ -28,7 +28,7 @@ Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx) {
     constexpr uint32_t kStateWords = 8 * gcm::kPutWords;
     const uint32_t consumer =
         static_cast<uint32_t>(gcm::kSetRenderTargetWords + kStateWords + gcm::kBindTexture2DWords + kFullScreenTriangleWords);
-    Status s = w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+    return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
         return gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::TARGET_0, .colorOffset = {L.ldr}, .colorPitch = {W * 4},
                                         .zetaOffset = L.zeta, .zetaPitch = W * 4, .width = W, .height = H}) &&
                c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
@@ -38,8 +38,6 @@ Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx) {
                c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
                gcm::bindTexture2D(c, 0, source) && fullScreenTriangle(c, res.fullScreenVb);
     });
-    if (!s) return s;
-    return passEnd(w, kPassToneMap);
 }
 
 }  // namespace cf::render
