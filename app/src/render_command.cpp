@@ -1,14 +1,15 @@
 #include "app/render_command.h"
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
 #include "renderer/bake.h"
@@ -29,6 +30,16 @@ std::string fmtMs(double ms) {
     char b[32];
     std::snprintf(b, sizeof b, "%.1f", ms);
     return b;
+}
+
+// --camera-move DX,DY,DZ: metres per frame along the camera's own axes (X right, Y up, Z back).
+Result<glm::vec3> parseCameraMove(const std::string& s) {
+    if (s.empty()) return glm::vec3(0.0f);
+    float x = 0, y = 0, z = 0;
+    char extra = 0;
+    if (std::sscanf(s.c_str(), "%f,%f,%f%c", &x, &y, &z, &extra) != 3 || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+        return Error{"bad camera move", "--camera-move", "'" + s + "' is not DX,DY,DZ (metres per frame, e.g. 0.1,0,0)", ExitCode::kUsage};
+    return glm::vec3(x, y, z);
 }
 
 }  // namespace
@@ -55,6 +66,8 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
         return fail(Error{"bad cascade count", "--sun-cascades", std::to_string(o.sunCascades) + " is not 1 … 4", ExitCode::kUsage});
     if (!(o.sunDistance > 0.0f) || !std::isfinite(o.sunDistance) || o.sunDistance > 1e6f)
         return fail(Error{"bad sun distance", "--sun-distance", "must be a positive number of world units (at most 1e6)", ExitCode::kUsage});
+    const auto cameraMove = parseCameraMove(o.cameraMove);
+    if (!cameraMove) return fail(cameraMove.error());
     if (!o.capturePath.empty())
         return fail(Error{"captures are not written yet", "--capture", "the capture file format is not implemented", ExitCode::kUsage});
 
@@ -113,7 +126,10 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     std::optional<render::FrameResult> last;
     std::vector<double> hostMs;
     for (uint32_t f = 0; f < o.frames; ++f) {
-        auto r = (*renderer)->render(f, *camera, f + 1 == o.frames);
+        // Frame f's camera: the chosen one moved f steps along its own axes.
+        render::Camera frameCamera = *camera;
+        if (f > 0 && *cameraMove != glm::vec3(0.0f)) frameCamera.world = glm::translate(camera->world, *cameraMove * static_cast<float>(f));
+        auto r = (*renderer)->render(f, frameCamera, f + 1 == o.frames);
         if (!r) {
             if (o.frames > 1 && !o.quiet) err << "\n";
             return fail(r.error());
@@ -139,6 +155,7 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     std::sort(sorted.begin(), sorted.end());
     stats["host_ms_median"] = sorted[sorted.size() / 2];
     stats["camera"] = camera->name;
+    if (!o.cameraMove.empty()) stats["camera_move"] = {cameraMove->x, cameraMove->y, cameraMove->z};
     stats["triangles"] = scene->triangleCount();
     const std::string text = stats.dump(2) + "\n";
     const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(text.data()), text.size());

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,7 @@ public:
     FrameGraph graph;
     FrameSurfaces surfaces;
     FrameWork work;  // the frame being built, read by the graph's records
+    std::optional<FrameView> lastView;  // the previous render()'s view: RT2's camera motion
 };
 
 Status FrameRenderer::Impl::init() {
@@ -58,7 +60,7 @@ Status FrameRenderer::Impl::init() {
         return Error{"bad block count", "--blocks", std::to_string(opt.blockCount) + " is not 2 … " + std::to_string(display::labels::kMaxBlocks),
                      ExitCode::kUsage};
     // A block must hold the frame's largest command group: a light's program descriptors with the
-    // volume passes that read them (kLightCommandWords and the descriptors: under 3 KiB).
+    // volume passes that read them (measured per light, passes/lights.cpp: under 3 KiB).
     if (opt.blockBytes < kMinBlockBytes || opt.blockBytes > (1u << 20) || opt.blockBytes % 16 != 0)
         return Error{"bad block size", "--block-size",
                      std::to_string(opt.blockBytes) + " is not a multiple of 16 in " + std::to_string(kMinBlockBytes) +
@@ -119,7 +121,8 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     st.frame = frame;
     const double t = static_cast<double>(frame) * opt.frameSeconds;
     const double tPrev = t - opt.frameSeconds;
-    const FrameView fv = FrameView::from(camera, opt.width, opt.height);
+    const FrameView fv = FrameView::from(camera, opt.width, opt.height, frame, lastView ? &*lastView : nullptr);
+    lastView = fv;
 
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     work.reset(fv, t, tPrev, splitGeometry(ctx, fv, t), lightCount);

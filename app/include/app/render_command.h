@@ -34,6 +34,7 @@ struct RenderCommandOptions {
     float sunDistance = 60.0f;
     std::string sunMsaa = "per-cascade";
     uint32_t frames = 1;
+    std::string cameraMove;      // "DX,DY,DZ": metres per frame along the camera's axes; empty = still
     std::string outDir = "out";
     std::string statsPath;       // also write the stats here
     std::string tracePath;

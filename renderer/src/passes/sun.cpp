@@ -90,21 +90,16 @@ Status writeSunMask(alloc::SubListWriter& w, const PassContext& ctx) {
     if (Status s = writeLightState(w, ctx); !s) return s;
     const uint32_t desc[6] = {kFpSunMask, 1, f2u(static_cast<float>(opt.width)), f2u(static_cast<float>(opt.height)),
                               f2u(static_cast<float>(L.sx)), f2u(static_cast<float>(L.sy))};
-    constexpr uint32_t kStateWords = 2 * 12;
-    auto io = w.embedData(desc, kStateWords + 2 + kFullScreenTriangleWords);
-    if (!io) return io.error();
-    if (Status s = w.ensure(kStateWords + 2); !s) return s;
-    cmdbuf::CommandWriter& c = w.writer();
-    CHECK(c.put(a::NV4097_SET_COLOR_MASK{}) && c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) &&
-          c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-          c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
-          c.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::ALWAYS}) &&
-          c.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = kSunStencilBit}) && c.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = 0xFF}) &&
-          c.put(a::NV4097_SET_STENCIL_MASK{.mask = kSunStencilBit}) && c.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::KEEP}) &&
-          c.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = gcm::StencilOp::KEEP}) &&
-          c.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::REPLACE}) &&
-          c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
-    return fullScreenTriangle(w, ctx.res.fullScreenVb);
+    constexpr uint32_t kConsumer = static_cast<uint32_t>(6 * gcm::kPutWords + gcm::kSetStencilFaceWords + kFullScreenTriangleWords);
+    return w.embed(desc, kConsumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+        return c.put(a::NV4097_SET_COLOR_MASK{}) && c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) &&
+               c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+               c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = true}) &&
+               gcm::setStencilFace(c, {.func = gcm::CompareFunc::ALWAYS, .ref = kSunStencilBit, .funcMask = 0xFF, .writeMask = kSunStencilBit,
+                                       .fail = gcm::StencilOp::KEEP, .zfail = gcm::StencilOp::KEEP, .zpass = gcm::StencilOp::REPLACE}) &&
+               c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+               fullScreenTriangle(c, ctx.res.fullScreenVb);
+    });
 }
 
 Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const SunPlan& plan, uint32_t cascade, uint32_t mapOffset,
@@ -115,32 +110,22 @@ Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const 
     const SunCascadePlan& cp = plan.cascades[cascade];
     const CascadeFit& fit = cp.fit;
     const uint32_t S = fit.mapSize;
-    const float scale[4] = {S / 2.0f, -(S / 2.0f), 1.0f, 0.0f}, offset[4] = {S / 2.0f, S / 2.0f, 0.0f, 0.0f};
-    uint32_t sw[4], ow[4];
-    for (int i = 0; i < 4; ++i) sw[i] = f2u(scale[i]), ow[i] = f2u(offset[i]);
-    constexpr uint32_t kStateWords = 2 * 26 + 2 * 5 + 10;
-    if (Status s = w.ensure(kStateWords); !s) return s;
     cmdbuf::CommandWriter& c = w.writer();
-    bool ok =
-        c.put(a::NV4097_SET_SURFACE_FORMAT{.color = gcm::SurfaceColorFormat::A8R8G8B8, .depth = gcm::SurfaceDepthFormat::Z24S8,
-                                           .type = gcm::SurfaceType::PITCH, .antialias = gcm::SurfaceAntialias::CENTER_1}) &&
-        c.put(a::NV4097_SET_SURFACE_COLOR_TARGET{.target = gcm::SurfaceTarget::NONE}) &&
-        c.put(a::NV4097_SET_SURFACE_ZETA_OFFSET{.offset = mapOffset}) && c.put(a::NV4097_SET_SURFACE_PITCH_Z{.pitch = S * 4}) &&
-        c.put(a::NV4097_SET_SURFACE_CLIP_HORIZONTAL{.x = 0, .width = S}) && c.put(a::NV4097_SET_SURFACE_CLIP_VERTICAL{.y = 0, .height = S}) &&
-        c.put(a::NV4097_SET_SCISSOR_HORIZONTAL{.x = 0, .width = S}) && c.put(a::NV4097_SET_SCISSOR_VERTICAL{.y = 0, .height = S}) &&
-        c.putArray(Method::NV4097_SET_VIEWPORT_SCALE, 0, sw) && c.putArray(Method::NV4097_SET_VIEWPORT_OFFSET, 0, ow) &&
-        c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
-        c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && c.put(a::NV4097_SET_COLOR_MASK{}) &&
-        c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
-        c.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-        c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}) &&
-        c.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = 0, .depth = 0xFFFFFF}) && c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) &&
-        c.putRaw(Method::NV4097_CLEAR_SURFACE, 0, 0x3) &&
-        c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program: depth only */ &&
-        c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpSunShadow});
+    // The map's depth is the vertex program's z in [0, 1] as is: the viewport's z range is −1 … 1.
+    bool ok = gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::NONE, .zetaOffset = mapOffset, .zetaPitch = S * 4, .width = S, .height = S}) &&
+              gcm::setViewport(c, 0.0f, 0.0f, static_cast<float>(S), static_cast<float>(S), -1.0f, 1.0f) &&
+              c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
+              c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && c.put(a::NV4097_SET_COLOR_MASK{}) &&
+              c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
+              c.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+              c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}) &&
+              c.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = 0, .depth = 0xFFFFFF}) && c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) &&
+              c.putRaw(Method::NV4097_CLEAR_SURFACE, 0, 0x3) &&
+              c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program: depth only */ &&
+              c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpSunShadow});
     for (uint32_t i = 1; i <= kAttrBaked; ++i)
         ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
-    CHECK(ok);
+    if (!ok) return w.result(ok);
 
     // The cascade's light box: its map's square across, from the scene's sun side to its far side.
     const float extent = fit.texel * static_cast<float>(S);
@@ -186,15 +171,13 @@ Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const 
         for (int i = 0; i < 2; ++i) k.insert(k.end(), {fit.axes[i].x, fit.axes[i].y, fit.axes[i].z, -fit.origin[i]});
         k.insert(k.end(), {forward.x, forward.y, forward.z, -fit.depthMin});
         k.insert(k.end(), {1.0f / fit.texel, 2.0f / static_cast<float>(S), 1.0f / fit.depthRange, 0.0f});
-        if (Status s = w.ensure(constantWords(k.size()) + 16); !s) return s;
-        cmdbuf::CommandWriter& cw = w.writer();
-        CHECK(putConstants(cw, 0, k) &&
-              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
-              cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
-              cw.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
-              cw.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
-              cw.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}));
-        if (Status s = drawIndexedAndEnd(w, gm.indexCount); !s) return s;
+        ok = gcm::setTransformConstants(c, 0, std::span<const float>(k)) &&
+             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
+             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
+             c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
+             c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
+             gcm::drawIndexed(c, gcm::Primitive::TRIANGLES, 0, gm.indexCount);
+        if (!ok) return w.result(ok);
     }
     return {};
 }
@@ -218,27 +201,26 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
     k.insert(k.end(), {bias, 1.5f / static_cast<float>(std::max(cp.fit.mapSize, 1u)), 0.0f, 0.0f});
     std::vector<uint32_t> desc = {cp.reduced ? kFpSunReduced : kFpSun, kSunFpConstants};
     for (float f : k) desc.push_back(f2u(f));
-    constexpr uint32_t kStateWords = 2 * 20 + 16;
-    auto io = w.embedData(desc, kStateWords + 2 + kFullScreenTriangleWords);
-    if (!io) return io.error();
-    if (Status s = w.ensure(kStateWords + 2); !s) return s;
-    cmdbuf::CommandWriter& c = w.writer();
-    bool ok = c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
-              c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-              c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = opt.sunDepthBounds}) &&
-              c.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = cp.dbMin}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = cp.dbMax}) &&
-              c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = opt.sunMask}) &&
-              c.put(a::NV4097_SET_STENCIL_FUNC{.func = gcm::CompareFunc::EQUAL}) &&
-              c.put(a::NV4097_SET_STENCIL_FUNC_REF{.ref = kSunStencilBit}) && c.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = kSunStencilBit}) &&
-              c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0}) && c.put(a::NV4097_SET_STENCIL_OP_FAIL{.op = gcm::StencilOp::KEEP}) &&
-              c.put(a::NV4097_SET_STENCIL_OP_ZFAIL{.op = gcm::StencilOp::KEEP}) && c.put(a::NV4097_SET_STENCIL_OP_ZPASS{.op = gcm::StencilOp::KEEP});
-    if (cp.shadowed)
-        ok = ok && bindTexture(c, 4, GpuTexture{mapOffset, cp.fit.mapSize, cp.fit.mapSize, 1}, true, gcm::TextureWrap::CLAMP_TO_EDGE,
-                               gcm::TextureFormat::DEPTH24_D8) &&
-             c.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = gcm::TextureWrap::CLAMP_TO_EDGE, .wrap_t = gcm::TextureWrap::CLAMP_TO_EDGE,
-                                                 .wrap_r = gcm::TextureWrap::CLAMP_TO_EDGE, .zfunc = gcm::TextureZfunc::LEQUAL}, 4);
-    CHECK(ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = *io}));
-    return fullScreenTriangle(w, res.fullScreenVb);
+    const uint32_t consumer = static_cast<uint32_t>(7 * gcm::kPutWords + gcm::kSetStencilFaceWords +
+                                                    (cp.shadowed ? gcm::kBindTexture2DWords + gcm::kPutWords : 0) + gcm::kPutWords +
+                                                    kFullScreenTriangleWords);
+    return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+        bool ok = c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
+                  c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+                  c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = opt.sunDepthBounds}) &&
+                  c.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = cp.dbMin}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = cp.dbMax}) &&
+                  c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = opt.sunMask}) &&
+                  gcm::setStencilFace(c, {.func = gcm::CompareFunc::EQUAL, .ref = kSunStencilBit, .funcMask = kSunStencilBit, .writeMask = 0,
+                                          .fail = gcm::StencilOp::KEEP, .zfail = gcm::StencilOp::KEEP, .zpass = gcm::StencilOp::KEEP});
+        if (cp.shadowed)
+            ok = ok &&
+                 bindTexture(c, 4, GpuTexture{mapOffset, cp.fit.mapSize, cp.fit.mapSize, 1}, true, gcm::TextureWrap::CLAMP_TO_EDGE,
+                             gcm::TextureFormat::DEPTH24_D8) &&
+                 c.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = gcm::TextureWrap::CLAMP_TO_EDGE, .wrap_t = gcm::TextureWrap::CLAMP_TO_EDGE,
+                                                     .wrap_r = gcm::TextureWrap::CLAMP_TO_EDGE, .zfunc = gcm::TextureZfunc::LEQUAL}, 4);
+        return ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+               fullScreenTriangle(c, res.fullScreenVb);
+    });
 }
 
 }  // namespace cf::render
