@@ -259,3 +259,4 @@ cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp
   DEPS cellframe::renderer
   LABELS "renderer;memory")
+target_include_directories(renderer_lights_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -218,6 +218,55 @@ constexpr float kPoisson[kPcfTaps][2] = {{-0.7094f, -0.1199f}, {-0.1990f, -0.162
                                          {0.5413f, -0.3164f},  {0.8680f, 0.3782f},   {0.3812f, 0.2029f},   {0.4971f, 0.8241f},
                                          {-0.0475f, 0.9175f},  {-0.0509f, 0.3149f},  {-0.4519f, 0.6207f},  {-0.8508f, 0.3739f}};
 
+// PCF over taps first, first + step, … of a Poisson set, each a hardware 2×2 compare on `unit`:
+// adds each tap's passing fraction to lit[p]; returns the number of taps taken.
+inline float pcfTaps(FragmentQuad& q, uint32_t unit, const float (*set)[2], uint32_t count, uint32_t first, uint32_t step,
+                     const float su[4], const float sv[4], const float ref[4], float radius, float lit[4]) {
+    float n = 0.0f;
+    for (uint32_t t = first; t < count; t += step) {
+        float tu[4], tv[4], r[4];
+        for (int p = 0; p < 4; ++p) tu[p] = su[p] + set[t][0] * radius, tv[p] = sv[p] + set[t][1] * radius;
+        gpu::quadCompare(q, unit, tu, tv, ref, r);
+        for (int p = 0; p < 4; ++p) lit[p] += r[p];
+        n += 1.0f;
+    }
+    return n;
+}
+
+// Sample s's texel centre in the super-sampled G-buffer (sx × sy samples per pixel), per pixel.
+inline void sampleCoords(const FragmentQuad& q, uint32_t s, uint32_t sx, uint32_t sy, float texW, float texH, float u[4], float v[4]) {
+    for (int p = 0; p < 4; ++p) {
+        const float tx = std::floor(q.x[p]) * static_cast<float>(sx) + static_cast<float>(s % sx);
+        const float ty = std::floor(q.y[p]) * static_cast<float>(sy) + static_cast<float>(s / sx);
+        u[p] = (tx + 0.5f) / texW;
+        v[p] = (ty + 0.5f) / texH;
+    }
+}
+
+// The view-space positions of a quad's pixels from their window positions and the stored depth
+// (`invProj`: the inverse projection's rows); valid: not the sky (depth 1), nothing to light there.
+inline void viewPositions(const FragmentQuad& q, const float* invProj, float W, float H, const float depth[4][4], float P[4][3],
+                          bool valid[4]) {
+    for (int p = 0; p < 4; ++p) {
+        const float d = depth[p][0];
+        const float ndc[4] = {2.0f * q.x[p] / W - 1.0f, 1.0f - 2.0f * q.y[p] / H, 2.0f * d - 1.0f, 1.0f};
+        float h[4];
+        for (int i = 0; i < 4; ++i) h[i] = dot4(invProj + 4 * i, ndc);
+        valid[p] = d < 1.0f && h[3] != 0.0f;
+        for (int i = 0; i < 3; ++i) P[p][i] = valid[p] ? h[i] / h[3] : 0.0f;
+    }
+}
+
+// RT1's view-space normal: X and Y as FP16 split into bytes, Z reconstructed (facing the viewer).
+inline void decodeNormal(const float rt1[4], float N[3]) {
+    const auto byte = [](float c) { return static_cast<uint32_t>(c * 255.0f + 0.5f); };
+    const uint16_t hx = static_cast<uint16_t>(byte(rt1[0]) << 8 | byte(rt1[1]));
+    const uint16_t hy = static_cast<uint16_t>(byte(rt1[2]) << 8 | byte(rt1[3]));
+    N[0] = cf::halfToFloat(hx);
+    N[1] = cf::halfToFloat(hy);
+    N[2] = std::sqrt(std::max(0.0f, 1.0f - N[0] * N[0] - N[1] * N[1]));
+}
+
 // A deferred light as Killzone 2 ran it under MSAA: once per pixel, lighting every sample of the
 // pixel from the G-buffer and writing the average. Every sample uses the pixel's centre for its
 // screen position (the notes' "same screen position coordinates for all samples"), its own depth,
@@ -239,25 +288,14 @@ void fpLight(FragmentQuad& q) {
     float sum[4][3] = {};
     for (uint32_t s = 0; s < samples; ++s) {
         float u[4], v[4];
-        for (int p = 0; p < 4; ++p) {
-            const float tx = std::floor(q.x[p]) * static_cast<float>(sx) + static_cast<float>(s % sx);
-            const float ty = std::floor(q.y[p]) * static_cast<float>(sy) + static_cast<float>(s / sx);
-            u[p] = (tx + 0.5f) / texW;
-            v[p] = (ty + 0.5f) / texH;
-        }
+        sampleCoords(q, s, sx, sy, texW, texH, u, v);
         float depth[4][4], rt1[4][4], rt2[4][4], rt3[4][4];
         gpu::quadSample(q, 0, u, v, depth);
-        // View-space positions from the window position and the stored depth.
         float P[4][3];
         bool valid[4];
         bool any = false;
+        viewPositions(q, k + 16, W, H, depth, P, valid);
         for (int p = 0; p < 4; ++p) {
-            const float d = depth[p][0];
-            const float ndc[4] = {2.0f * q.x[p] / W - 1.0f, 1.0f - 2.0f * q.y[p] / H, 2.0f * d - 1.0f, 1.0f};
-            float h[4];
-            for (int i = 0; i < 4; ++i) h[i] = dot4(k + 16 + 4 * i, ndc);
-            valid[p] = d < 1.0f && h[3] != 0.0f;  // depth 1: the sky, nothing to light
-            for (int i = 0; i < 3; ++i) P[p][i] = valid[p] ? h[i] / h[3] : 0.0f;
             if (valid[p]) {
                 const float dx = lightPos[0] - P[p][0], dy = lightPos[1] - P[p][1], dz = lightPos[2] - P[p][2];
                 valid[p] = dx * dx + dy * dy + dz * dz < range * range;  // beyond the range: no light
@@ -286,14 +324,8 @@ void fpLight(FragmentQuad& q) {
                 ref[p] = std::clamp(c[2] * iw * 0.5f + 0.5f - bias, 0.0f, 1.0f);
             }
             const uint32_t first = allTaps ? 0 : s, step = allTaps ? 1 : samples;
-            float lit[4] = {}, taps = 0.0f;
-            for (uint32_t t = first; t < kPcfTaps; t += step) {
-                float tu[4], tv[4], r[4];
-                for (int p = 0; p < 4; ++p) tu[p] = su[p] + kPoisson[t][0] * radius, tv[p] = sv[p] + kPoisson[t][1] * radius;
-                gpu::quadCompare(q, 4, tu, tv, ref, r);
-                for (int p = 0; p < 4; ++p) lit[p] += r[p];
-                taps += 1.0f;
-            }
+            float lit[4] = {};
+            const float taps = pcfTaps(q, 4, kPoisson, kPcfTaps, first, step, su, sv, ref, radius, lit);
             for (int p = 0; p < 4; ++p)
                 if (inMap[p] && taps > 0) shadow[p] = 1.0f - strength * (1.0f - lit[p] / taps);
         }
@@ -315,23 +347,11 @@ void fpLight(FragmentQuad& q) {
             }
             if (atten <= 0.0f) continue;
             // The G-buffer: FP16 normal X, Y (Z reconstructed), spec terms, albedo (gamma 2).
-            const auto byte = [](float c) { return static_cast<uint32_t>(c * 255.0f + 0.5f); };
-            const uint16_t hx = static_cast<uint16_t>(byte(rt1[p][0]) << 8 | byte(rt1[p][1]));
-            const uint16_t hy = static_cast<uint16_t>(byte(rt1[p][2]) << 8 | byte(rt1[p][3]));
-            float N[3] = {cf::halfToFloat(hx), cf::halfToFloat(hy), 0.0f};
-            N[2] = std::sqrt(std::max(0.0f, 1.0f - N[0] * N[0] - N[1] * N[1]));
+            float N[3];
+            decodeNormal(rt1[p], N);
             const float ndotl = dot3(N, L);
             if (ndotl <= 0.0f) continue;
-            const float plen = std::sqrt(dot3(P[p], P[p]));
-            const float V[3] = {-P[p][0] / plen, -P[p][1] / plen, -P[p][2] / plen};
-            float Hv[3] = {L[0] + V[0], L[1] + V[1], L[2] + V[2]};
-            const float hl = std::sqrt(dot3(Hv, Hv));
-            const float ndoth = hl > 0 ? std::max(0.0f, dot3(N, Hv) / hl) : 0.0f;
-            float spec = 0.0f;
-            if (rt2[p][3] > 0.0f && ndoth > 0.0f) {
-                const float power = std::exp2(rt2[p][2] * kSpecPowerLog2Range);
-                spec = rt2[p][3] * (power + 8.0f) * (1.0f / 8.0f) * std::exp2(power * std::log2(ndoth));
-            }
+            const float spec = blinnPhong(N, L, P[p], rt2[p][2], rt2[p][3]);
             const float scale = atten * ndotl;
             for (int i = 0; i < 3; ++i) {
                 const float albedo = rt3[p][i] * rt3[p][i];
@@ -377,10 +397,7 @@ void fpSunMask(FragmentQuad& q) {
     bool lit[4] = {};
     for (uint32_t s = 0; s < sx * sy; ++s) {
         float u[4], v[4], rt3[4][4];
-        for (int p = 0; p < 4; ++p) {
-            u[p] = (std::floor(q.x[p]) * static_cast<float>(sx) + static_cast<float>(s % sx) + 0.5f) / texW;
-            v[p] = (std::floor(q.y[p]) * static_cast<float>(sy) + static_cast<float>(s / sx) + 0.5f) / texH;
-        }
+        sampleCoords(q, s, sx, sy, texW, texH, u, v);
         gpu::quadSample(q, 3, u, v, rt3);
         for (int p = 0; p < 4; ++p) lit[p] |= rt3[p][3] > 0.5f / 255.0f;
     }
@@ -418,22 +435,15 @@ void fpSun(FragmentQuad& q) {
     for (float& c : closest) c = 2.0f;
     for (uint32_t s = 0; s < samples; ++s) {
         float u[4], v[4];
-        for (int p = 0; p < 4; ++p) {
-            u[p] = (std::floor(q.x[p]) * static_cast<float>(sx) + static_cast<float>(s % sx) + 0.5f) / texW;
-            v[p] = (std::floor(q.y[p]) * static_cast<float>(sy) + static_cast<float>(s / sx) + 0.5f) / texH;
-        }
+        sampleCoords(q, s, sx, sy, texW, texH, u, v);
         float depth[4][4], rt1[4][4], rt2[4][4], rt3[4][4];
         gpu::quadSample(q, 0, u, v, depth);
         float P[4][3];
         bool valid[4], any = false;
+        viewPositions(q, k + 16, W, H, depth, P, valid);
         for (int p = 0; p < 4; ++p) {
-            const float d = depth[p][0];
-            const float ndc[4] = {2.0f * q.x[p] / W - 1.0f, 1.0f - 2.0f * q.y[p] / H, 2.0f * d - 1.0f, 1.0f};
-            float h[4];
-            for (int i = 0; i < 4; ++i) h[i] = dot4(k + 16 + 4 * i, ndc);
-            const long zi = std::lround(d * kDepthMax);
-            valid[p] = d < 1.0f && h[3] != 0.0f && zi >= dbMin && zi <= dbMax;
-            for (int i = 0; i < 3; ++i) P[p][i] = valid[p] ? h[i] / h[3] : 0.0f;
+            const long zi = std::lround(depth[p][0] * kDepthMax);
+            valid[p] = valid[p] && zi >= dbMin && zi <= dbMax;  // this cascade's samples only
             any |= valid[p];
         }
         if (!any) continue;
@@ -454,25 +464,16 @@ void fpSun(FragmentQuad& q) {
                 inMap[p] = valid[p] && su[p] >= 0.0f && su[p] <= 1.0f && sv[p] >= 0.0f && sv[p] <= 1.0f;
             }
             const uint32_t first = allTaps ? 0 : s % taps, step = allTaps ? 1 : std::max(1u, std::min(samples, taps));
-            float lit[4] = {}, n = 0.0f;
-            for (uint32_t t = first; t < taps; t += step) {
-                float tu[4], tv[4], r[4];
-                for (int p = 0; p < 4; ++p) tu[p] = su[p] + set[t][0] * radius, tv[p] = sv[p] + set[t][1] * radius;
-                gpu::quadCompare(q, 4, tu, tv, ref, r);
-                for (int p = 0; p < 4; ++p) lit[p] += r[p];
-                n += 1.0f;
-            }
+            float lit[4] = {};
+            const float n = pcfTaps(q, 4, set, taps, first, step, su, sv, ref, radius, lit);
             for (int p = 0; p < 4; ++p)
                 if (inMap[p] && n > 0) shadow[p] = lit[p] / n;
         }
         for (int p = 0; p < 4; ++p) {
             if (!valid[p]) continue;
             const float visibility = std::min(shadow[p], rt3[p][3]);
-            const auto byte = [](float c) { return static_cast<uint32_t>(c * 255.0f + 0.5f); };
-            const uint16_t hx = static_cast<uint16_t>(byte(rt1[p][0]) << 8 | byte(rt1[p][1]));
-            const uint16_t hy = static_cast<uint16_t>(byte(rt1[p][2]) << 8 | byte(rt1[p][3]));
-            float N[3] = {cf::halfToFloat(hx), cf::halfToFloat(hy), 0.0f};
-            N[2] = std::sqrt(std::max(0.0f, 1.0f - N[0] * N[0] - N[1] * N[1]));
+            float N[3];
+            decodeNormal(rt1[p], N);
             if constexpr (kReduced) {
                 for (int i = 0; i < 3; ++i) albedoSum[p][i] += rt3[p][i] * rt3[p][i];
                 visSum[p] += visibility;

@@ -10,36 +10,14 @@
 #include "renderer/bake.h"
 #include "renderer/frame.h"
 #include "renderer/street.h"
+#include "support/reduced_street.h"
 #include "sun_cascades.h"
 
 namespace cf::render {
 namespace {
 
-const Scene& street() {
-    static const Scene s = [] {
-        StreetOptions so;
-        so.detail = 0.25f;
-        so.textureSize = 128;
-        Scene sc = buildStreet(so);
-        BakeOptions bo;
-        bo.sunMapSize = 512;
-        bo.skyMapSize = 128;
-        bo.skyDirections = 16;
-        bake(sc, bo);
-        return sc;
-    }();
-    return s;
-}
-
-RenderOptions small() {
-    RenderOptions o;
-    o.width = 160;
-    o.height = 96;
-    o.msaa = 2;
-    o.spus = 3;
-    o.rasterThreads = 2;
-    return o;
-}
+const Scene& street() { return testing::reducedStreet(); }
+RenderOptions small() { return testing::smallFrame(); }
 
 FrameStats renderStats(const RenderOptions& o, const Camera& camera) {
     auto r = FrameRenderer::create(street(), o);

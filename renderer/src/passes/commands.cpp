@@ -46,6 +46,32 @@ bool bindGBuffer(cmdbuf::CommandWriter& w, const RenderOptions& opt, const Layou
     return ok;
 }
 
+bool shadowMapTarget(cmdbuf::CommandWriter& c, uint32_t zetaOffset, uint32_t size, uint32_t vertexProgram, float zMin, float zMax) {
+    const gcm::SurfaceDesc target{.target = gcm::SurfaceTarget::NONE, .zetaOffset = zetaOffset, .zetaPitch = size * 4, .width = size, .height = size};
+    bool ok = gcm::setSurface(c, target) && gcm::setScissor(c, 0, 0, size, size) &&
+              gcm::setViewport(c, 0.0f, 0.0f, static_cast<float>(size), static_cast<float>(size), zMin, zMax) &&
+              c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
+              c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && c.put(a::NV4097_SET_COLOR_MASK{}) &&
+              c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
+              c.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+              c.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = 0, .depth = 0xFFFFFF}) && c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) &&
+              c.putRaw(Method::NV4097_CLEAR_SURFACE, 0, 0x3) &&
+              c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program: depth only */ &&
+              c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{vertexProgram});
+    for (uint32_t i = 1; i <= kAttrBaked; ++i)
+        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+    return ok;
+}
+
+bool drawCaster(cmdbuf::CommandWriter& c, const GpuMesh& gm, std::span<const float> constants) {
+    return gcm::setTransformConstants(c, 0, constants) &&
+           c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
+           c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
+           c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
+           c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
+           gcm::drawIndexed(c, gcm::Primitive::TRIANGLES, 0, gm.indexCount);
+}
+
 bool fullScreenTriangle(cmdbuf::CommandWriter& c, uint32_t vertexBuffer) {
     bool ok = c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpFullScreen}) &&
               c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = 12}, 0);

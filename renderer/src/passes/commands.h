@@ -47,6 +47,14 @@ Status passEnd(alloc::SubListWriter& w, uint32_t p);
 inline constexpr size_t kFullScreenTriangleWords = gcm::kPutWords * (3 + kAttrBaked) + gcm::drawWords(3);
 bool fullScreenTriangle(cmdbuf::CommandWriter& w, uint32_t vertexBuffer);
 
+// A depth-only shadow map: `size`² D24S8 at `zetaOffset` as the target (viewport depth `zMin` …
+// `zMax`), no depth bounds, stencil, blend or colour; depth LESS with writes, no culling; cleared
+// to the far plane; the null program and vertex program `vertexProgram` reading attribute 0 only.
+bool shadowMapTarget(cmdbuf::CommandWriter& c, uint32_t zetaOffset, uint32_t size, uint32_t vertexProgram, float zMin = 0.0f,
+                     float zMax = 1.0f);
+// One shadow caster: `constants` from transform slot 0, its mesh's positions, its triangles.
+bool drawCaster(cmdbuf::CommandWriter& c, const GpuMesh& mesh, std::span<const float> constants);
+
 // An indexed TRIANGLES draw with its fragment program `desc` embedded in the chunk of the
 // commands that read it (docs/ALLOCATOR.md "Root cause"): the object's state (the `stateWords`
 // words `writeState` writes, computed; SubListWriter::embed checks), SET_SHADER_PROGRAM, the

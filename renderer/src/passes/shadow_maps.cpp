@@ -25,19 +25,7 @@ Status writeShadowMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
     // Under conditional rendering on the light's query: an invisible light renders no shadow map
     // (its clear is skipped too), with no read-back by the CPU.
     bool ok = !query || c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::conditional, .report = report});
-    ok = ok &&
-         gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::NONE, .zetaOffset = res.shadowMaps[index], .zetaPitch = kShadowMapSize * 4,
-                                  .width = kShadowMapSize, .height = kShadowMapSize}) &&
-         c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
-         c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && c.put(a::NV4097_SET_COLOR_MASK{}) &&
-         c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
-         c.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-         c.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = 0, .depth = 0xFFFFFF}) && c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) &&
-         c.putRaw(Method::NV4097_CLEAR_SURFACE, 0, 0x3) &&
-         c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program: depth only */ &&
-         c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpLightVolume});
-    for (uint32_t i = 1; i <= kAttrBaked; ++i)
-        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+    ok = ok && shadowMapTarget(c, res.shadowMaps[index], kShadowMapSize, kVpLightVolume);
     if (!ok) return w.result(ok);
     // Shadow-caster culling (the notes): an object casts only if it is in the light's frustum and
     // its shadow can fall into the camera's (its bounds swept away from the light to the range),
@@ -67,12 +55,7 @@ Status writeShadowMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
         ++casters;
         std::vector<float> mvp;
         pushRows(mvp, plan.shadowViewProj * world);
-        ok = gcm::setTransformConstants(c, 0, std::span<const float>(mvp)) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
-             c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
-             c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
-             gcm::drawIndexed(c, gcm::Primitive::TRIANGLES, 0, gm.indexCount);
+        ok = drawCaster(c, gm, mvp);
         if (!ok) return w.result(ok);
     }
     return w.result(c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}));

@@ -112,19 +112,8 @@ Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const 
     const uint32_t S = fit.mapSize;
     cmdbuf::CommandWriter& c = w.writer();
     // The map's depth is the vertex program's z in [0, 1] as is: the viewport's z range is −1 … 1.
-    bool ok = gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::NONE, .zetaOffset = mapOffset, .zetaPitch = S * 4, .width = S, .height = S}) &&
-              gcm::setViewport(c, 0.0f, 0.0f, static_cast<float>(S), static_cast<float>(S), -1.0f, 1.0f) &&
-              c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
-              c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) && c.put(a::NV4097_SET_COLOR_MASK{}) &&
-              c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) && c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LESS}) &&
-              c.put(a::NV4097_SET_DEPTH_MASK{.enable = true}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-              c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}) &&
-              c.put(a::NV4097_SET_ZSTENCIL_CLEAR_VALUE{.stencil = 0, .depth = 0xFFFFFF}) && c.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) &&
-              c.putRaw(Method::NV4097_CLEAR_SURFACE, 0, 0x3) &&
-              c.put(a::NV4097_SET_SHADER_PROGRAM{.location = 0, .offset = 0}) /* the null program: depth only */ &&
-              c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpSunShadow});
-    for (uint32_t i = 1; i <= kAttrBaked; ++i)
-        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+    bool ok = c.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}) &&
+              shadowMapTarget(c, mapOffset, S, kVpSunShadow, -1.0f, 1.0f);
     if (!ok) return w.result(ok);
 
     // The cascade's light box: its map's square across, from the scene's sun side to its far side.
@@ -171,12 +160,7 @@ Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const 
         for (int i = 0; i < 2; ++i) k.insert(k.end(), {fit.axes[i].x, fit.axes[i].y, fit.axes[i].z, -fit.origin[i]});
         k.insert(k.end(), {forward.x, forward.y, forward.z, -fit.depthMin});
         k.insert(k.end(), {1.0f / fit.texel, 2.0f / static_cast<float>(S), 1.0f / fit.depthRange, 0.0f});
-        ok = gcm::setTransformConstants(c, 0, std::span<const float>(k)) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kMeshVertexStride}, 0) &&
-             c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = gm.vertices}, 0) &&
-             c.put(a::NV4097_SET_INDEX_ARRAY_ADDRESS{.offset = gm.indices}) &&
-             c.put(a::NV4097_SET_INDEX_ARRAY_DMA{.location = gcm::Location::LOCAL, .type = gcm::IndexType::U32}) &&
-             gcm::drawIndexed(c, gcm::Primitive::TRIANGLES, 0, gm.indexCount);
+        ok = drawCaster(c, gm, k);
         if (!ok) return w.result(ok);
     }
     return {};
