@@ -4,7 +4,7 @@ find_library(STB_LIBRARY stb REQUIRED)
 cellframe_module(renderer
   SOURCES src/scene.cpp
           src/street.cpp src/street_buildings.cpp src/street_props.cpp src/street_lights.cpp
-          src/street_mesh.cpp src/street_textures.cpp src/bake.cpp
+          src/street_mesh.cpp src/street_textures.cpp src/tangents.cpp src/bake.cpp
           src/gltf_loader.cpp src/gltf_source.cpp src/gltf_schema.cpp src/gltf_scene.cpp src/gltf_accessors.cpp
           src/gltf_meshes.cpp src/gltf_materials.cpp src/gltf_export.cpp src/image_io.cpp
           src/frame.cpp src/frame_view.cpp src/frame_resources.cpp src/frame_stats.cpp src/frame_images.cpp

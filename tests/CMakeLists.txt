@@ -202,7 +202,7 @@ cellframe_test(renderer_gltf_test
   SOURCES renderer/gltf_test.cpp
   DEPS cellframe::renderer ${STB_LIBRARY}
   LABELS "renderer;memory")
-target_include_directories(renderer_gltf_test PRIVATE ${STB_INCLUDE_DIR})
+target_include_directories(renderer_gltf_test PRIVATE ${STB_INCLUDE_DIR} ${PROJECT_SOURCE_DIR}/renderer/src)
 cellframe_test(renderer_image_io_test
   SOURCES renderer/image_io_test.cpp
   DEPS cellframe::renderer OpenEXR::OpenEXR ${STB_LIBRARY}

@@ -4,7 +4,7 @@
 // views (gltf_accessors.cpp) for byte ranges; proves here each attribute's format and that its
 // count matches POSITION's, every index below the vertex count, every value finite, and the
 // scene's element budget. Repairs what the spec lets a reader repair: flat normals without
-// NORMAL, zero normals, strips and fans as lists, tangents for normal-mapped
+// NORMAL, zero normals, strips and fans as lists, tangents (tangents.h) for normal-mapped
 // primitives without TANGENT.
 #include <algorithm>
 #include <cmath>
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "gltf_scene.h"
+#include "tangents.h"
 
 namespace cf::render::gltf {
 namespace {
@@ -228,33 +229,6 @@ void SceneBuilder::repairNormals(Mesh& mesh, const std::string& path) {
     for (size_t i : zero) {
         const float len = glm::length(smooth[i]);
         mesh.normals[i] = len > 0.0f && std::isfinite(len) ? smooth[i] / len : glm::vec3(0, 1, 0);
-    }
-}
-
-// Per-vertex tangents from the UV gradients (Lengyel), orthogonalised against the normal.
-void SceneBuilder::computeTangents(Mesh& mesh) {
-    const size_t n = mesh.positions.size();
-    std::vector<glm::vec3> sdir(n, glm::vec3(0.0f)), tdir(n, glm::vec3(0.0f));
-    if (!mesh.uvs.empty()) {
-        for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
-            const uint32_t a = mesh.indices[t], b = mesh.indices[t + 1], c = mesh.indices[t + 2];
-            const glm::vec3 e1 = mesh.positions[b] - mesh.positions[a], e2 = mesh.positions[c] - mesh.positions[a];
-            const glm::vec2 d1 = mesh.uvs[b] - mesh.uvs[a], d2 = mesh.uvs[c] - mesh.uvs[a];
-            const float det = d1.x * d2.y - d2.x * d1.y;
-            if (std::fabs(det) < 1e-20f) continue;
-            const float r = 1.0f / det;
-            const glm::vec3 s = (e1 * d2.y - e2 * d1.y) * r, u = (e2 * d1.x - e1 * d2.x) * r;
-            for (uint32_t v : {a, b, c}) sdir[v] += s, tdir[v] += u;
-        }
-    }
-    mesh.tangents.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-        const glm::vec3& nrm = mesh.normals[i];
-        glm::vec3 t = sdir[i] - nrm * glm::dot(nrm, sdir[i]);
-        const float len = glm::length(t);
-        t = len > 1e-12f && std::isfinite(len) ? t / len : anyPerpendicular(nrm);
-        const float w = glm::dot(glm::cross(nrm, t), tdir[i]) < 0.0f ? -1.0f : 1.0f;
-        mesh.tangents[i] = glm::vec4(t, w);
     }
 }
 

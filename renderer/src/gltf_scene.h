@@ -132,7 +132,6 @@ private:
     std::vector<uint32_t> toTriangleList(const std::vector<uint32_t>& in, int mode, const std::string& path);
     static void flatten(Mesh& mesh);
     void repairNormals(Mesh& mesh, const std::string& path);
-    static void computeTangents(Mesh& mesh);
 
     // ---- materials and textures (gltf_materials.cpp) ----
 

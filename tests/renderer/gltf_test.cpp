@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -16,6 +17,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <stb/stb_image.h>
+
+#include "tangents.h"
 
 namespace cf::render {
 namespace {
@@ -274,6 +277,104 @@ TEST(GltfLoad, ZeroNormalsAreRepairedAndMissingTangentsComputed) {
         }
         EXPECT_FALSE(c->textures[static_cast<size_t>(c->materials[static_cast<size_t>(m.material)].normalTexture)].srgb);
     }
+}
+
+// ---- Tangents: glTF's convention, B = cross(N, T.xyz) · T.w pointing towards decreasing v ----
+
+// A quad in the XY plane facing +Z, its texture upright as seen from +Z: u runs along +X and v
+// (glTF's, from the image's top row down) along −Y. mirrorU maps u → 1 − u, as a symmetric model
+// sharing one half of a texture does.
+Mesh texturedQuad(bool mirrorU) {
+    Mesh m;
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+    m.normals.assign(4, {0, 0, 1});
+    m.uvs = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
+    if (mirrorU)
+        for (glm::vec2& uv : m.uvs) uv.x = 1.0f - uv.x;
+    m.indices = {0, 1, 2, 0, 2, 3};
+    return m;
+}
+
+TEST(GltfTangents, FollowTheSpecsHandednessOnAnUprightAndAMirroredQuad) {
+    // Upright: T = +X, and B = cross(+Z, +X) · w must be "up" in the image (decreasing v) = +Y.
+    Mesh upright = texturedQuad(false);
+    computeTangents(upright);
+    ASSERT_EQ(upright.tangents.size(), 4u);
+    for (const glm::vec4& t : upright.tangents) {
+        EXPECT_NEAR(glm::dot(glm::vec3(t), glm::vec3(1, 0, 0)), 1.0f, 1e-6f);
+        EXPECT_EQ(t.w, 1.0f);
+    }
+    // Mirrored: T = −X, cross(+Z, −X) = −Y, so w = −1 keeps B pointing at +Y (decreasing v).
+    Mesh mirrored = texturedQuad(true);
+    computeTangents(mirrored);
+    ASSERT_EQ(mirrored.tangents.size(), 4u);
+    for (const glm::vec4& t : mirrored.tangents) {
+        EXPECT_NEAR(glm::dot(glm::vec3(t), glm::vec3(-1, 0, 0)), 1.0f, 1e-6f);
+        EXPECT_EQ(t.w, -1.0f);
+        const glm::vec3 b = glm::cross(glm::vec3(0, 0, 1), glm::vec3(t)) * t.w;
+        EXPECT_NEAR(b.y, 1.0f, 1e-6f);
+    }
+}
+
+// tests/renderer/data/tangent_sphere.gltf (made by make_tangent_sphere.py with Blender's glTF
+// exporter, an independent MikkTSpace implementation): a smooth UV sphere, normal-mapped, whose
+// −X half has mirrored UVs. Loaded with its TANGENT attribute removed, the loader computes
+// tangents; they must match the exporter's: w exactly, the direction within a few degrees
+// (MikkTSpace weights the faces around a vertex by angle, Lengyel's sum by UV area).
+TEST(GltfTangents, ComputedTangentsMatchBlendersOnAHalfMirroredSphere) {
+    const fs::path file = fs::path(CELLFRAME_SOURCE_DIR) / "tests/renderer/data/tangent_sphere.gltf";
+    GltfLoadReport withReport;
+    cf::Result<Scene> with = loadGltf(file.string(), withReport);
+    ASSERT_TRUE(with) << with.error().message();
+    EXPECT_EQ(withReport.tangentsComputed, 0u);
+
+    std::ifstream in(file);
+    json j = json::parse(in);
+    size_t removed = 0;
+    for (json& mesh : j["meshes"])
+        for (json& prim : mesh["primitives"]) removed += prim["attributes"].erase("TANGENT");
+    ASSERT_EQ(removed, 1u);
+    const fs::path dir = fs::temp_directory_path() / ("cellframe_tangents_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const fs::path stripped = dir / "tangent_sphere_no_tangent.gltf";
+    std::ofstream(stripped) << j.dump();
+    GltfLoadReport withoutReport;
+    cf::Result<Scene> without = loadGltf(stripped.string(), withoutReport);
+    fs::remove_all(dir);
+    ASSERT_TRUE(without) << without.error().message();
+    EXPECT_EQ(withoutReport.tangentsComputed, 1u);
+
+    ASSERT_EQ(with->meshes.size(), 1u);
+    ASSERT_EQ(without->meshes.size(), 1u);
+    const Mesh& reference = with->meshes[0];
+    const Mesh& computed = without->meshes[0];
+    ASSERT_EQ(computed.positions.size(), reference.positions.size());
+    ASSERT_EQ(computed.tangents.size(), reference.tangents.size());
+    const size_t n = reference.tangents.size();
+    ASSERT_GT(n, 300u);
+    size_t sameW = 0, close = 0, plusX = 0, minusX = 0;
+    float worst = 1.0f;
+    for (size_t i = 0; i < n; ++i) {
+        const float d = glm::dot(glm::vec3(computed.tangents[i]), glm::vec3(reference.tangents[i]));
+        worst = std::min(worst, d);
+        close += d > 0.9986f ? 1 : 0;  // within 3°
+        sameW += computed.tangents[i].w == reference.tangents[i].w ? 1 : 0;
+        // The mirrored half is left-handed in both: w = −1 where x < 0, +1 where x > 0.
+        const float x = reference.positions[i].x;
+        if (x > 1e-3f) {
+            ++plusX;
+            EXPECT_EQ(reference.tangents[i].w, 1.0f) << "vertex " << i;
+            EXPECT_EQ(computed.tangents[i].w, 1.0f) << "vertex " << i;
+        } else if (x < -1e-3f) {
+            ++minusX;
+            EXPECT_EQ(reference.tangents[i].w, -1.0f) << "vertex " << i;
+            EXPECT_EQ(computed.tangents[i].w, -1.0f) << "vertex " << i;
+        }
+    }
+    EXPECT_EQ(sameW, n);
+    EXPECT_EQ(close, n) << "worst dot " << worst;
+    EXPECT_GT(plusX, n / 4);
+    EXPECT_GT(minusX, n / 4);
 }
 
 TEST(GltfLoad, SceneWithoutNodesIsEmptyButValid) {
