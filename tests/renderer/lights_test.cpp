@@ -18,8 +18,8 @@ using namespace cf::render;
 
 namespace {
 
-const Scene& street() { return testing::reducedStreet(); }
-RenderOptions small() { return testing::smallFrame(); }
+const Scene& street() { return cf::render::testing::reducedStreet(); }
+RenderOptions small() { return cf::render::testing::smallFrame(); }
 
 FrameResult render(const RenderOptions& o) {
     auto r = FrameRenderer::create(street(), o);

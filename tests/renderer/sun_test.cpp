@@ -16,8 +16,8 @@
 namespace cf::render {
 namespace {
 
-const Scene& street() { return testing::reducedStreet(); }
-RenderOptions small() { return testing::smallFrame(); }
+const Scene& street() { return cf::render::testing::reducedStreet(); }
+RenderOptions small() { return cf::render::testing::smallFrame(); }
 
 FrameStats renderStats(const RenderOptions& o, const Camera& camera) {
     auto r = FrameRenderer::create(street(), o);
