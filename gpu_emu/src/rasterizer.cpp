@@ -22,27 +22,6 @@ namespace cf::gpu {
 
 namespace g = cmdbuf::gcm;
 
-void DrawStats::add(const DrawStats& o) {
-    vertices += o.vertices;
-    trianglesSetUp += o.trianglesSetUp;
-    trianglesCulled += o.trianglesCulled;
-    trianglesClipped += o.trianglesClipped;
-    samplesTested += o.samplesTested;
-    rejectedDepthBounds += o.rejectedDepthBounds;
-    rejectedStencil += o.rejectedStencil;
-    rejectedDepth += o.rejectedDepth;
-    rejectedKill += o.rejectedKill;
-    samplesPassed += o.samplesPassed;
-    fragmentsShaded += o.fragmentsShaded;
-    textureTaps += o.textureTaps;
-    ropWrites += o.ropWrites;
-    depthWrites += o.depthWrites;
-    clearedBytes += o.clearedBytes;
-    zcullRejected += o.zcullRejected;
-    zcullPairsTested += o.zcullPairsTested;
-    zcullPairsRejected += o.zcullPairsRejected;
-}
-
 // ---- the fragment program's texture access ----------------------------------------------------
 
 class QuadTextures {
@@ -536,7 +515,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
     }
     size_t totalTris = 0;
     for (size_t c = 0; c < chunks; ++c) {
-        stats.add(scratch.chunks[c].stats);
+        stats += scratch.chunks[c].stats;
         totalTris += scratch.chunks[c].tris.size();
     }
     if (totalTris == 0) return true;
@@ -606,7 +585,7 @@ bool Rasterizer::draw(const DrawState& s, RsxMemory& mem, const ProgramRegistry&
                perWorkerStats[worker]);
     });
     for (uint32_t w = 0; w < workers; ++w) {
-        stats.add(perWorkerStats[w]);
+        stats += perWorkerStats[w];
         for (const TextureSampler& t : perWorker[w].units) stats.textureTaps += t.taps();
     }
     return true;

@@ -17,29 +17,18 @@
 #include <vector>
 
 #include "draw_state.h"
+#include "gpu_emu/counters.h"
 #include "gpu_emu/memory.h"
 #include "gpu_emu/programs.h"
 #include "tile_pool.h"
 
 namespace cf::gpu {
 
+// What the rasterizer counted for one draw or clear (counters.inc, Draw column).
 struct DrawStats {
-    uint64_t vertices = 0;
-    uint64_t trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
-    uint64_t samplesTested = 0;
-    uint64_t rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
-    uint64_t samplesPassed = 0;     // passed every test: what the zpass counter counts
-    uint64_t fragmentsShaded = 0;   // pixels the fragment program ran for (helpers included)
-    uint64_t textureTaps = 0;
-    uint64_t ropWrites = 0;         // sample writes to colour targets
-    uint64_t depthWrites = 0;       // sample writes to the zeta buffer
-    uint64_t clearedBytes = 0;
-    // ZCULL: samples of (triangle, 8×8 block) pairs rejected before per-sample work (not in
-    // samplesTested), and the pairs tested and rejected.
-    uint64_t zcullRejected = 0;
-    uint64_t zcullPairsTested = 0, zcullPairsRejected = 0;
-
-    void add(const DrawStats& o);
+#define CF_COUNTER_STRUCT DrawStats
+#define CF_COUNTER_SELECT(Draw, Observed, Rsx, Pass) CF_COUNTER_IF_##Draw
+#include "gpu_emu/counter_struct.inc"
 };
 
 namespace zcull {

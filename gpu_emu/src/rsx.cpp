@@ -93,16 +93,19 @@ void nameThisThread(const std::string& name) {
 // Relaxed single-writer counter bump (the reader only needs a recent value).
 inline void bump(std::atomic<uint64_t>& a, uint64_t n = 1) { a.fetch_add(n, std::memory_order_relaxed); }
 
+// RsxCounters as atomics (counters.inc, Rsx column): the RSX's threads bump, any thread reads.
 struct AtomicCounters {
-    std::atomic<uint64_t> wordsRead{0}, methodWords{0}, packets{0}, nops{0}, jumps{0}, calls{0}, returns{0};
-    std::atomic<uint64_t> draws{0}, drawsSkipped{0}, clears{0}, clearsSkipped{0}, vertices{0}, samplesPassed{0};
-    std::array<std::atomic<uint64_t>, 11> drawsByPrimitive{};
-    std::atomic<uint64_t> commandLabelWrites{0}, backEndLabelWrites{0}, textureLabelWrites{0}, reportsWritten{0};
-    std::atomic<uint64_t> blits{0}, acquireStallNs{0}, starvationNs{0}, drainNs{0};
-    std::atomic<uint64_t> trianglesSetUp{0}, trianglesCulled{0}, trianglesClipped{0}, samplesTested{0};
-    std::atomic<uint64_t> rejectedDepthBounds{0}, rejectedStencil{0}, rejectedDepth{0}, rejectedKill{0};
-    std::atomic<uint64_t> fragmentsShaded{0}, textureTaps{0}, ropWrites{0};
-    std::atomic<uint64_t> zcullRejected{0}, zcullPairsTested{0}, zcullPairsRejected{0};
+#define CF_COUNTER(Type, name, key, Draw, Observed, Rsx, Pass, doc) CF_COUNTER_IF_##Rsx(AtomicCounterOf<Type> name{};)
+#include "gpu_emu/counters.inc"
+#undef CF_COUNTER
+
+    RsxCounters load() const {
+        RsxCounters c;
+#define CF_COUNTER(Type, name, key, Draw, Observed, Rsx, Pass, doc) CF_COUNTER_IF_##Rsx(c.name = counterLoad(name);)
+#include "gpu_emu/counters.inc"
+#undef CF_COUNTER
+        return c;
+    }
 };
 
 // The condition a draw or clear was issued under (SET_RENDER_ENABLE).
@@ -258,51 +261,9 @@ public:
 
     RasterIsa rasterIsa() const { return m_isa; }
 
-    RsxCounters counters() const {
-        RsxCounters c;
-        const AtomicCounters& a = m_counters;
-        auto ld = [](const std::atomic<uint64_t>& x) { return x.load(std::memory_order_relaxed); };
-        c.wordsRead = ld(a.wordsRead);
-        c.methodWords = ld(a.methodWords);
-        c.packets = ld(a.packets);
-        c.nops = ld(a.nops);
-        c.jumps = ld(a.jumps);
-        c.calls = ld(a.calls);
-        c.returns = ld(a.returns);
-        c.draws = ld(a.draws);
-        c.drawsSkipped = ld(a.drawsSkipped);
-        c.clears = ld(a.clears);
-        c.clearsSkipped = ld(a.clearsSkipped);
-        for (size_t i = 0; i < c.drawsByPrimitive.size(); ++i) c.drawsByPrimitive[i] = ld(a.drawsByPrimitive[i]);
-        c.vertices = ld(a.vertices);
-        c.samplesPassed = ld(a.samplesPassed);
-        c.commandLabelWrites = ld(a.commandLabelWrites);
-        c.backEndLabelWrites = ld(a.backEndLabelWrites);
-        c.textureLabelWrites = ld(a.textureLabelWrites);
-        c.reportsWritten = ld(a.reportsWritten);
-        c.blits = ld(a.blits);
-        c.acquireStallNs = ld(a.acquireStallNs);
-        c.starvationNs = ld(a.starvationNs);
-        c.drainNs = ld(a.drainNs);
-        c.trianglesSetUp = ld(a.trianglesSetUp);
-        c.trianglesCulled = ld(a.trianglesCulled);
-        c.trianglesClipped = ld(a.trianglesClipped);
-        c.samplesTested = ld(a.samplesTested);
-        c.rejectedDepthBounds = ld(a.rejectedDepthBounds);
-        c.rejectedStencil = ld(a.rejectedStencil);
-        c.rejectedDepth = ld(a.rejectedDepth);
-        c.rejectedKill = ld(a.rejectedKill);
-        c.fragmentsShaded = ld(a.fragmentsShaded);
-        c.textureTaps = ld(a.textureTaps);
-        c.ropWrites = ld(a.ropWrites);
-        c.zcullRejected = ld(a.zcullRejected);
-        c.zcullPairsTested = ld(a.zcullPairsTested);
-        c.zcullPairsRejected = ld(a.zcullPairsRejected);
-        c.gpuCycles = m_cycles.load(std::memory_order_relaxed);
-        return c;
-    }
+    RsxCounters counters() const { return m_counters.load(); }
 
-    uint64_t gpuTimeNs() const { return m_cycles.load(std::memory_order_relaxed) * timing::kNsPerCycle; }
+    uint64_t gpuTimeNs() const { return m_counters.gpuCycles.load(std::memory_order_relaxed) * timing::kNsPerCycle; }
     uint32_t registerValue(uint32_t address) const { return m_regs[(address & 0xFFFCu) >> 2]; }
     float transformConstant(uint32_t index, uint32_t component) const {
         CHECK_LT(index, kTransformConstants);
@@ -507,9 +468,7 @@ private:
         bump(m_counters.methodWords, m_batchMethodWords);
         bump(m_counters.packets, m_batchPackets);
         bump(m_counters.nops, m_batchNops);
-        m_cycles.fetch_add(m_batchMethodWords * timing::kCyclesPerMethodWord + flowWords * timing::kCyclesPerFlowWord +
-                               m_batchNops,
-                           std::memory_order_relaxed);
+        addCycles(m_batchMethodWords * timing::kCyclesPerMethodWord + flowWords * timing::kCyclesPerFlowWord + m_batchNops);
         m_batchMethodWords = m_batchPackets = m_batchNops = 0;
     }
 
@@ -1098,7 +1057,7 @@ private:
         }
     }
 
-    void addCycles(uint64_t n) { m_cycles.fetch_add(n, std::memory_order_relaxed); }
+    void addCycles(uint64_t n) { m_counters.gpuCycles.fetch_add(n, std::memory_order_relaxed); }
 
     void rasterize(const BackEndOp& op) {
         DrawStats st;
@@ -1109,20 +1068,9 @@ private:
         }
         bump(m_counters.samplesPassed, st.samplesPassed);
         if (m_zpassEnabled) m_zpassCount += st.samplesPassed;
-        bump(m_counters.trianglesSetUp, st.trianglesSetUp);
-        bump(m_counters.trianglesCulled, st.trianglesCulled);
-        bump(m_counters.trianglesClipped, st.trianglesClipped);
-        bump(m_counters.samplesTested, st.samplesTested);
-        bump(m_counters.rejectedDepthBounds, st.rejectedDepthBounds);
-        bump(m_counters.rejectedStencil, st.rejectedStencil);
-        bump(m_counters.rejectedDepth, st.rejectedDepth);
-        bump(m_counters.rejectedKill, st.rejectedKill);
-        bump(m_counters.fragmentsShaded, st.fragmentsShaded);
-        bump(m_counters.textureTaps, st.textureTaps);
-        bump(m_counters.ropWrites, st.ropWrites);
-        bump(m_counters.zcullRejected, st.zcullRejected);
-        bump(m_counters.zcullPairsTested, st.zcullPairsTested);
-        bump(m_counters.zcullPairsRejected, st.zcullPairsRejected);
+#define CF_COUNTER(Type, name, key, Draw, Observed, Rsx, Pass, doc) CF_COUNTER_IF_SUM_##Rsx(bump(m_counters.name, st.name);)
+#include "gpu_emu/counters.inc"
+#undef CF_COUNTER
         if (op.state->zcullStats) {
             m_zcullStats.rejectedSamples += st.zcullRejected;
             m_zcullStats.pairsRejected += st.zcullPairsRejected;
@@ -1135,20 +1083,9 @@ private:
             DrawCounters d;
             d.sequence = op.draw.sequence;
             d.primitive = op.draw.primitive;
-            d.vertices = st.vertices;
-            d.trianglesSetUp = st.trianglesSetUp;
-            d.trianglesCulled = st.trianglesCulled;
-            d.trianglesClipped = st.trianglesClipped;
-            d.samplesTested = st.samplesTested;
-            d.rejectedDepthBounds = st.rejectedDepthBounds;
-            d.rejectedStencil = st.rejectedStencil;
-            d.rejectedDepth = st.rejectedDepth;
-            d.rejectedKill = st.rejectedKill;
-            d.samplesPassed = st.samplesPassed;
-            d.fragmentsShaded = st.fragmentsShaded;
-            d.textureTaps = st.textureTaps;
-            d.ropWrites = st.ropWrites;
-            d.zcullRejected = st.zcullRejected;
+#define CF_COUNTER(Type, name, key, Draw, Observed, Rsx, Pass, doc) CF_COUNTER_IF_##Draw(CF_COUNTER_IF_##Observed(d.name = st.name;))
+#include "gpu_emu/counters.inc"
+#undef CF_COUNTER
             d.gpuCycles = cycles;
             m_cfg.observer->onDraw(d);
         }
@@ -1167,7 +1104,6 @@ private:
     cf::TraceRecorder* m_trace = nullptr;
 
     std::atomic<uint32_t> m_put{0}, m_get{0}, m_ref{0};
-    std::atomic<uint64_t> m_cycles{0};
     AtomicCounters m_counters;
 
     // Front-end state (front-end thread only; read by the host only while idle).

@@ -180,14 +180,14 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
         return Error{"the reuse checker found " + std::to_string(rr.violations) + " violation(s)", "frame " + std::to_string(frame),
                      rr.first.front().describe(), ExitCode::kCheckFailed};
     if (!r) return r.error();
-    const gpu::RsxCounters c1 = runner->rsx().counters();
+    const gpu::RsxCounters rsxDelta = runner->rsx().counters() - c0;
     st.passes = observer.passes();
     st.hostMs = r->seconds * 1e3;
-    st.estRsxMs = static_cast<double>(c1.gpuCycles - c0.gpuCycles) / gpu::Rsx::kClockHz * 1e3;
+    st.estRsxMs = static_cast<double>(rsxDelta.gpuCycles) / gpu::Rsx::kClockHz * 1e3;
     st.starvationMs = static_cast<double>(r->starvationNs) / 1e6;
     st.spuStallMs = static_cast<double>(r->stallNs) / 1e6;
     st.ppuWaitMs = static_cast<double>(r->ppuWaitNs) / 1e6;
-    st.fragmentsShaded = c1.fragmentsShaded - c0.fragmentsShaded;
+    st.fragmentsShaded = rsxDelta.fragmentsShaded;
     st.commandBytes = r->commandBytes;
     st.dataBytes = r->dataBytes;
     st.chunks = r->chunks;

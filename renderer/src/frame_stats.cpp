@@ -18,13 +18,13 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
     std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(s.imageHash));
     std::snprintf(ghash, sizeof ghash, "%016llx", static_cast<unsigned long long>(s.gbufferHash));
     json passes = json::array();
-    for (const PassStats& p : s.passes)
-        passes.push_back({{"name", p.name}, {"host_ms", p.hostMs}, {"est_rsx_ms", p.estRsxMs}, {"draws", p.draws},
-                          {"vertices", p.vertices}, {"triangles_set_up", p.trianglesSetUp}, {"triangles_culled", p.trianglesCulled},
-                          {"triangles_clipped", p.trianglesClipped}, {"samples_tested", p.samplesTested},
-                          {"fragments_shaded", p.fragmentsShaded}, {"texture_taps", p.textureTaps}, {"rop_writes", p.ropWrites},
-                          {"rejected_zcull", p.rejectedZcull}, {"rejected_depth_bounds", p.rejectedDepthBounds}, {"rejected_stencil", p.rejectedStencil},
-                          {"rejected_depth", p.rejectedDepth}, {"rejected_kill", p.rejectedKill}});
+    for (const PassStats& p : s.passes) {
+        json e = {{"name", p.name}, {"host_ms", p.hostMs}, {"est_rsx_ms", p.estRsxMs}};
+#define CF_COUNTER(Type, name, key, Draw, Observed, Rsx, Pass, doc) CF_COUNTER_IF_##Pass(e[key] = p.name;)
+#include "gpu_emu/counters.inc"
+#undef CF_COUNTER
+        passes.push_back(std::move(e));
+    }
     size_t shadowCasting = 0;
     for (const Light& l : scene.lights) shadowCasting += l.castsShadows;
     json j = {

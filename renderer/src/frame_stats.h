@@ -34,19 +34,9 @@ public:
         if (m_current >= m_passes.size()) return;
         PassStats& p = m_passes[m_current];
         ++p.draws;
-        p.vertices += c.vertices;
-        p.trianglesSetUp += c.trianglesSetUp;
-        p.trianglesCulled += c.trianglesCulled;
-        p.trianglesClipped += c.trianglesClipped;
-        p.samplesTested += c.samplesTested;
-        p.fragmentsShaded += c.fragmentsShaded;
-        p.textureTaps += c.textureTaps;
-        p.ropWrites += c.ropWrites;
-        p.rejectedDepthBounds += c.rejectedDepthBounds;
-        p.rejectedZcull += c.zcullRejected;
-        p.rejectedStencil += c.rejectedStencil;
-        p.rejectedDepth += c.rejectedDepth;
-        p.rejectedKill += c.rejectedKill;
+#define CF_COUNTER(Type, name, key, Draw, Observed, Rsx, Pass, doc) CF_COUNTER_IF_##Observed(CF_COUNTER_IF_##Pass(p.name += c.name;))
+#include "gpu_emu/counters.inc"
+#undef CF_COUNTER
     }
     void onLabelWrite(uint32_t index, uint32_t value, gpu::LabelWriter writer) override {
         if (index != kPassLabel || writer != gpu::LabelWriter::kBackEnd) return;

@@ -27,6 +27,7 @@
 #include <string>
 
 #include "common/trace.h"
+#include "gpu_emu/counters.h"
 #include "gpu_emu/memory.h"
 #include "gpu_emu/programs.h"
 
@@ -71,11 +72,10 @@ enum class LabelWriter : uint8_t { kCommand, kBackEnd, kTextureRead };
 struct DrawCounters {
     uint64_t sequence = 0;  // DrawInfo::sequence
     uint32_t primitive = 0;
-    uint64_t vertices = 0, trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
-    uint64_t samplesTested = 0, rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
-    uint64_t samplesPassed = 0, fragmentsShaded = 0, textureTaps = 0, ropWrites = 0;
-    uint64_t zcullRejected = 0;  // samples ZCULL rejected before per-sample work (not in samplesTested)
-    uint64_t gpuCycles = 0;  // the timing model's cost of the draw
+    // counters.inc, Observed column.
+#define CF_COUNTER_STRUCT DrawCounters
+#define CF_COUNTER_SELECT(Draw, Observed, Rsx, Pass) CF_COUNTER_IF_##Observed
+#include "gpu_emu/counter_struct.inc"
 };
 
 // Sees what the RSX reads and when labels land, for checkers that must not trust the fences
@@ -140,29 +140,12 @@ struct RsxConfig {
     std::string name = "RSX";       // thread and trace names
 };
 
+// Everything the RSX counted since it was created (counters.inc, Rsx column). The rasterizer's
+// figures are zero in the modelled-GPU mode; the *Ns fields are host nanoseconds.
 struct RsxCounters {
-    uint64_t wordsRead = 0;         // words fetched from the FIFO and consumed
-    uint64_t methodWords = 0;       // data words delivered to registers
-    uint64_t packets = 0;
-    uint64_t nops = 0, jumps = 0, calls = 0, returns = 0;
-    uint64_t draws = 0, drawsSkipped = 0;      // skipped: conditional rendering said no
-    uint64_t clears = 0, clearsSkipped = 0;
-    std::array<uint64_t, 11> drawsByPrimitive{};
-    uint64_t vertices = 0;
-    uint64_t samplesPassed = 0;
-    uint64_t commandLabelWrites = 0, backEndLabelWrites = 0, textureLabelWrites = 0;
-    uint64_t reportsWritten = 0;
-    uint64_t blits = 0;
-    // Rasterizer (zero in the modelled-GPU mode).
-    uint64_t trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
-    uint64_t samplesTested = 0, rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
-    uint64_t fragmentsShaded = 0, textureTaps = 0, ropWrites = 0;
-    uint64_t zcullRejected = 0;     // samples rejected by ZCULL before per-sample work (not in samplesTested)
-    uint64_t zcullPairsTested = 0, zcullPairsRejected = 0;  // (triangle, 8×8 block) pairs
-    uint64_t acquireStallNs = 0;    // front end waiting in SEMAPHORE_ACQUIRE
-    uint64_t starvationNs = 0;      // front end spinning on a JUMP to itself (an unpatched slot)
-    uint64_t drainNs = 0;           // front end waiting for the back end (SET_REFERENCE, WAIT_FOR_IDLE, full queue)
-    uint64_t gpuCycles = 0;         // the timing model's clock, 500 MHz
+#define CF_COUNTER_STRUCT RsxCounters
+#define CF_COUNTER_SELECT(Draw, Observed, Rsx, Pass) CF_COUNTER_IF_##Rsx
+#include "gpu_emu/counter_struct.inc"
 };
 
 enum class WaitResult : uint8_t { kIdle, kFaulted, kTimeout };

@@ -16,6 +16,7 @@
 #include "display/runner.h"
 #include "common/error.h"
 #include "common/trace.h"
+#include "gpu_emu/counters.h"
 #include "renderer/scene.h"
 
 namespace cf::render {
@@ -63,10 +64,10 @@ struct PassStats {
     std::string name;
     double hostMs = 0;       // RSX back-end wall time from the end of the previous pass
     double estRsxMs = 0;     // the timing model's estimate
-    uint64_t draws = 0, vertices = 0, trianglesSetUp = 0, trianglesCulled = 0, trianglesClipped = 0;
-    uint64_t samplesTested = 0, fragmentsShaded = 0, textureTaps = 0, ropWrites = 0;
-    uint64_t rejectedDepthBounds = 0, rejectedStencil = 0, rejectedDepth = 0, rejectedKill = 0;
-    uint64_t rejectedZcull = 0;  // samples ZCULL rejected per 8×8 block before per-sample work
+    // counters.inc, Pass column: the sums of the pass's DrawCounters, and its draws.
+#define CF_COUNTER_STRUCT PassStats
+#define CF_COUNTER_SELECT(Draw, Observed, Rsx, Pass) CF_COUNTER_IF_##Pass
+#include "gpu_emu/counter_struct.inc"
 };
 
 struct LightStats {
