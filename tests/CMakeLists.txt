@@ -57,6 +57,13 @@ cellframe_test(gpu_emu_texture_test
   LABELS "gpu_emu;memory")
 target_include_directories(gpu_emu_texture_test PRIVATE ${PROJECT_SOURCE_DIR}/gpu_emu/src)
 
+# The counter list (gpu_emu/counters.inc): every struct's add and diff cover its counters.
+cellframe_test(gpu_emu_counters_test
+  SOURCES gpu_emu/counters_test.cpp
+  DEPS cellframe::gpu_emu
+  LABELS "gpu_emu")
+target_include_directories(gpu_emu_counters_test PRIVATE ${PROJECT_SOURCE_DIR}/gpu_emu/src)
+
 cellframe_test(jobs_test
   SOURCES jobs/pool_test.cpp jobs/counter_test.cpp jobs/chain_test.cpp jobs/local_store_test.cpp jobs/trace_test.cpp
           jobs/watchdog.cpp
@@ -225,6 +232,12 @@ cellframe_test(renderer_frame_graph_test
   DEPS cellframe::renderer
   LABELS "renderer;memory")
 target_include_directories(renderer_frame_graph_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+# The per-pass counters (gpu_emu/counters.inc): the observer's sums and the stats JSON's keys.
+cellframe_test(renderer_stats_json_test
+  SOURCES renderer/stats_json_test.cpp
+  DEPS cellframe::renderer nlohmann_json::nlohmann_json
+  LABELS "renderer")
+target_include_directories(renderer_stats_json_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
 
 cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp

@@ -928,6 +928,14 @@ TEST(Counters, PerDrawCountersSumToTheTotals) {
     EXPECT_EQ(log.draws[1].samplesTested, 32u * 32u);
     EXPECT_EQ(log.draws[1].samplesPassed, 32u * 32u);  // nearer than the first everywhere
     EXPECT_GT(log.draws[0].gpuCycles, 0u);
+    // Every counter the observer sees and the RSX sums from the rasterizer's draws (counters.inc)
+    // adds up, whichever it is.
+    const DrawCounters sum = log.draws[0] + log.draws[1];
+#define CF_COUNTER(Type, name, key, Draw, Observed, Rsx, Pass, doc) \
+    CF_COUNTER_IF_##Observed(CF_COUNTER_IF_SUM_##Rsx(EXPECT_EQ(sum.name, k.name) << #name;))
+#include "gpu_emu/counters.inc"
+#undef CF_COUNTER
+    EXPECT_GT(sum.ropWrites, 0u);
 }
 
 // ---- the SIMD path for the common state against the general path -------------------------------
