@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <initializer_list>
-#include <string>
 #include <string_view>
 
 #include "gpu_emu/counters.h"
@@ -79,25 +78,21 @@ TEST(CounterList, KeysAndNamesAreUniqueAndEveryRowIsInSomeStruct) {
 
 // The checks counters.h runs on the list at compile time find each kind of bad row.
 TEST(CounterList, BadRowsAreFound) {
+    using counters_detail::ListProblem;
     using counters_detail::listProblem;
     constexpr CounterInfo ok{"samplesTested", "samples_tested", "doc", true, true, RsxSource::kSum, true};
     constexpr CounterInfo good[] = {ok, {"ropWrites", "rop_writes", "doc", true, true, RsxSource::kSum, true}};
-    static_assert(listProblem(good) == nullptr);
-    EXPECT_EQ(listProblem(kCounters), nullptr);
-    auto problem = [](std::initializer_list<CounterInfo> l) {
-        const char* p = listProblem(std::span<const CounterInfo>(l.begin(), l.size()));
-        return std::string(p ? p : "none");
-    };
-    EXPECT_EQ(problem({ok, {"ropWrites", "samples_tested", "doc", true, true, RsxSource::kSum, true}}),
-              "two counters share one JSON key");
+    static_assert(listProblem(good) == ListProblem::kNone);
+    EXPECT_EQ(listProblem(kCounters), ListProblem::kNone);
+    auto problem = [](std::initializer_list<CounterInfo> l) { return listProblem(std::span<const CounterInfo>(l.begin(), l.size())); };
+    EXPECT_EQ(problem({ok, {"ropWrites", "samples_tested", "doc", true, true, RsxSource::kSum, true}}), ListProblem::kDuplicateKey);
     EXPECT_EQ(problem({ok, {"samplesTested", "samples_tested2", "doc", true, true, RsxSource::kSum, true}}),
-              "a counter is listed twice");
-    EXPECT_EQ(problem({{"ropWrites", "ropWrites", "doc", true, true, RsxSource::kSum, true}}),
-              "a counter's JSON key is not snake_case");
-    EXPECT_EQ(problem({{"ropWrites", "rop_writes", "", true, true, RsxSource::kSum, true}}), "a counter without doc");
-    EXPECT_EQ(problem({{"ropWrites", "rop_writes", "doc", false, false, RsxSource::kSum, false}}), "Rsx = Sum needs Draw = 1");
-    EXPECT_EQ(problem({{"ropWrites", "rop_writes", "doc", false, true, RsxSource::kOwn, false}}), "Observed = 1 needs Draw = 1");
-    EXPECT_EQ(problem({{"ropWrites", "rop_writes", "doc", true, false, RsxSource::kSum, true}}), "Pass = 1 needs Observed = 1");
+              ListProblem::kDuplicateName);
+    EXPECT_EQ(problem({{"ropWrites", "ropWrites", "doc", true, true, RsxSource::kSum, true}}), ListProblem::kKeyNotSnakeCase);
+    EXPECT_EQ(problem({{"ropWrites", "rop_writes", "", true, true, RsxSource::kSum, true}}), ListProblem::kNoDoc);
+    EXPECT_EQ(problem({{"ropWrites", "rop_writes", "doc", false, false, RsxSource::kSum, false}}), ListProblem::kSumWithoutDraw);
+    EXPECT_EQ(problem({{"ropWrites", "rop_writes", "doc", false, true, RsxSource::kOwn, false}}), ListProblem::kObservedWithoutDraw);
+    EXPECT_EQ(problem({{"ropWrites", "rop_writes", "doc", true, false, RsxSource::kSum, true}}), ListProblem::kPassWithoutObserved);
 }
 
 TEST(CounterList, EachStructHasItsColumnsRows) {

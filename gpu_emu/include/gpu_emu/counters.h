@@ -63,30 +63,44 @@ constexpr bool snakeCase(std::string_view k) {
     return true;
 }
 
-// What is wrong with a list, or nullptr.
-constexpr const char* listProblem(std::span<const CounterInfo> list) {
+enum class ListProblem : uint8_t {
+    kNone, kKeyNotSnakeCase, kNoDoc, kDuplicateKey, kDuplicateName, kSumWithoutDraw, kObservedWithoutDraw, kPassWithoutObserved
+};
+
+// The first thing wrong with a list.
+constexpr ListProblem listProblem(std::span<const CounterInfo> list) {
     for (size_t i = 0; i < list.size(); ++i) {
         const CounterInfo& c = list[i];
-        if (!snakeCase(c.key)) return "a counter's JSON key is not snake_case";
-        if (c.doc.empty()) return "a counter without doc";
+        if (!snakeCase(c.key)) return ListProblem::kKeyNotSnakeCase;
+        if (c.doc.empty()) return ListProblem::kNoDoc;
         for (size_t j = i + 1; j < list.size(); ++j) {
-            if (list[j].key == c.key) return "two counters share one JSON key";
-            if (list[j].name == c.name) return "a counter is listed twice";
+            if (list[j].key == c.key) return ListProblem::kDuplicateKey;
+            if (list[j].name == c.name) return ListProblem::kDuplicateName;
         }
         // Every figure needs a source: RsxCounters sums only what DrawStats counts, DrawCounters
         // copies DrawStats (the draw's gpuCycles is the timing model's), and PassStats sums
         // DrawCounters (draws is the PassObserver's own count of onDraw calls).
-        if (c.rsx == RsxSource::kSum && !c.draw) return "Rsx = Sum needs Draw = 1";
-        if (c.observed && !c.draw && c.name != "gpuCycles") return "Observed = 1 needs Draw = 1";
-        if (c.pass && !c.observed && c.name != "draws") return "Pass = 1 needs Observed = 1";
+        if (c.rsx == RsxSource::kSum && !c.draw) return ListProblem::kSumWithoutDraw;
+        if (c.observed && !c.draw && c.name != "gpuCycles") return ListProblem::kObservedWithoutDraw;
+        if (c.pass && !c.observed && c.name != "draws") return ListProblem::kPassWithoutObserved;
     }
-    return nullptr;
+    return ListProblem::kNone;
 }
 
-// A bad row is a compile error: the throw is not a constant expression (the compiler shows it).
+// A bad row is a compile error that names the problem: a throw is not a constant expression,
+// and the compiler shows the line it stopped at.
 constexpr bool checkList(std::span<const CounterInfo> list) {
-    if (const char* problem = listProblem(list)) throw problem;
-    return true;
+    switch (listProblem(list)) {
+        case ListProblem::kNone: return true;
+        case ListProblem::kKeyNotSnakeCase: throw "counters.inc: a JSON key that is not snake_case";
+        case ListProblem::kNoDoc: throw "counters.inc: a counter without doc";
+        case ListProblem::kDuplicateKey: throw "counters.inc: two counters share one JSON key";
+        case ListProblem::kDuplicateName: throw "counters.inc: a counter is listed twice";
+        case ListProblem::kSumWithoutDraw: throw "counters.inc: Rsx = Sum needs Draw = 1";
+        case ListProblem::kObservedWithoutDraw: throw "counters.inc: Observed = 1 needs Draw = 1";
+        case ListProblem::kPassWithoutObserved: throw "counters.inc: Pass = 1 needs Observed = 1";
+    }
+    return false;
 }
 static_assert(checkList(kCounters));
 
