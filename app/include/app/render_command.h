@@ -29,9 +29,11 @@ struct RenderCommandOptions {
     bool noLights = false, noShadows = false, noLightStencil = false, noDepthBounds = false, noLightQueries = false;
     float smallLightFraction = 0.2f;
     uint32_t frames = 1;
+    std::string cameraMove;      // "DX,DY,DZ": metres per frame along the camera's axes; empty = still
     std::string outDir = "out";
     std::string statsPath;       // also write the stats here
     std::string tracePath;
+    std::string graphPath;  // --graph: the frame's pass graph as a Graphviz dot file
     std::string capturePath;
     std::string exportGltf;      // write the scene (after the bake) as glTF here
     float exposure = 1.0f;
