@@ -33,7 +33,7 @@ gpu::DrawCounters filledDraw(uint64_t seed) {
 
 TEST(PassCounters, TheObserverSumsEveryObservedCounter) {
     PassObserver o;
-    o.begin();
+    o.begin({"geometry", "lights"});
     const gpu::DrawCounters a = filledDraw(1), b = filledDraw(2);
     o.onDraw(a);
     o.onDraw(b);
