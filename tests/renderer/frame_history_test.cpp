@@ -30,6 +30,7 @@ RenderOptions small() {
     o.msaa = 2;
     o.spus = 2;
     o.rasterThreads = 2;
+    o.sun = false;  // these tests read the G-buffer's and the lights' own terms (the sun: sun_test.cpp)
     return o;
 }
 
