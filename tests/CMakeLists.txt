@@ -196,6 +196,11 @@ add_test(NAME cli.render_camera_move
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_camera_move.cmake)
 set_tests_properties(cli.render_camera_move PROPERTIES LABELS "app;cli;renderer" TIMEOUT 600)
 cellframe_cli_test(render_bad_camera_move ARGS "render;--camera-move;1,2;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--camera-move")
+# A glTF directional light is the sun, with its cascades' shadows.
+add_test(NAME cli.render_gltf_directional_light_casts_sun_shadows
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_gltf_sun.cmake)
+set_tests_properties(cli.render_gltf_directional_light_casts_sun_shadows PROPERTIES LABELS "app;cli;renderer" TIMEOUT 600)
 cellframe_cli_test(render_gltf_box ARGS "render;--scene;/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf;--size;128x96;--out;render_box;--quiet" EXIT 0 MATCH "wrote render_box/frame.png")
 cellframe_cli_test(render_bad_gltf ARGS "render;--scene;/usr/share/assimp/models/glTF2/IndexOutOfRange/IndexOutOfRange.gltf;--out;render_bad" EXIT 3 MATCH "IndexOutOfRange.gltf")
 cellframe_cli_test(render_missing_scene ARGS "render;--scene;no-such-file.glb;--out;render_bad" EXIT 3 MATCH "no-such-file.glb")
