@@ -216,6 +216,7 @@ cellframe_cli_test(render_inject_early_free ARGS "render;--size;96x64;--detail;0
 cellframe_cli_test(render_inject_skip_fence ARGS "render;--size;96x64;--detail;0.1;--blocks;8;--inject;skip-fence;--quiet;--out;render_inject_skip_fence" EXIT 5 MATCH "violation")
 cellframe_cli_test(render_inject_reuse_unfenced ARGS "render;--size;96x64;--detail;0.1;--blocks;8;--inject;reuse-unfenced;--quiet;--out;render_inject_reuse_unfenced" EXIT 5 MATCH "violation")
 cellframe_cli_test(render_inject_needs_blocks ARGS "render;--allocator;ring;--inject;early-free;--detail;0.1;--out;render_bad" EXIT 2 MATCH "fenced blocks")
+cellframe_cli_test(render_lightning_needs_a_sequence ARGS "render;--scene;/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf;--lightning;--out;render_bad" EXIT 2 MATCH "no flash sequence")
 cellframe_cli_test(render_bad_sun_cascades ARGS "render;--sun-cascades;5;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-cascades")
 cellframe_cli_test(render_bad_sun_msaa ARGS "render;--sun-msaa;half;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-msaa")
 cellframe_cli_test(render_bad_sun_distance ARGS "render;--sun-distance;-3;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-distance")

@@ -104,6 +104,10 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.lightQueries = !o.noLightQueries;
     ro.smallLightFraction = o.smallLightFraction;
     ro.sun = !o.noSun;
+    ro.lightning = o.lightning;
+    if (o.lightning && scene->sun.flashes.empty())
+        return fail(Error{"no lightning in the scene", "--lightning", scene->source + " has no flash sequence (builtin:street has one)",
+                          ExitCode::kUsage});
     ro.sunCascades = o.sunCascades;
     ro.sunDistance = o.sunDistance;
     ro.sunStable = !o.noStableCsm;

@@ -185,6 +185,7 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     if (!opt.lights) st.lights.culled = st.lights.total;
     for (uint8_t v : work.shadowed) st.lights.shadowed += v;
     st.lights.shadowCasters = work.casters.load();
+    st.sunIntensity = work.sun.intensity;
     for (uint32_t i = 0; i < work.sun.count; ++i) {
         const SunCascadePlan& cp = work.sun.cascades[i];
         const SunCasterCounts& cc = work.sunCasters[i];

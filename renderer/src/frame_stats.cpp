@@ -76,7 +76,7 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
             }
             cascades.push_back(cj);
         }
-        j["sun"] = {{"cascades", cascades}, {"split_lambda", o.sunLambda}, {"distance", o.sunDistance}, {"stable", o.sunStable},
+        j["sun"] = {{"cascades", cascades}, {"intensity", s.sunIntensity}, {"lightning", o.lightning}, {"split_lambda", o.sunLambda}, {"distance", o.sunDistance}, {"stable", o.sunStable},
                     {"mask", o.sunMask}, {"depth_bounds", o.sunDepthBounds}, {"caster_culling", o.sunCasterCulling}};
     }
     if (s.reuseChecked)

@@ -76,6 +76,8 @@ void StreetGenerator::environment() {
     m_scene.sun.direction = glm::normalize(glm::vec3(-0.38f, 0.53f, -0.76f));
     m_scene.sun.color = {1.0f, 0.62f, 0.36f};
     m_scene.sun.intensity = 3.5f;
+    // The optional lightning (cellframe render --lightning): a double strike, then a long one.
+    m_scene.sun.flashes = {{0.20, 0.25, 6.0f}, {0.50, 0.15, 4.0f}, {2.30, 0.40, 8.0f}};
     m_scene.skyColor = {0.40f, 0.34f, 0.29f};  // Helghan haze
     m_scene.groundColor = {0.11f, 0.09f, 0.07f};
     m_scene.ambient = glm::vec3(0.02f, 0.018f, 0.016f);

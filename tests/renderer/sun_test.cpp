@@ -4,6 +4,8 @@
 // not the image.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "passes/passes.h"
@@ -122,6 +124,35 @@ TEST(Sun, TheMaskAndTheDepthBoundsChangeTheWorkNotTheImage) {
     RenderOptions noSun = o;
     noSun.sun = false;
     EXPECT_NE(renderStats(noSun, cam).imageHash, on.imageHash);
+}
+
+TEST(Sun, LightningFlashesTheSunOverFrames) {
+    // builtin:street's first flash starts at 0.2 s: frame 7 at 30 fps is 1/30 s into it, the sun
+    // at 1 + peak · e^(−(1/30) / (duration / 4)) times its intensity and a different image;
+    // before it (frame 3) the frame is the one without lightning.
+    const Scene& s = street();
+    ASSERT_FALSE(s.sun.flashes.empty());
+    RenderOptions o = small();
+    RenderOptions flashing = o;
+    flashing.lightning = true;
+    auto frameAt = [&](const RenderOptions& opt, uint64_t frame) {
+        auto r = FrameRenderer::create(s, opt);
+        EXPECT_TRUE(r.ok());
+        auto f = (*r)->render(frame, s.cameras[0], false);
+        EXPECT_TRUE(f.ok()) << (f.ok() ? "" : f.error().message());
+        return f->stats;
+    };
+    const FrameStats before = frameAt(flashing, 3), plainBefore = frameAt(o, 3);
+    EXPECT_EQ(before.imageHash, plainBefore.imageHash);
+    EXPECT_FLOAT_EQ(before.sunIntensity, s.sun.intensity);
+    const FrameStats flash = frameAt(flashing, 7), plain = frameAt(o, 7);
+    EXPECT_NE(flash.imageHash, plain.imageHash);
+    const SunFlash& f = s.sun.flashes[0];
+    const double into = 7.0 * o.frameSeconds - f.start;
+    ASSERT_GT(into, 0.0);
+    ASSERT_LT(into, f.duration);
+    EXPECT_NEAR(flash.sunIntensity, s.sun.intensity * (1.0 + f.peak * std::exp(-into / (f.duration / 4.0))), 1e-4);
+    EXPECT_FLOAT_EQ(plain.sunIntensity, s.sun.intensity);
 }
 
 }  // namespace

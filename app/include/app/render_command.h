@@ -29,6 +29,7 @@ struct RenderCommandOptions {
     bool noLights = false, noShadows = false, noLightStencil = false, noDepthBounds = false, noLightQueries = false;
     float smallLightFraction = 0.2f;
     // The sun (RenderOptions' sun switches).
+    bool lightning = false;
     bool noSun = false, noStableCsm = false, noSunMask = false, noCascadeDepthBounds = false, noCasterCulling = false;
     uint32_t sunCascades = 4;
     float sunDistance = 60.0f;

@@ -60,7 +60,8 @@ struct RenderOptions {
     bool sunDepthBounds = true;        // each cascade's pass under depth bounds = its range
     bool sunCasterCulling = true;
     enum class SunMsaa : uint8_t { kPerCascade, kFull, kReduced } sunMsaa = SunMsaa::kPerCascade;
-    bool sunMapsReadBack = false;      // keep the cascades' maps to the end of the frame (their hashes in the stats)
+    bool sunMapsReadBack = false;
+    bool lightning = false;            // play the scene's lightning flashes (Sun::flashes) over the frames      // keep the cascades' maps to the end of the frame (their hashes in the stats)
     // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
     // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes
     // render() fail with kCheckFailed. `inject` plants one of the allocator's deliberate bugs
@@ -126,6 +127,7 @@ struct FrameStats {
         uint64_t mapHash = 0;            // RenderOptions::sunMapsReadBack only
     };
     std::vector<SunCascade> sunCascades;
+    float sunIntensity = 0;  // this frame's, lightning included
     uint64_t imageHash = 0;     // the final LDR image
     uint64_t gbufferHash = 0;   // every G-buffer surface, all samples
 };

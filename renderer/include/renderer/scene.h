@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -139,10 +140,28 @@ struct Camera {
     float xmag = 1.0f, ymag = 1.0f;  // orthographic half extents
 };
 
+// A lightning flash: the sun's intensity times 1 + peak · e^(−(t − start) / (duration / 4)) from
+// `start` to `start + duration` (scene seconds) — the notes light lightning with the sun.
+struct SunFlash {
+    double start = 0, duration = 0.2;
+    float peak = 4.0f;
+};
+
 struct Sun {
     glm::vec3 direction = glm::normalize(glm::vec3(0.4f, 0.8f, 0.3f));  // towards the sun (world, unit)
     glm::vec3 color{1.0f, 0.95f, 0.85f};
     float intensity = 3.0f;
+    std::vector<SunFlash> flashes;  // the scene's lightning sequence (played with RenderOptions::lightning)
+
+    // The intensity at scene time `t`, with the flashes when `lightning`.
+    float intensityAt(double t, bool lightning) const {
+        float m = 1.0f;
+        if (lightning)
+            for (const SunFlash& f : flashes)
+                if (t >= f.start && t < f.start + f.duration && f.duration > 0)
+                    m += f.peak * static_cast<float>(std::exp(-(t - f.start) / (f.duration / 4.0)));
+        return intensity * m;
+    }
 };
 
 // Baked irradiance probes for dynamic objects: a regular grid over `bounds`.

@@ -94,6 +94,7 @@ struct SunPlan {
     std::array<SunCascadePlan, kMaxSunCascades> cascades{};
     glm::vec3 towardsSunView{0, 0, 1};
     glm::vec3 radiance{0};
+    float intensity = 0;  // this frame's (with lightning)
 };
 // Per cascade, its shadow job's caster culling (written by that job only).
 struct SunCasterCounts {

@@ -45,7 +45,6 @@ bool sunEnabled(const Scene& scene, const RenderOptions& opt) {
 }
 
 SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& fv, double t) {
-    (void)t;
     const Scene& scene = ctx.scene;
     const RenderOptions& opt = ctx.opt;
     SunPlan plan;
@@ -80,7 +79,8 @@ SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& f
         c.dbMax = static_cast<float>(static_cast<double>(std::max(lo, hi)) / kDepthMax);
     }
     plan.towardsSunView = glm::normalize(glm::mat3(fv.view) * scene.sun.direction);
-    plan.radiance = scene.sun.color * scene.sun.intensity;
+    plan.intensity = scene.sun.intensityAt(t, opt.lightning);
+    plan.radiance = scene.sun.color * plan.intensity;
     return plan;
 }
 
