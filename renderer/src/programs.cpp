@@ -432,6 +432,7 @@ void fpSun(FragmentQuad& q) {
     float sum[4][3] = {};
     // Reduced: the closest sample's equation, the averaged albedo and visibility.
     float closest[4], albedoSum[4][3] = {}, visSum[4] = {}, eqN[4][3] = {}, eqP[4][3] = {}, eqSpec[4][2] = {};
+    uint32_t ownSamples[4] = {};  // this cascade's samples of the pixel: the albedo's average
     for (float& c : closest) c = 2.0f;
     for (uint32_t s = 0; s < samples; ++s) {
         float u[4], v[4];
@@ -477,6 +478,7 @@ void fpSun(FragmentQuad& q) {
             if constexpr (kReduced) {
                 for (int i = 0; i < 3; ++i) albedoSum[p][i] += rt3[p][i] * rt3[p][i];
                 visSum[p] += visibility;
+                ++ownSamples[p];
                 if (depth[p][0] < closest[p]) {
                     closest[p] = depth[p][0];
                     for (int i = 0; i < 3; ++i) eqN[p][i] = N[i], eqP[p][i] = P[p][i];
@@ -497,10 +499,10 @@ void fpSun(FragmentQuad& q) {
             const float ndotl = dot3(eqN[p], L);
             if (ndotl <= 0.0f || visSum[p] <= 0.0f) continue;
             const float spec = blinnPhong(eqN[p], L, eqP[p], eqSpec[p][0], eqSpec[p][1]);
-            const float inv = 1.0f / static_cast<float>(samples);
-            // sum over samples of radiance · visibility_s · N·L · (avg albedo + spec): the average
-            // below divides by the sample count.
-            for (int i = 0; i < 3; ++i) sum[p][i] = k[4 + i] * visSum[p] * ndotl * (albedoSum[p][i] * inv + spec);
+            const float own = 1.0f / static_cast<float>(ownSamples[p]);
+            // The sum over this cascade's samples of radiance · visibility_s · N·L · (their
+            // average albedo + spec): the average below divides by the pixel's sample count.
+            for (int i = 0; i < 3; ++i) sum[p][i] = k[4 + i] * visSum[p] * ndotl * (albedoSum[p][i] * own + spec);
         }
     }
     const float inv = 1.0f / static_cast<float>(samples);
