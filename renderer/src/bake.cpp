@@ -28,7 +28,7 @@
 namespace cf::render {
 namespace {
 
-constexpr uint32_t kBakeVersion = 2;  // bump when the method or the file layout changes (2: dynamic objects at frame 0)
+constexpr uint32_t kBakeVersion = 3;  // bump when the method or the file layout changes (2: dynamic objects at frame 0; 3: sun-baked objects)
 constexpr char kMagic[8] = {'C', 'F', 'B', 'A', 'K', 'E', '\r', '\n'};
 constexpr uint32_t kMaxMapEdge = 4096;
 constexpr int kMaxProbesPerAxis = 64;
@@ -450,10 +450,10 @@ uint64_t bakeKey(const Scene& scene, const BakeOptions& o) {
     Hasher h;
     h.value(kBakeVersion);
     h.value(o.sunMapSize), h.value(o.skyMapSize), h.value(o.skyDirections), h.value(o.sunPcfRadius), h.value(o.probeSpacing);
-    h.value(scene.sun.direction), h.value(scene.skyColor), h.value(scene.groundColor);
+    h.value(scene.sun.direction), h.value(scene.sun.color), h.value(scene.sun.intensity), h.value(scene.skyColor), h.value(scene.groundColor);
     h.value(static_cast<uint64_t>(scene.objects.size()));
     for (const Object& obj : scene.objects) {
-        h.value(obj.mesh), h.value(obj.world), h.value(obj.dynamic), h.value(obj.castsShadows);
+        h.value(obj.mesh), h.value(obj.world), h.value(obj.dynamic), h.value(obj.castsShadows), h.value(obj.sunBaked);
         if (obj.dynamic) {  // its frame-0 position
             const Motion& m = obj.motion;
             h.value(m.amplitude), h.value(m.frequency), h.value(m.phase), h.value(m.spinAxis), h.value(m.spin);
@@ -521,6 +521,15 @@ BakeStats bake(Scene& scene, const BakeOptions& options) {
         o.sh = SH9{}, o.sunVisibility = 1.0f;  // the SH terms are the dynamic objects'
         const size_t first = geometry.firstVertex[i], n = scene.meshes[static_cast<size_t>(o.mesh)].positions.size();
         o.bakedVertexLight.assign(light.begin() + static_cast<std::ptrdiff_t>(first), light.begin() + static_cast<std::ptrdiff_t>(first + n));
+        if (!o.sunBaked) continue;
+        // The sun in the light map: its diffuse light at the baked visibility; no sun occlusion
+        // left for the real-time sun.
+        const glm::vec3 radiance = scene.sun.color * scene.sun.intensity;
+        for (size_t v = 0; v < n; ++v) {
+            glm::vec4& l = o.bakedVertexLight[v];
+            const float ndotl = std::max(0.0f, glm::dot(geometry.normals[first + v], scene.sun.direction));
+            l = glm::vec4(glm::vec3(l) + radiance * (l.w * ndotl), 0.0f);
+        }
     }
 
     scene.probes = probeLayout(bounds, options.probeSpacing);

@@ -36,6 +36,7 @@ constexpr float kKerb = 0.15f;  // pavement height above the road's edge
 constexpr float kStreetNear = 12.0f, kStreetFar = -138.0f;
 constexpr float kBuildingDepth = 12.0f;
 constexpr float kChunk = 24.0f;  // length of street one static mesh covers
+constexpr int kSunBakedChunk = 6;  // chunks from z = kStreetNear − 6 · kChunk = −132 on: the far end
 constexpr float kAlleyNear = -56.0f, kAlleyFar = -62.0f, kAlleyEnd = kFacade + kBuildingDepth + 8.0f;
 constexpr float kFloor = 3.2f;
 constexpr float kFacadeCell = 0.5f;  // grid spacing of walls at detail 1 (the bake is per vertex)
@@ -148,6 +149,9 @@ private:
             const int mesh = addMesh(builder.finish());
             Object& o = addObject(m_scene.meshes[static_cast<size_t>(mesh)].name, mesh, glm::mat4(1.0f));
             o.minScreenSize = o.minShadowMapSize = 0.0005f;  // buildings cast at any size
+            // The far end of the street (past the cascades' shadowed range from every camera):
+            // the sun baked into its light map, with the bake's shadows.
+            o.sunBaked = std::get<2>(key) >= kSunBakedChunk;
         }
         m_chunks.clear();
     }

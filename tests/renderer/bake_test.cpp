@@ -361,5 +361,32 @@ TEST(BakeStreet, QuickStreetHasSunAndShade) {
     EXPECT_LT(minSky, 0.8f * maxSky) << "the road near the facades sees less sky than its middle";
 }
 
+// A sun-baked object (distant geometry, Object::sunBaked): the bake adds the sun's diffuse light at
+// its baked visibility to the vertex light and leaves it no sun occlusion, so the real-time sun's
+// mask skips it. The same scene without the flag is the control: identical otherwise.
+TEST(Bake, SunBakedObjectsCarryTheSunInTheirLightMap) {
+    Scene plain = testScene(), baked = testScene();
+    baked.objects[0].sunBaked = true;  // the ground
+    bake(plain, testOptions());
+    bake(baked, testOptions());
+    const std::vector<glm::vec4>& p = plain.objects[0].bakedVertexLight;
+    const std::vector<glm::vec4>& b = baked.objects[0].bakedVertexLight;
+    ASSERT_EQ(p.size(), b.size());
+    const glm::vec3 radiance = plain.sun.color * plain.sun.intensity;
+    const float ndotl = glm::dot(glm::vec3(0, 1, 0), plain.sun.direction);  // the ground faces up
+    size_t lit = 0, shadowed = 0;
+    for (size_t v = 0; v < p.size(); ++v) {
+        EXPECT_EQ(b[v].w, 0.0f) << "vertex " << v;
+        const glm::vec3 expect = glm::vec3(p[v]) + radiance * (p[v].w * ndotl);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(b[v][c], expect[c], 1e-5f) << "vertex " << v;
+        lit += p[v].w > 0.99f, shadowed += p[v].w < 0.01f;
+    }
+    EXPECT_GT(lit, 0u);
+    EXPECT_GT(shadowed, 0u) << "the wall's shadow is baked into the sun-baked ground";
+    // The other objects are untouched.
+    EXPECT_EQ(plain.objects[1].bakedVertexLight, baked.objects[1].bakedVertexLight);
+    EXPECT_NE(bakeKey(plain, testOptions()), bakeKey(baked, testOptions()));
+}
+
 }  // namespace
 }  // namespace cf::render

@@ -99,9 +99,14 @@ struct Object {
     // caster when its angular size on screen, or in the shadow map, is below these (radians).
     float minScreenSize = 0.002f;
     float minShadowMapSize = 0.002f;
+    // The sun is baked into its light map (distant objects, static only; the notes): the bake adds
+    // the sun's diffuse light at its baked visibility to the vertex light and writes 0 sun
+    // occlusion, so the real-time sun (mask, cascades) skips it. Lightning does not flash it.
+    bool sunBaked = false;
 
     // Baked at load (bake.h). Static objects: one per vertex of the mesh, rgb = indirect
-    // irradiance (linear), a = sun visibility in [0, 1]. Dynamic objects: empty, and `sh` holds
+    // irradiance (linear; with the sun's direct light when `sunBaked`), a = sun visibility in
+    // [0, 1] (0 when `sunBaked`). Dynamic objects: empty, and `sh` holds
     // the object's irradiance SH from the probe grid at its frame-0 position; the renderer
     // re-samples the grid every frame where the object is then (Scene::probeLight).
     std::vector<glm::vec4> bakedVertexLight;
