@@ -44,6 +44,7 @@ public:
     FrameGraph graph;
     FrameSurfaces surfaces;
     FrameWork work;  // the frame being built, read by the graph's records
+    Bounds sunBounds;  // the scene's extent for the sun's cascades, fixed for the run
     std::optional<FrameView> lastView;  // the previous render()'s view: RT2's camera motion
 };
 
@@ -79,6 +80,7 @@ Status FrameRenderer::Impl::init() {
 
     // Local memory: the graph's surfaces from offset 0 (the G-buffer super-sampled, the shadow
     // maps, the post targets), then the scene.
+    if (sunEnabled(scene, opt)) sunBounds = sunSceneBounds(scene);
     surfaces = declareFramePasses(graph, ctx, work);
     if (Status s = graph.compile(0, 4096); !s) return s;
     const Layout layout = layoutFromGraph(graph, surfaces, opt);
@@ -126,7 +128,7 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
 
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     work.reset(fv, t, tPrev, splitGeometry(ctx, fv, t), lightCount);
-    work.sun = planSun(ctx, camera, fv, t);
+    work.sun = planSun(ctx, camera, fv, t, sunBounds);
     const std::vector<ListJob> jobs = graph.jobs();
 
     observer.begin(graph.passNames());
@@ -186,6 +188,8 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     for (uint8_t v : work.shadowed) st.lights.shadowed += v;
     st.lights.shadowCasters = work.casters.load();
     st.sunIntensity = work.sun.intensity;
+    if (work.sun.enabled)
+        for (const Object& o : scene.objects) st.sunBakedObjects += o.sunBaked && !o.dynamic;
     for (uint32_t i = 0; i < work.sun.count; ++i) {
         const SunCascadePlan& cp = work.sun.cascades[i];
         const SunCasterCounts& cc = work.sunCasters[i];
@@ -198,6 +202,19 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
         sc.reduced = cp.reduced;
         sc.casters = cc.considered, sc.culledFrustum = cc.culledFrustum, sc.culledReach = cc.culledReach;
         sc.culledSize = cc.culledSize, sc.drawn = cc.drawn;
+        // Its passes' counters: the shading pass's lit pixels and rejections, both passes' times.
+        const std::string name = "sun cascade " + std::to_string(i);
+        for (const PassStats& p : st.passes) {
+            if (p.name == name) {
+                sc.pixelsLit = p.fragmentsShaded;
+                sc.rejectedDepthBounds = p.rejectedDepthBounds;
+                sc.rejectedMask = p.rejectedStencil;
+                sc.hostMs += p.hostMs, sc.estRsxMs += p.estRsxMs;
+            } else if (p.name == name + " map") {
+                sc.mapHostMs = p.hostMs, sc.mapEstRsxMs = p.estRsxMs;
+                sc.hostMs += p.hostMs, sc.estRsxMs += p.estRsxMs;
+            }
+        }
         if (opt.sunMapsReadBack && cp.shadowed && i < res.sunMaps.size()) {
             std::vector<uint8_t> map(size_t{cp.fit.mapSize} * cp.fit.mapSize * 4);
             CHECK(runner->rsx().memory().readLocal(res.sunMaps[i], std::as_writable_bytes(std::span(map))));

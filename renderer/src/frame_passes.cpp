@@ -74,22 +74,27 @@ std::vector<ListJob> lightJobs(const PassContext& ctx, FrameWork& work) {
     return jobs;
 }
 
-// The sun: the mask, then per cascade its shadow map (shadowed cascades) and its shading.
-std::vector<ListJob> sunJobs(const PassContext& ctx, FrameWork& work) {
-    std::vector<ListJob> jobs;
-    if (!work.sun.enabled) return jobs;
-    if (ctx.opt.sunMask) jobs.push_back({"sun mask", [&ctx](alloc::SubListWriter& w, int) { return writeSunMask(w, ctx); }});
-    for (uint32_t i = 0; i < work.sun.count; ++i) {
-        const uint32_t map = i < ctx.res.sunMaps.size() ? ctx.res.sunMaps[i] : 0;
-        if (work.sun.cascades[i].shadowed)
-            jobs.push_back({"sun cascade " + std::to_string(i) + " shadow map", [&ctx, &work, i, map](alloc::SubListWriter& w, int) {
-                                return writeSunShadowMap(w, ctx, work.sun, i, map, work.fv, work.t, work.sunCasters[i]);
-                            }});
-        jobs.push_back({"sun cascade " + std::to_string(i), [&ctx, &work, i, map](alloc::SubListWriter& w, int) {
-                            return writeSunCascade(w, ctx, work.sun, i, map, work.fv);
-                        }});
-    }
-    return jobs;
+// The sun's jobs: the mask; per cascade, its shadow map (shadowed cascades) and its shading. A
+// cascade with no depth of its own (splits closer than one depth step) writes nothing.
+std::vector<ListJob> sunMaskJobs(const PassContext& ctx, FrameWork& work) {
+    if (!work.sun.enabled || !work.sun.mask) return {};
+    return {{"sun mask", [&ctx](alloc::SubListWriter& w, int) { return writeSunMask(w, ctx); }}};
+}
+
+std::vector<ListJob> sunMapJobs(const PassContext& ctx, FrameWork& work, uint32_t i) {
+    if (!work.sun.enabled || i >= work.sun.count || !work.sun.cascades[i].shadowed || work.sun.cascades[i].empty) return {};
+    const uint32_t map = i < ctx.res.sunMaps.size() ? ctx.res.sunMaps[i] : 0;
+    return {{"sun cascade " + std::to_string(i) + " shadow map", [&ctx, &work, i, map](alloc::SubListWriter& w, int) {
+                 return writeSunShadowMap(w, ctx, work.sun, i, map, work.fv, work.t, work.sunCasters[i]);
+             }}};
+}
+
+std::vector<ListJob> sunCascadeJobs(const PassContext& ctx, FrameWork& work, uint32_t i) {
+    if (!work.sun.enabled || i >= work.sun.count || work.sun.cascades[i].empty) return {};
+    const uint32_t map = i < ctx.res.sunMaps.size() ? ctx.res.sunMaps[i] : 0;
+    return {{"sun cascade " + std::to_string(i), [&ctx, &work, i, map](alloc::SubListWriter& w, int) {
+                 return writeSunCascade(w, ctx, work.sun, i, map, work.fv);
+             }}};
 }
 
 // A pass of one job.
@@ -142,20 +147,41 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
         },
         [&ctx, &work](const FrameGraph&) { return lightJobs(ctx, work); });
     if (sunEnabled(ctx.scene, opt)) {
-        graph.addPass(
-            "sun",
-            [&](PassBuilder& b) {
-                const uint32_t shadowedCascades = std::clamp(opt.sunCascades, 1u, kMaxSunCascades) - 1;
-                for (uint32_t i = 0; i < shadowedCascades; ++i) {
-                    const uint32_t S = sunCascadeMapSize(i);
-                    s.sunMaps.push_back(b.create({"sun cascade " + std::to_string(i) + " map", S, S, 1, SurfaceFormat::kD24S8}));
-                }
-                for (SurfaceId rt : s.rt) b.read(rt);
-                b.read(s.depth);
-                b.write(s.rt[0]);
-                b.write(s.depth);  // the mask's stencil bit
-            },
-            [&ctx, &work](const FrameGraph&) { return sunJobs(ctx, work); });
+        // The sun (docs/RENDERER.md "The sun"): the mask's pass, then per cascade a pass for its
+        // shadow map and one for its shading, so each has its own counters and times. A cascade's
+        // map lives from its map pass to its shading: the next cascade's map can take its memory.
+        if (opt.sunMask && !opt.reference)
+            graph.addPass(
+                "sun mask",
+                [&](PassBuilder& b) {
+                    b.read(s.depth);
+                    b.read(s.rt[3]);
+                    b.write(s.depth);  // the mask's stencil bit
+                },
+                [&ctx, &work](const FrameGraph&) { return sunMaskJobs(ctx, work); });
+        const uint32_t cascades = std::clamp(opt.sunCascades, 1u, kMaxSunCascades);
+        for (uint32_t i = 0; i < cascades; ++i) {
+            const std::string name = "sun cascade " + std::to_string(i);
+            const bool shadowed = i + 1 < cascades;
+            if (shadowed) {
+                graph.addPass(
+                    name + " map",
+                    [&, i, name](PassBuilder& b) {
+                        const uint32_t S = sunCascadeMapSize(i);
+                        s.sunMaps.push_back(b.create({name + " map", S, S, 1, SurfaceFormat::kD24S8}));
+                    },
+                    [&ctx, &work, i](const FrameGraph&) { return sunMapJobs(ctx, work, i); });
+            }
+            graph.addPass(
+                name,
+                [&, i, shadowed](PassBuilder& b) {
+                    if (shadowed) b.read(s.sunMaps[i]);
+                    for (SurfaceId rt : s.rt) b.read(rt);
+                    b.read(s.depth);
+                    b.write(s.rt[0]);
+                },
+                [&ctx, &work, i](const FrameGraph&) { return sunCascadeJobs(ctx, work, i); });
+        }
     }
     graph.addPass(
         "resolve",

@@ -68,7 +68,13 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
                        {"pcf_taps", c.taps},
                        {"msaa", c.reduced ? "reduced" : "full"},
                        {"casters", {{"considered", c.casters}, {"culled_frustum", c.culledFrustum}, {"culled_reach", c.culledReach},
-                                    {"culled_size", c.culledSize}, {"drawn", c.drawn}}}};
+                                    {"culled_size", c.culledSize}, {"drawn", c.drawn}}},
+                       {"pixels_lit", c.pixelsLit},
+                       {"samples_rejected", {{"depth_bounds", c.rejectedDepthBounds}, {"mask", c.rejectedMask}}},
+                       {"host_ms", c.hostMs},
+                       {"est_rsx_ms", c.estRsxMs},
+                       {"map_host_ms", c.mapHostMs},
+                       {"map_est_rsx_ms", c.mapEstRsxMs}};
             if (o.sunMapsReadBack && c.mapSize > 0) {
                 char mh[24];
                 std::snprintf(mh, sizeof mh, "%016llx", static_cast<unsigned long long>(c.mapHash));
@@ -76,7 +82,7 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
             }
             cascades.push_back(cj);
         }
-        j["sun"] = {{"cascades", cascades}, {"intensity", s.sunIntensity}, {"lightning", o.lightning}, {"split_lambda", o.sunLambda}, {"distance", o.sunDistance}, {"stable", o.sunStable},
+        j["sun"] = {{"cascades", cascades}, {"intensity", s.sunIntensity}, {"baked_objects", s.sunBakedObjects}, {"lightning", o.lightning}, {"split_lambda", o.sunLambda}, {"distance", o.sunDistance}, {"stable", o.sunStable},
                     {"mask", o.sunMask}, {"depth_bounds", o.sunDepthBounds}, {"caster_culling", o.sunCasterCulling}};
     }
     if (s.reuseChecked)

@@ -19,7 +19,11 @@ using namespace cf::render;
 namespace {
 
 const Scene& street() { return cf::render::testing::reducedStreet(); }
-RenderOptions small() { return cf::render::testing::smallFrame(); }
+RenderOptions small() {
+    RenderOptions o = cf::render::testing::smallFrame();
+    o.sun = false;  // the lights alone: the reference also replaces the sun's passes (sun_test.cpp)
+    return o;
+}
 
 FrameResult render(const RenderOptions& o) {
     auto r = FrameRenderer::create(street(), o);

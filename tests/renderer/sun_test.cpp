@@ -9,9 +9,11 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "passes/passes.h"
+#include "programs.h"
 #include "renderer/bake.h"
 #include "renderer/frame.h"
 #include "renderer/street.h"
+#include "support/quad_mesh.h"
 #include "support/reduced_street.h"
 #include "sun_cascades.h"
 
@@ -21,12 +23,51 @@ namespace {
 const Scene& street() { return cf::render::testing::reducedStreet(); }
 RenderOptions small() { return cf::render::testing::smallFrame(); }
 
-FrameStats renderStats(const RenderOptions& o, const Camera& camera) {
-    auto r = FrameRenderer::create(street(), o);
+FrameResult renderFrame(const Scene& scene, const RenderOptions& o, const Camera& camera) {
+    auto r = FrameRenderer::create(scene, o);
     EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message());
+    if (!r.ok()) return {};
     auto f = (*r)->render(0, camera);
     EXPECT_TRUE(f.ok()) << (f.ok() ? "" : f.error().message());
-    return f->stats;
+    return f.ok() ? std::move(*f) : FrameResult{};
+}
+FrameStats renderStats(const RenderOptions& o, const Camera& camera) { return renderFrame(street(), o, camera).stats; }
+
+// The sun's passes (the mask, each cascade's map and shading) summed.
+PassStats sunPasses(const FrameStats& s) {
+    PassStats sum;
+    int n = 0;
+    for (const PassStats& p : s.passes) {
+        if (p.name.rfind("sun", 0) != 0) continue;
+        ++n;
+        sum.fragmentsShaded += p.fragmentsShaded;
+        sum.rejectedStencil += p.rejectedStencil;
+        sum.rejectedDepthBounds += p.rejectedDepthBounds;
+        sum.samplesTested += p.samplesTested;
+    }
+    EXPECT_GT(n, 0) << "no sun pass";
+    return sum;
+}
+
+// The mean absolute difference of the resolved light accumulation (rgb summed).
+double meanDiff(const FrameResult& a, const FrameResult& b) {
+    double d = 0;
+    for (size_t i = 0; i < a.images.hdr.size(); i += 4)
+        for (size_t c = 0; c < 3; ++c) d += std::abs(a.images.hdr[i + c] - b.images.hdr[i + c]);
+    return d / static_cast<double>(a.images.hdr.size() / 4);
+}
+
+// Pixels whose resolved light accumulation differs by more than `steps` 8-bit steps.
+size_t differingPixels(const FrameResult& a, const FrameResult& b, float steps) {
+    size_t n = 0;
+    const float tol = steps * kAccumScale / 255.0f + 1e-6f;
+    for (size_t i = 0; i < a.images.hdr.size(); i += 4)
+        for (size_t c = 0; c < 3; ++c)
+            if (std::abs(a.images.hdr[i + c] - b.images.hdr[i + c]) > tol) {
+                ++n;
+                break;
+            }
+    return n;
 }
 
 std::vector<uint64_t> mapHashes(const FrameStats& s) {
@@ -93,12 +134,7 @@ TEST(Sun, TheMaskAndTheDepthBoundsChangeTheWorkNotTheImage) {
     o.msaa = 1;  // at 1×, every pixel's samples share one cascade: the images are equal bit for bit
     const Camera cam = street().cameras[0];
     const FrameStats on = renderStats(o, cam);
-    auto sunPass = [](const FrameStats& s) {
-        for (const PassStats& p : s.passes)
-            if (p.name == "sun") return p;
-        ADD_FAILURE() << "no sun pass";
-        return PassStats{};
-    };
+    auto sunPass = sunPasses;
     ASSERT_EQ(on.sunCascades.size(), 4u);
     EXPECT_GT(sunPass(on).fragmentsShaded, 0u);
     // Without the mask the cascades shade the pixels it would have rejected (the sky, surfaces
@@ -153,6 +189,190 @@ TEST(Sun, LightningFlashesTheSunOverFrames) {
     ASSERT_LT(into, f.duration);
     EXPECT_NEAR(flash.sunIntensity, s.sun.intensity * (1.0 + f.peak * std::exp(-into / (f.duration / 4.0))), 1e-4);
     EXPECT_FLOAT_EQ(plain.sunIntensity, s.sun.intensity);
+}
+
+// The brute-force reference (RenderOptions::reference): every cascade's pass on every pixel, no
+// mask, no depth bounds, no caster culling, every sample all of its cascade's taps, full MSAA. The
+// optimised sun matches it exactly at 1× (but for at most 0.1 % of the pixels, by one 8-bit step)
+// and shades at least 3× fewer sun-lit fragments. At 2× the optimised frame gives each sample half
+// of its cascade's taps (PCF across the samples): where a pixel's samples agree that is the full
+// PCF (PcfSplitAmongSamplesEqualsFullPcfOffEdges), where they do not — geometry edges, and
+// penumbrae on surfaces at a slant, whose two samples lie far apart in the map — the two frames
+// differ: by more than one 8-bit step on at most 6 % of the pixels, more than four on at most 1 %,
+// and on average by less than 8 % of the sun's light. The lights are off (their reference is
+// lights_test.cpp's).
+TEST(Sun, OptimisedSunMatchesTheBruteForceReference) {
+    RenderOptions o = small();
+    o.lights = false;
+    const Camera cam = street().cameras[0];
+    const size_t pixels = size_t{o.width} * o.height;
+    o.msaa = 1;
+    RenderOptions r = o;
+    r.reference = true;
+    const FrameResult opt1 = renderFrame(street(), o, cam), ref1 = renderFrame(street(), r, cam);
+    EXPECT_LE(differingPixels(opt1, ref1, 1.0f), pixels / 1000);
+    RenderOptions none = o;
+    none.sun = false;
+    EXPECT_GT(differingPixels(opt1, renderFrame(street(), none, cam), 1.0f), pixels / 10) << "the sun lights a tenth of the view";
+
+    o.msaa = r.msaa = 2;
+    o.sunMsaa = RenderOptions::SunMsaa::kFull;
+    const FrameResult opt2 = renderFrame(street(), o, cam), ref2 = renderFrame(street(), r, cam);
+    RenderOptions noSun2 = o;
+    noSun2.sun = false;
+    const FrameResult dark2 = renderFrame(street(), noSun2, cam);
+    EXPECT_LE(differingPixels(opt2, ref2, 1.0f), pixels * 6 / 100);
+    EXPECT_LE(differingPixels(opt2, ref2, 4.0f), pixels / 100);
+    EXPECT_LT(meanDiff(opt2, ref2), 0.08 * meanDiff(ref2, dark2));
+    // The sun-lit fragments: the cascades' shading. The mask's own pass (a kill program, one
+    // fragment per pixel) is counted beside it.
+    uint64_t litOpt = 0, litRef = 0;
+    for (const FrameStats::SunCascade& c : opt2.stats.sunCascades) litOpt += c.pixelsLit;
+    for (const FrameStats::SunCascade& c : ref2.stats.sunCascades) litRef += c.pixelsLit;
+    const PassStats so = sunPasses(opt2.stats), sr = sunPasses(ref2.stats);
+    EXPECT_EQ(sr.fragmentsShaded, litRef);
+    EXPECT_GE(litRef, 3 * litOpt) << litOpt << " sun-lit fragments vs the reference's " << litRef;
+    EXPECT_LT(so.fragmentsShaded, sr.fragmentsShaded) << "the mask's pass and the cascades together";
+    // The reference runs none of the optimisations: every cascade shades every pixel.
+    EXPECT_EQ(sr.rejectedStencil, 0u);
+    EXPECT_EQ(sr.rejectedDepthBounds, 0u);
+    ASSERT_EQ(ref2.stats.sunCascades.size(), 4u);
+    for (const FrameStats::SunCascade& c : ref2.stats.sunCascades) {
+        EXPECT_EQ(c.pixelsLit, pixels);
+        EXPECT_EQ(c.culledFrustum + c.culledReach + c.culledSize, 0u);
+    }
+    EXPECT_GT(so.rejectedStencil, 0u);
+    EXPECT_GT(so.rejectedDepthBounds, 0u);
+}
+
+TEST(Sun, CasterCullingChangesTheWorkNotTheImage) {
+    RenderOptions o = small();
+    o.msaa = 1;
+    const Camera cam = street().cameras[0];
+    const FrameResult on = renderFrame(street(), o, cam);
+    o.sunCasterCulling = false;
+    const FrameResult off = renderFrame(street(), o, cam);
+    EXPECT_LE(differingPixels(on, off, 1.0f), size_t{o.width} * o.height / 1000);
+    uint64_t drawnOn = 0, drawnOff = 0, culledOn = 0, culledOff = 0;
+    for (const FrameStats::SunCascade& c : on.stats.sunCascades) drawnOn += c.drawn, culledOn += c.culledFrustum + c.culledReach + c.culledSize;
+    for (const FrameStats::SunCascade& c : off.stats.sunCascades)
+        drawnOff += c.drawn, culledOff += c.culledFrustum + c.culledReach + c.culledSize;
+    EXPECT_GT(culledOn, 0u);
+    EXPECT_EQ(culledOff, 0u);
+    EXPECT_EQ(drawnOff, drawnOn + culledOn);
+}
+
+// Reduced MSAA (one lighting equation per pixel: the closest sample's, with the samples' averaged
+// albedo; shadow and sun occlusion still per sample) against full: equal wherever a pixel's
+// samples agree (PcfSplitAmongSamplesEqualsFullPcfOffEdges), different where their normals,
+// materials or depths differ. On this 160×96 view of the level every pixel covers many texels of
+// its normal maps — reduced MSAA's worst case — and the difference stays under a sixth of the
+// sun's light on average (docs/RENDERER.md "The sun").
+TEST(Sun, ReducedMsaaDiffersOnlyWhereSamplesDiffer) {
+    RenderOptions o = small();
+    o.lights = false;
+    const Camera cam = street().cameras[0];
+    o.sunMsaa = RenderOptions::SunMsaa::kFull;
+    const FrameResult full = renderFrame(street(), o, cam);
+    o.sunMsaa = RenderOptions::SunMsaa::kReduced;
+    const FrameResult reduced = renderFrame(street(), o, cam);
+    for (const FrameStats::SunCascade& c : reduced.stats.sunCascades) EXPECT_TRUE(c.reduced);
+    o.sun = false;
+    const FrameResult dark = renderFrame(street(), o, cam);
+    EXPECT_GT(differingPixels(full, reduced, 1.0f), 0u) << "the reduced mode is not in force";
+    EXPECT_LT(meanDiff(full, reduced), meanDiff(full, dark) / 6.0);
+}
+
+// PCF across the MSAA samples: a cascade's taps are split among a pixel's samples, so a pixel
+// whose samples agree (here: a wall square to the view, every sample at one depth) gets exactly the
+// full PCF of one sample — the reference's, which gives every sample every tap. A caster in front
+// of the wall throws a penumbra onto it; only the caster's silhouette has disagreeing samples.
+TEST(Sun, PcfSplitAmongSamplesEqualsFullPcfOffEdges) {
+    constexpr uint32_t W = 96, H = 64;
+    constexpr float kWallZ = -6.0f, kCasterZ = -3.5f, kCasterHalf = 0.6f;
+    const glm::vec2 casterAt(-0.4f, 0.2f);
+    Scene sc;
+    sc.source = "test";
+    Material m;
+    m.name = "grey";
+    m.albedo = glm::vec3(0.6f);
+    sc.materials = {m};
+    sc.meshes = {cf::render::testing::quad(8.0f, 0), cf::render::testing::quad(kCasterHalf, 0)};
+    for (int i = 0; i < 2; ++i) {
+        Object ob;
+        ob.name = i == 0 ? "wall" : "caster";
+        ob.mesh = i;
+        ob.world = glm::translate(glm::mat4(1), i == 0 ? glm::vec3(0, 0, kWallZ) : glm::vec3(casterAt, kCasterZ));
+        ob.bakedVertexLight.assign(4, glm::vec4(0.1f, 0.1f, 0.1f, 1.0f));  // sun occlusion 1: the real-time shadow decides
+        sc.objects.push_back(ob);
+    }
+    sc.sun.direction = glm::normalize(glm::vec3(0.35f, 0.25f, 1.0f));
+    Camera cam;
+    cam.name = "test";
+    cam.yfov = 1.0f;
+    cam.znear = 0.5f;
+    cam.zfar = 50.0f;
+    sc.cameras = {cam};
+
+    RenderOptions o;
+    o.width = W, o.height = H, o.msaa = 2, o.spus = 2, o.rasterThreads = 2;
+    o.sunCascades = 2;  // the wall in cascade 0 (12 taps), the rest unshadowed
+    o.sunMsaa = RenderOptions::SunMsaa::kFull;
+    RenderOptions r = o;
+    r.reference = true;
+    const FrameResult split = renderFrame(sc, o, cam), all = renderFrame(sc, r, cam);
+    ASSERT_FALSE(split.stats.sunCascades.empty());
+    ASSERT_EQ(split.stats.sunCascades[0].taps, 12u);
+    ASSERT_GT(split.stats.sunCascades[0].pixelsLit, 0u);
+
+    // The caster's pixels on screen, widened by two pixels: its silhouette's samples disagree.
+    const float t = std::tan(cam.yfov * 0.5f), aspect = static_cast<float>(W) / static_cast<float>(H);
+    auto px = [&](float x) { return (x / -kCasterZ / (t * aspect) * 0.5f + 0.5f) * static_cast<float>(W); };
+    auto py = [&](float y) { return (0.5f - y / -kCasterZ / t * 0.5f) * static_cast<float>(H); };
+    const float x0 = px(casterAt.x - kCasterHalf) - 2, x1 = px(casterAt.x + kCasterHalf) + 2;
+    const float y0 = py(casterAt.y + kCasterHalf) - 2, y1 = py(casterAt.y - kCasterHalf) + 2;
+    auto lum = [](const FrameResult& f, size_t p) { return f.images.hdr[p * 4] + f.images.hdr[p * 4 + 1] + f.images.hdr[p * 4 + 2]; };
+    // The wall's fully lit and fully shadowed levels, then every pixel compared with the full PCF.
+    float lit = 0, dark = 1e9f;
+    for (size_t p = 0; p < size_t{W} * H; ++p) lit = std::max(lit, lum(all, p)), dark = std::min(dark, lum(all, p));
+    ASSERT_GT(lit, dark + 0.1f) << "the caster throws no shadow";
+    const float tol = kAccumScale / 255.0f + 1e-6f;
+    auto onEdge = [&](uint32_t x, uint32_t y) {
+        const float cx = static_cast<float>(x) + 0.5f, cy = static_cast<float>(y) + 0.5f;
+        return cx >= x0 && cx <= x1 && cy >= y0 && cy <= y1;  // the caster and its silhouette
+    };
+    auto differs = [&](const FrameResult& f, bool edge) {
+        size_t n = 0;
+        for (uint32_t y = 0; y < H; ++y)
+            for (uint32_t x = 0; x < W; ++x) {
+                if (onEdge(x, y) != edge) continue;
+                const size_t p = size_t{y} * W + x;
+                for (int c = 0; c < 3; ++c)
+                    if (std::abs(f.images.hdr[p * 4 + c] - all.images.hdr[p * 4 + c]) > tol) {
+                        ++n;
+                        break;
+                    }
+            }
+        return n;
+    };
+    auto differsOffEdge = [&](const FrameResult& f) { return differs(f, false); };
+    auto differsOnEdge = [&](const FrameResult& f) { return differs(f, true); };
+    size_t compared = 0, penumbra = 0;
+    for (uint32_t y = 0; y < H; ++y)
+        for (uint32_t x = 0; x < W; ++x) {
+            if (onEdge(x, y)) continue;
+            ++compared;
+            const float l = lum(all, size_t{y} * W + x);
+            penumbra += l > dark + 0.05f && l < lit - 0.05f;
+        }
+    EXPECT_GT(compared, size_t{W} * H / 2);
+    EXPECT_GE(penumbra, 20u) << "the test needs a penumbra: partial PCF results to compare";
+    const size_t differ = differsOffEdge(split);
+    EXPECT_EQ(differ, 0u) << differ << " of " << compared << " off-edge pixels differ from full PCF";
+    o.sunMsaa = RenderOptions::SunMsaa::kReduced;
+    const FrameResult reduced = renderFrame(sc, o, cam);
+    EXPECT_EQ(differsOffEdge(reduced), 0u) << "reduced MSAA differs from full where the samples agree";
+    EXPECT_GT(differsOnEdge(reduced), 0u) << "reduced MSAA equals full at the caster's silhouette too";
 }
 
 }  // namespace

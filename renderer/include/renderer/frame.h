@@ -39,8 +39,10 @@ struct RenderOptions {
     bool quincunx = true;              // 2× MSAA: the tone map resolves with the quincunx filter (else box)
     double frameSeconds = 1.0 / 30.0;  // scene time between frames (motion vectors)
     // The light passes (docs/RENDERER.md "Lights"). `reference`: every light as a brute-force
-    // full-screen pass (no stencil, depth bounds or queries). The switches turn single
-    // optimisations off; none of them may change the image.
+    // full-screen pass (no stencil, depth bounds or queries), and the sun's cascades each as one
+    // on every pixel (no mask, no depth bounds, no caster culling, every sample all of its
+    // cascade's PCF taps, full MSAA). The switches turn single optimisations off; none of them
+    // may change the image.
     bool lights = true;
     bool reference = false;
     bool lightStencil = true;       // mark the volume in stencil (back faces GEQUAL) before shading
@@ -60,8 +62,8 @@ struct RenderOptions {
     bool sunDepthBounds = true;        // each cascade's pass under depth bounds = its range
     bool sunCasterCulling = true;
     enum class SunMsaa : uint8_t { kPerCascade, kFull, kReduced } sunMsaa = SunMsaa::kPerCascade;
-    bool sunMapsReadBack = false;
-    bool lightning = false;            // play the scene's lightning flashes (Sun::flashes) over the frames      // keep the cascades' maps to the end of the frame (their hashes in the stats)
+    bool sunMapsReadBack = false;      // keep the cascades' maps to the end of the frame (their hashes in the stats)
+    bool lightning = false;            // play the scene's lightning flashes (Sun::flashes) over the frames
     // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
     // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes
     // render() fail with kCheckFailed. `inject` plants one of the allocator's deliberate bugs
@@ -124,10 +126,15 @@ struct FrameStats {
         uint32_t mapSize = 0, taps = 0;  // 0: unshadowed
         bool reduced = false;
         uint64_t casters = 0, culledFrustum = 0, culledReach = 0, culledSize = 0, drawn = 0;
+        // From its passes ("sun cascade i map", "sun cascade i"): pixels shaded, samples rejected
+        // by the depth bounds and by the mask's stencil, times (map and shading; the map's alone).
+        uint64_t pixelsLit = 0, rejectedDepthBounds = 0, rejectedMask = 0;
+        double hostMs = 0, estRsxMs = 0, mapHostMs = 0, mapEstRsxMs = 0;
         uint64_t mapHash = 0;            // RenderOptions::sunMapsReadBack only
     };
     std::vector<SunCascade> sunCascades;
     float sunIntensity = 0;  // this frame's, lightning included
+    uint64_t sunBakedObjects = 0;  // objects with the sun in their light map (Object::sunBaked)
     uint64_t imageHash = 0;     // the final LDR image
     uint64_t gbufferHash = 0;   // every G-buffer surface, all samples
 };

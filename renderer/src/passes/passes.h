@@ -86,6 +86,7 @@ struct SunCascadePlan {
     bool reduced = false;     // one lighting equation per pixel
     float casterBias = 1.0f;  // scales the casters' size thresholds
     float dbMin = 0, dbMax = 1;  // the cascade's window depth range (depth bounds)
+    bool empty = false;          // no 24-bit depth falls in its range: its jobs write nothing
 };
 struct SunPlan {
     bool enabled = false;
@@ -95,18 +96,24 @@ struct SunPlan {
     glm::vec3 towardsSunView{0, 0, 1};
     glm::vec3 radiance{0};
     float intensity = 0;  // this frame's (with lightning)
+    // The optimisations in force (RenderOptions; the reference turns every one off): the mask,
+    // the cascades' depth bounds, caster culling, and the PCF taps split among the samples
+    // (`allTaps`: every sample takes every tap of its cascade).
+    bool mask = true, depthBounds = true, casterCulling = true, allTaps = false;
 };
 // Per cascade, its shadow job's caster culling (written by that job only).
 struct SunCasterCounts {
     uint64_t considered = 0, culledFrustum = 0, culledReach = 0, culledSize = 0, drawn = 0;
 };
-// The scene's extent at time 0, fixed for the run: the cascades' light-space depth range.
+// The scene's extent at time 0, fixed for the run: the cascades' light-space depth range. The
+// renderer computes it once.
 Bounds sunSceneBounds(const Scene& scene);
 // The map size of cascade `cascade` (its quality row; the furthest cascade has no map).
 uint32_t sunCascadeMapSize(uint32_t cascade);
 // The sun runs in this frame's options and scene (a sun with intensity, opt.sun).
 bool sunEnabled(const Scene& scene, const RenderOptions& opt);
-SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& fv, double t);
+// `sceneBounds`: sunSceneBounds(ctx.scene), computed once per renderer.
+SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& fv, double t, const Bounds& sceneBounds);
 // The mask: stencil bit kSunStencilBit where any sample's baked sun occlusion is above 0.
 inline constexpr uint32_t kSunStencilBit = 0x80;
 Status writeSunMask(alloc::SubListWriter& w, const PassContext& ctx);

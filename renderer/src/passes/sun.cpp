@@ -44,7 +44,7 @@ bool sunEnabled(const Scene& scene, const RenderOptions& opt) {
     return opt.sun && scene.sun.intensity > 0.0f && glm::length(scene.sun.direction) > 0.0f;
 }
 
-SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& fv, double t) {
+SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& fv, double t, const Bounds& sceneBounds) {
     const Scene& scene = ctx.scene;
     const RenderOptions& opt = ctx.opt;
     SunPlan plan;
@@ -53,7 +53,11 @@ SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& f
     plan.count = std::clamp(opt.sunCascades, 1u, kMaxSunCascades);
     const float znear = std::max(camera.znear, 1e-3f);
     plan.splits = cascadeSplits(plan.count, znear, std::max(opt.sunDistance, znear * 2.0f), opt.sunLambda);
-    const Bounds bounds = sunSceneBounds(scene);
+    // The reference: every cascade on every pixel, each sample with all of its cascade's taps.
+    plan.mask = opt.sunMask && !opt.reference;
+    plan.depthBounds = opt.sunDepthBounds && !opt.reference;
+    plan.casterCulling = opt.sunCasterCulling && !opt.reference;
+    plan.allTaps = opt.reference;
     const float aspect = static_cast<float>(opt.width) / static_cast<float>(opt.height);
     // The cascades' boundaries on the 24-bit depth the depth bounds test compares (it rounds the
     // bounds to it): cascade i owns [B_i, B_i+1 − 1], so every stored depth has one cascade.
@@ -69,12 +73,15 @@ SunPlan planSun(const PassContext& ctx, const Camera& camera, const FrameView& f
         c.taps = kQuality[i].taps;
         c.casterBias = kQuality[i].casterBias;
         c.reduced = opt.sunMsaa == RenderOptions::SunMsaa::kReduced || (opt.sunMsaa == RenderOptions::SunMsaa::kPerCascade && kQuality[i].reduced);
-        if (opt.msaa == 1) c.reduced = false;
-        c.fit = fitCascade(camera, aspect, plan.splits[i], plan.splits[i + 1], scene.sun.direction, bounds, kQuality[i].mapSize, opt.sunStable);
+        if (opt.msaa == 1 || opt.reference) c.reduced = false;
+        c.fit = fitCascade(camera, aspect, plan.splits[i], plan.splits[i + 1], scene.sun.direction, sceneBounds, kQuality[i].mapSize,
+                           opt.sunStable);
         if (!c.shadowed) c.fit.zFar = std::numeric_limits<float>::infinity();
         // Window depth ranges that partition [0, 1]: each sample is lit by exactly one cascade.
         const long long lo = i == 0 ? 0 : boundary(plan.splits[i]);
         const long long hi = last ? static_cast<long long>(kDepthMax) : boundary(plan.splits[i + 1]) - 1;
+        // Splits closer together than one depth step leave a cascade no depth of its own.
+        c.empty = hi < lo;
         c.dbMin = static_cast<float>(static_cast<double>(lo) / kDepthMax);
         c.dbMax = static_cast<float>(static_cast<double>(std::max(lo, hi)) / kDepthMax);
     }
@@ -105,7 +112,6 @@ Status writeSunMask(alloc::SubListWriter& w, const PassContext& ctx) {
 Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const SunPlan& plan, uint32_t cascade, uint32_t mapOffset,
                          const FrameView& fv, double t, SunCasterCounts& counts) {
     const Scene& scene = ctx.scene;
-    const RenderOptions& opt = ctx.opt;
     const FrameResources& res = ctx.res;
     const SunCascadePlan& cp = plan.cascades[cascade];
     const CascadeFit& fit = cp.fit;
@@ -128,7 +134,7 @@ Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const 
         ++counts.considered;
         const glm::mat4 world = scene.objectWorld(oi, t);
         const Bounds b = scene.meshes[static_cast<size_t>(o.mesh)].bounds.transformed(world);
-        if (opt.sunCasterCulling) {
+        if (plan.casterCulling) {
             // Shadow-caster culling (the notes): in the cascade's light box; its shadow (the bounds
             // swept along the light to the scene's far side) reaching the camera's frustum; big
             // enough on screen and in the map (per-object thresholds, scaled by the cascade's bias).
@@ -174,7 +180,7 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
     if (Status s = writeLightState(w, ctx); !s) return s;
     std::vector<float> k = {plan.towardsSunView.x, plan.towardsSunView.y, plan.towardsSunView.z, 0.0f,
                             plan.radiance.x,       plan.radiance.y,       plan.radiance.z,       0.0f,
-                            cp.shadowed ? 1.0f : 0.0f, static_cast<float>(cp.taps), 0.0f /* the reference is not built */, 0.0f,
+                            cp.shadowed ? 1.0f : 0.0f, static_cast<float>(cp.taps), plan.allTaps ? 1.0f : 0.0f, 0.0f,
                             cp.dbMin, cp.dbMax, 0.0f, 0.0f};
     pushRows(k, fv.invProj);
     k.insert(k.end(), {static_cast<float>(opt.width), static_cast<float>(opt.height), static_cast<float>(res.layout.sx),
@@ -191,9 +197,9 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
     return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
         bool ok = c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
                   c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-                  c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = opt.sunDepthBounds}) &&
+                  c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = plan.depthBounds}) &&
                   c.put(a::NV4097_SET_DEPTH_BOUNDS_MIN{.value = cp.dbMin}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_MAX{.value = cp.dbMax}) &&
-                  c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = opt.sunMask}) &&
+                  c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = plan.mask}) &&
                   gcm::setStencilFace(c, {.func = gcm::CompareFunc::EQUAL, .ref = kSunStencilBit, .funcMask = kSunStencilBit, .writeMask = 0,
                                           .fail = gcm::StencilOp::KEEP, .zfail = gcm::StencilOp::KEEP, .zpass = gcm::StencilOp::KEEP});
         if (cp.shadowed)
