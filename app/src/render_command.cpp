@@ -97,6 +97,7 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.checkReuse = o.checkReuse || *injection != alloc::Injection::kNone;
     ro.zcull = !o.noZcull;
     ro.reference = o.reference;
+    ro.sunShadowLayer = true;  // gbuffer.exr's sun.shadow
     ro.lights = !o.noLights;
     ro.shadows = !o.noShadows;
     ro.lightStencil = !o.noLightStencil;

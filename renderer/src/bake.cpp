@@ -522,9 +522,10 @@ BakeStats bake(Scene& scene, const BakeOptions& options) {
         const size_t first = geometry.firstVertex[i], n = scene.meshes[static_cast<size_t>(o.mesh)].positions.size();
         o.bakedVertexLight.assign(light.begin() + static_cast<std::ptrdiff_t>(first), light.begin() + static_cast<std::ptrdiff_t>(first + n));
         if (!o.sunBaked) continue;
-        // The sun in the light map: its diffuse light at the baked visibility; no sun occlusion
-        // left for the real-time sun.
-        const glm::vec3 radiance = scene.sun.color * scene.sun.intensity;
+        // The sun in the light map: its diffuse light at the baked visibility, as irradiance (the
+        // G-buffer divides by π; the real-time sun adds radiance · N·L · albedo); no sun
+        // occlusion left for the real-time sun.
+        const glm::vec3 radiance = scene.sun.color * scene.sun.intensity * 3.14159265f;
         for (size_t v = 0; v < n; ++v) {
             glm::vec4& l = o.bakedVertexLight[v];
             const float ndotl = std::max(0.0f, glm::dot(geometry.normals[first + v], scene.sun.direction));

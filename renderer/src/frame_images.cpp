@@ -51,6 +51,11 @@ void readImages(const gpu::RsxMemory& mem, const Layout& layout, const RenderOpt
     out.gbuffer.clear();
     for (const char* n : kNames) out.gbuffer.push_back({n, std::vector<float>(size_t{W} * H)});
     const uint32_t stride = L.colorPitch / 4;
+    std::vector<uint32_t> sunShadow;
+    if (L.sunShadow != 0) {
+        sunShadow = read(L.sunShadow, surfaceBytes);
+        out.gbuffer.push_back({"sun.shadow", std::vector<float>(size_t{W} * H)});
+    }
     auto byte = [](uint32_t v, int shift) { return static_cast<float>((v >> shift) & 0xFF) / 255.0f; };
     for (uint32_t y = 0; y < H; ++y)
         for (uint32_t x = 0; x < W; ++x) {
@@ -76,6 +81,7 @@ void readImages(const gpu::RsxMemory& mem, const Layout& layout, const RenderOpt
                 *ch[12 + i] = g * g;
             }
             *ch[15] = byte(r3, 24);
+            if (!sunShadow.empty()) out.gbuffer.back().data[p] = byte(sunShadow[s], 16);
         }
 }
 

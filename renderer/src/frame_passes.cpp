@@ -90,11 +90,16 @@ std::vector<ListJob> sunMapJobs(const PassContext& ctx, FrameWork& work, uint32_
 }
 
 std::vector<ListJob> sunCascadeJobs(const PassContext& ctx, FrameWork& work, uint32_t i) {
-    if (!work.sun.enabled || i >= work.sun.count || work.sun.cascades[i].empty) return {};
+    std::vector<ListJob> jobs;
+    if (!work.sun.enabled || i >= work.sun.count) return jobs;
+    if (i == 0 && ctx.res.layout.sunShadow != 0)
+        jobs.push_back({"sun shadow clear", [&ctx](alloc::SubListWriter& w, int) { return writeSunShadowClear(w, ctx); }});
+    if (work.sun.cascades[i].empty) return jobs;
     const uint32_t map = i < ctx.res.sunMaps.size() ? ctx.res.sunMaps[i] : 0;
-    return {{"sun cascade " + std::to_string(i), [&ctx, &work, i, map](alloc::SubListWriter& w, int) {
-                 return writeSunCascade(w, ctx, work.sun, i, map, work.fv);
-             }}};
+    jobs.push_back({"sun cascade " + std::to_string(i), [&ctx, &work, i, map](alloc::SubListWriter& w, int) {
+                        return writeSunCascade(w, ctx, work.sun, i, map, work.fv);
+                    }});
+    return jobs;
 }
 
 // A pass of one job.
@@ -179,6 +184,11 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
                     for (SurfaceId rt : s.rt) b.read(rt);
                     b.read(s.depth);
                     b.write(s.rt[0]);
+                    // The sun.shadow layer: cleared by the first cascade's pass, added to by each.
+                    if (opt.sunShadowLayer && i == 0)
+                        s.sunShadow = b.create({"sun shadow", opt.width, opt.height, opt.msaa, SurfaceFormat::kA8R8G8B8});
+                    else if (s.sunShadow)
+                        b.write(*s.sunShadow);
                 },
                 [&ctx, &work, i](const FrameGraph&) { return sunCascadeJobs(ctx, work, i); });
         }
@@ -204,6 +214,7 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
     graph.exportSurface(s.ldr);
     if (opt.sunMapsReadBack)
         for (SurfaceId m : s.sunMaps) graph.exportSurface(m);
+    if (s.sunShadow) graph.exportSurface(*s.sunShadow);
     return s;
 }
 
@@ -217,6 +228,7 @@ Layout layoutFromGraph(const FrameGraph& graph, const FrameSurfaces& s, const Re
     L.zeta = graph.offset(s.depth);
     L.resolved = graph.offset(s.resolved);
     L.ldr = graph.offset(s.ldr);
+    if (s.sunShadow) L.sunShadow = graph.offset(*s.sunShadow);
     L.end = graph.end();
     return L;
 }

@@ -7,6 +7,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "frame_graph.h"
@@ -35,6 +36,7 @@ struct FrameSurfaces {
     SurfaceId rt[4] = {}, depth = 0, resolved = 0, ldr = 0;
     std::vector<SurfaceId> shadowMaps;  // per shadow candidate light, in light order
     std::vector<SurfaceId> sunMaps;     // per shadowed sun cascade, nearest first
+    std::optional<SurfaceId> sunShadow;  // RenderOptions::sunShadowLayer
 };
 
 // Declares the passes — setup, geometry, sky, lights (with the shadow maps between each spot's

@@ -433,6 +433,7 @@ void fpSun(FragmentQuad& q) {
     // Reduced: the closest sample's equation, the averaged albedo and visibility.
     float closest[4], albedoSum[4][3] = {}, visSum[4] = {}, eqN[4][3] = {}, eqP[4][3] = {}, eqSpec[4][2] = {};
     uint32_t ownSamples[4] = {};  // this cascade's samples of the pixel: the albedo's average
+    float sample0[4] = {};        // sample 0's visibility when it is this cascade's (the sun.shadow layer)
     for (float& c : closest) c = 2.0f;
     for (uint32_t s = 0; s < samples; ++s) {
         float u[4], v[4];
@@ -473,6 +474,7 @@ void fpSun(FragmentQuad& q) {
         for (int p = 0; p < 4; ++p) {
             if (!valid[p]) continue;
             const float visibility = std::min(shadow[p], rt3[p][3]);
+            if (s == 0) sample0[p] = visibility;
             float N[3];
             decodeNormal(rt1[p], N);
             if constexpr (kReduced) {
@@ -509,6 +511,7 @@ void fpSun(FragmentQuad& q) {
     for (int p = 0; p < 4; ++p) {
         for (int i = 0; i < 3; ++i) q.color[0][i][p] = sum[p][i] * inv * (1.0f / kAccumScale);
         q.color[0][3][p] = (0.2126f * sum[p][0] + 0.7152f * sum[p][1] + 0.0722f * sum[p][2]) * inv * (1.0f / kAccumScale);
+        for (int i = 0; i < 4; ++i) q.color[1][i][p] = sample0[p];
     }
 }
 

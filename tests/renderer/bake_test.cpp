@@ -362,7 +362,8 @@ TEST(BakeStreet, QuickStreetHasSunAndShade) {
 }
 
 // A sun-baked object (distant geometry, Object::sunBaked): the bake adds the sun's diffuse light at
-// its baked visibility to the vertex light and leaves it no sun occlusion, so the real-time sun's
+// its baked visibility to the vertex light (π · radiance · N·L · visibility as irradiance, so that
+// RT0's albedo · E / π equals the real-time sun's diffuse term) and leaves it no sun occlusion, so the real-time sun's
 // mask skips it. The same scene without the flag is the control: identical otherwise.
 TEST(Bake, SunBakedObjectsCarryTheSunInTheirLightMap) {
     Scene plain = testScene(), baked = testScene();
@@ -372,7 +373,7 @@ TEST(Bake, SunBakedObjectsCarryTheSunInTheirLightMap) {
     const std::vector<glm::vec4>& p = plain.objects[0].bakedVertexLight;
     const std::vector<glm::vec4>& b = baked.objects[0].bakedVertexLight;
     ASSERT_EQ(p.size(), b.size());
-    const glm::vec3 radiance = plain.sun.color * plain.sun.intensity;
+    const glm::vec3 radiance = plain.sun.color * plain.sun.intensity * 3.14159265f;  // as irradiance: RT0 divides by π
     const float ndotl = glm::dot(glm::vec3(0, 1, 0), plain.sun.direction);  // the ground faces up
     size_t lit = 0, shadowed = 0;
     for (size_t v = 0; v < p.size(); ++v) {

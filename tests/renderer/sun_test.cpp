@@ -371,6 +371,44 @@ TEST(Sun, PcfSplitAmongSamplesEqualsFullPcfOffEdges) {
     EXPECT_EQ(differ, 0u) << differ << " of " << compared << " off-edge pixels differ from full PCF";
     o.sunMsaa = RenderOptions::SunMsaa::kReduced;
     const FrameResult reduced = renderFrame(sc, o, cam);
+    o.sunMsaa = RenderOptions::SunMsaa::kFull;
+
+    // gbuffer.exr's sun.shadow (RenderOptions::sunShadowLayer): each pixel's sample-0 sun
+    // visibility. It leaves the image as it is, and with every tap on sample 0 (the reference) it
+    // is what the image shows: off the edges, (shadowed − no sun) / (unshadowed − no sun), the
+    // unshadowed frame's caster casting nothing.
+    o.sunShadowLayer = true;
+    EXPECT_EQ(renderFrame(sc, o, cam).stats.imageHash, split.stats.imageHash);
+    r.sunShadowLayer = true;
+    const FrameResult layered = renderFrame(sc, r, cam);
+    EXPECT_EQ(layered.stats.imageHash, all.stats.imageHash);
+    const std::vector<float>* vis = nullptr;
+    for (const auto& c : layered.images.gbuffer)
+        if (c.name == "sun.shadow") vis = &c.data;
+    ASSERT_NE(vis, nullptr) << "no sun.shadow channel";
+    Scene open = sc;
+    open.objects[1].castsShadows = false;
+    RenderOptions plain = o;
+    plain.sunShadowLayer = false;
+    const FrameResult unshadowed = renderFrame(open, plain, cam);
+    plain.sun = false;
+    const FrameResult noSun = renderFrame(sc, plain, cam);
+    size_t checked = 0, partial = 0, wrong = 0;
+    for (uint32_t y = 0; y < H; ++y)
+        for (uint32_t x = 0; x < W; ++x) {
+            if (onEdge(x, y)) continue;
+            const size_t p = size_t{y} * W + x;
+            const float range = lum(unshadowed, p) - lum(noSun, p);
+            if (range < 0.3f) continue;  // too little sun for the ratio to say much
+            const float ratio = (lum(layered, p) - lum(noSun, p)) / range;
+            const float v = (*vis)[p];
+            ++checked;
+            partial += v > 0.05f && v < 0.95f;
+            wrong += std::abs(ratio - v) > 6.0f * kAccumScale / 255.0f / range + 2.0f / 255.0f;
+        }
+    EXPECT_GT(checked, size_t{W} * H / 3);
+    EXPECT_GE(partial, 10u);
+    EXPECT_EQ(wrong, 0u) << wrong << " of " << checked << " pixels' sun.shadow disagrees with their light";
     EXPECT_EQ(differsOffEdge(reduced), 0u) << "reduced MSAA differs from full where the samples agree";
     EXPECT_GT(differsOnEdge(reduced), 0u) << "reduced MSAA equals full at the caster's silhouette too";
 }

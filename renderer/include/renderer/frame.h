@@ -63,6 +63,9 @@ struct RenderOptions {
     bool sunCasterCulling = true;
     enum class SunMsaa : uint8_t { kPerCascade, kFull, kReduced } sunMsaa = SunMsaa::kPerCascade;
     bool sunMapsReadBack = false;      // keep the cascades' maps to the end of the frame (their hashes in the stats)
+    // The cascades' passes also write each pixel's sample-0 sun visibility (real-time shadow ×
+    // baked occlusion) to a second target, read back as the G-buffer channel sun.shadow.
+    bool sunShadowLayer = false;
     bool lightning = false;            // play the scene's lightning flashes (Sun::flashes) over the frames
     // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
     // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes

@@ -121,6 +121,8 @@ Status writeSunShadowMap(alloc::SubListWriter& w, const PassContext& ctx, const 
                          const FrameView& fv, double t, SunCasterCounts& counts);
 Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const SunPlan& plan, uint32_t cascade, uint32_t mapOffset,
                        const FrameView& fv);
+// The sun.shadow layer (RenderOptions::sunShadowLayer) cleared to 0: no sun where no cascade writes.
+Status writeSunShadowClear(alloc::SubListWriter& w, const PassContext& ctx);
 
 // resolve.cpp, tone_map.cpp: the post chain (provisional).
 Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx);

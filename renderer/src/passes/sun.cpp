@@ -178,6 +178,14 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
     const FrameResources& res = ctx.res;
     const SunCascadePlan& cp = plan.cascades[cascade];
     if (Status s = writeLightState(w, ctx); !s) return s;
+    // The sun.shadow layer: a second target, added to like RT0 (each sample has one cascade).
+    const bool layer = res.layout.sunShadow != 0;
+    if (layer) {
+        gcm::SurfaceDesc target = gbufferSurface(opt, res.layout);
+        target.target = gcm::SurfaceTarget::TARGET_MRT1;
+        target.colorOffset[1] = res.layout.sunShadow;
+        if (Status s = w.result(gcm::setRenderTarget(w.writer(), target)); !s) return s;
+    }
     std::vector<float> k = {plan.towardsSunView.x, plan.towardsSunView.y, plan.towardsSunView.z, 0.0f,
                             plan.radiance.x,       plan.radiance.y,       plan.radiance.z,       0.0f,
                             cp.shadowed ? 1.0f : 0.0f, static_cast<float>(cp.taps), plan.allTaps ? 1.0f : 0.0f, 0.0f,
@@ -193,7 +201,7 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
     for (float f : k) desc.push_back(f2u(f));
     const uint32_t consumer = static_cast<uint32_t>(7 * gcm::kPutWords + gcm::kSetStencilFaceWords +
                                                     (cp.shadowed ? gcm::kBindTexture2DWords + gcm::kPutWords : 0) + gcm::kPutWords +
-                                                    kFullScreenTriangleWords);
+                                                    kFullScreenTriangleWords + (layer ? 2 * gcm::kPutWords : 0));
     return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
         bool ok = c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
                   c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
@@ -208,9 +216,22 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
                              gcm::TextureFormat::DEPTH24_D8) &&
                  c.put(a::NV4097_SET_TEXTURE_ADDRESS{.wrap_s = gcm::TextureWrap::CLAMP_TO_EDGE, .wrap_t = gcm::TextureWrap::CLAMP_TO_EDGE,
                                                      .wrap_r = gcm::TextureWrap::CLAMP_TO_EDGE, .zfunc = gcm::TextureZfunc::LEQUAL}, 4);
-        return ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
-               fullScreenTriangle(c, res.fullScreenVb);
+        if (layer) ok = ok && c.put(a::NV4097_SET_BLEND_ENABLE_MRT{.mrt1 = true});
+        ok = ok && c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+             fullScreenTriangle(c, res.fullScreenVb);
+        // No MRT blending left behind for the next frame's G-buffer.
+        return layer ? ok && c.put(a::NV4097_SET_BLEND_ENABLE_MRT{}) : ok;
     });
+}
+
+Status writeSunShadowClear(alloc::SubListWriter& w, const PassContext& ctx) {
+    const Layout& L = ctx.res.layout;
+    gcm::SurfaceDesc target = gbufferSurface(ctx.opt, L);
+    target.target = gcm::SurfaceTarget::TARGET_0;
+    target.colorOffset[0] = L.sunShadow;
+    cmdbuf::CommandWriter& c = w.writer();
+    return w.result(gcm::setRenderTarget(c, target) && c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
+                    c.put(a::NV4097_SET_COLOR_CLEAR_VALUE::unpack(0)) && c.putRaw(Method::NV4097_CLEAR_SURFACE, 0, 0xF0));
 }
 
 }  // namespace cf::render
