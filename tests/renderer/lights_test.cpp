@@ -10,6 +10,7 @@
 #include "renderer/bake.h"
 #include "renderer/frame.h"
 #include "renderer/street.h"
+#include "support/frame_compare.h"
 #include "support/reduced_street.h"
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -17,6 +18,8 @@
 using namespace cf::render;
 
 namespace {
+
+using cf::render::testing::differingPixels;
 
 const Scene& street() { return cf::render::testing::reducedStreet(); }
 RenderOptions small() {
@@ -40,18 +43,6 @@ const PassStats& lightsPass(const FrameResult& f) {
     return f.stats.passes.front();
 }
 
-// Pixels whose resolved light accumulation differs by more than `steps` 8-bit steps.
-size_t differingPixels(const FrameResult& a, const FrameResult& b, float steps) {
-    size_t n = 0;
-    const float tol = steps * 4.0f / 255.0f + 1e-6f;  // RT0 holds radiance / 4 in 8 bits
-    for (size_t i = 0; i < a.images.hdr.size(); i += 4)
-        for (size_t c = 0; c < 3; ++c)
-            if (std::abs(a.images.hdr[i + c] - b.images.hdr[i + c]) > tol) {
-                ++n;
-                break;
-            }
-    return n;
-}
 
 }  // namespace
 

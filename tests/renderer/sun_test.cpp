@@ -14,11 +14,16 @@
 #include "renderer/frame.h"
 #include "renderer/street.h"
 #include "support/quad_mesh.h"
+#include "support/frame_compare.h"
 #include "support/reduced_street.h"
 #include "sun_cascades.h"
 
 namespace cf::render {
 namespace {
+
+using cf::render::testing::differingPixels;
+using cf::render::testing::meanDiff;
+static_assert(cf::render::testing::kRt0Scale == kAccumScale);
 
 const Scene& street() { return cf::render::testing::reducedStreet(); }
 RenderOptions small() { return cf::render::testing::smallFrame(); }
@@ -49,26 +54,7 @@ PassStats sunPasses(const FrameStats& s) {
     return sum;
 }
 
-// The mean absolute difference of the resolved light accumulation (rgb summed).
-double meanDiff(const FrameResult& a, const FrameResult& b) {
-    double d = 0;
-    for (size_t i = 0; i < a.images.hdr.size(); i += 4)
-        for (size_t c = 0; c < 3; ++c) d += std::abs(a.images.hdr[i + c] - b.images.hdr[i + c]);
-    return d / static_cast<double>(a.images.hdr.size() / 4);
-}
 
-// Pixels whose resolved light accumulation differs by more than `steps` 8-bit steps.
-size_t differingPixels(const FrameResult& a, const FrameResult& b, float steps) {
-    size_t n = 0;
-    const float tol = steps * kAccumScale / 255.0f + 1e-6f;
-    for (size_t i = 0; i < a.images.hdr.size(); i += 4)
-        for (size_t c = 0; c < 3; ++c)
-            if (std::abs(a.images.hdr[i + c] - b.images.hdr[i + c]) > tol) {
-                ++n;
-                break;
-            }
-    return n;
-}
 
 std::vector<uint64_t> mapHashes(const FrameStats& s) {
     std::vector<uint64_t> h;
