@@ -17,6 +17,7 @@
 #include "cmdbuf/writer.h"
 #include "gpu_emu/programs.h"
 #include "gpu_emu/rsx.h"
+#include "raster_scene.h"
 
 namespace cf::bench {
 namespace {
@@ -26,8 +27,8 @@ namespace g = cmdbuf::gcm;
 using cmdbuf::Method;
 using namespace cf::gpu;
 
-constexpr uint32_t kW = 1280, kH = 720;
-constexpr float kFovY = glm::radians(60.0f), kAspect = 16.0f / 9.0f, kNear = 0.5f, kFar = 200.0f;
+using scene::kW;
+using scene::kH;
 
 // Local memory layout.
 constexpr uint32_t kRt[4] = {0x0000000, 0x0400000, 0x0800000, 0x0C00000};        // 1x targets (3.5 MiB each)
@@ -240,7 +241,7 @@ void check(bool ok) {
     }
 }
 
-uint32_t program(Harness& h, uint32_t id, std::initializer_list<float> c) {
+uint32_t program(Harness& h, uint32_t id, const std::vector<float>& c) {
     std::vector<uint32_t> d = {id, static_cast<uint32_t>((c.size() + 3) / 4)};
     for (float f : c) d.push_back(std::bit_cast<uint32_t>(f));
     while ((d.size() - 2) % 4) d.push_back(0);
@@ -277,35 +278,14 @@ struct Mesh {
     uint32_t vertexOffset, indexOffset, indexCount;
 };
 
-// One grid layer at view depth d (the camera looks down -z from the origin).
+// One grid layer of the scene (raster_scene.h).
 Mesh gridLayer(Harness& h, int layer, uint64_t& triangles) {
-    const float d = 8.0f + 1.5f * static_cast<float>(layer);
-    const float hh = std::tan(kFovY / 2) * d * 1.02f, hw = hh * kAspect;
-    const float cellPx = std::sqrt(2.0f * 16.0f);
-    const uint32_t cx = static_cast<uint32_t>(std::ceil(kW * 1.02f / cellPx)), cy = static_cast<uint32_t>(std::ceil(kH * 1.02f / cellPx));
-    std::vector<float> v;
-    v.reserve(size_t{cx + 1} * (cy + 1) * 8);
-    for (uint32_t j = 0; j <= cy; ++j) {
-        for (uint32_t i = 0; i <= cx; ++i) {
-            const float x = -hw + 2 * hw * static_cast<float>(i) / static_cast<float>(cx);
-            const float y = -hh + 2 * hh * static_cast<float>(j) / static_cast<float>(cy);
-            const float z = -d + 0.25f * std::sin(x * 6 / hw + static_cast<float>(layer)) * std::cos(y * 5 / hh);
-            v.insert(v.end(), {x, y, z, 0, 0, 1, static_cast<float>(i) / static_cast<float>(cx), static_cast<float>(j) / static_cast<float>(cy)});
-        }
-    }
-    std::vector<uint32_t> idx;
-    idx.reserve(size_t{cx} * cy * 6);
-    for (uint32_t j = 0; j < cy; ++j) {
-        for (uint32_t i = 0; i < cx; ++i) {
-            const uint32_t a0 = j * (cx + 1) + i, a1 = a0 + 1, b0 = a0 + cx + 1, b1 = b0 + 1;
-            idx.insert(idx.end(), {a0, a1, b1, a0, b1, b0});  // counter-clockwise seen from the camera
-        }
-    }
-    triangles += idx.size() / 3;
+    const scene::Geometry g = scene::gridLayer(layer);
+    triangles += g.indices.size() / 3;
     Mesh m;
-    m.vertexOffset = h.upload(v.data(), v.size() * 4);
-    m.indexOffset = h.upload(idx.data(), idx.size() * 4);
-    m.indexCount = static_cast<uint32_t>(idx.size());
+    m.vertexOffset = h.upload(g.vertices.data(), g.vertices.size() * 4);
+    m.indexOffset = h.upload(g.indices.data(), g.indices.size() * 4);
+    m.indexCount = static_cast<uint32_t>(g.indices.size());
     return m;
 }
 
@@ -329,8 +309,7 @@ struct Scene {
 };
 
 void gridState(Harness& h, cmdbuf::CommandWriter& w, bool depthOnly) {
-    const glm::mat4 proj = glm::perspective(kFovY, kAspect, kNear, kFar);
-    const glm::mat4 mvp = proj;  // camera at the origin looking down -z
+    const glm::mat4 mvp = scene::projection();  // camera at the origin looking down -z
     float c[28] = {};
     for (int r = 0; r < 4; ++r)
         for (int k = 0; k < 4; ++k) c[r * 4 + k] = mvp[k][r];
@@ -345,7 +324,7 @@ void gridState(Harness& h, cmdbuf::CommandWriter& w, bool depthOnly) {
         check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = program(h, 0, {})}));
     } else {
         check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL,
-                                                 .offset = program(h, kFpGbuffer, {0.5f, 0.25f, 0, 1})}));
+                                                 .offset = program(h, kFpGbuffer, std::vector<float>(std::begin(scene::kGbufferConstants), std::end(scene::kGbufferConstants)))}));
     }
 }
 
@@ -380,14 +359,7 @@ size_t sunStream(Harness& h, cmdbuf::CommandWriter& w, bool pcf) {
     for (uint32_t u = 1; u <= 3; ++u) textureUnit(w, u, kRt[u], kW, kH, g::TextureFormat::A8R8G8B8);
     textureUnit(w, 4, kZeta, kW, kH, g::TextureFormat::DEPTH24_D8);
     if (pcf) textureUnit(w, 5, kShadowMap, 2048, 2048, g::TextureFormat::DEPTH24_D8, g::TextureZfunc::LEQUAL, true);
-    const glm::mat4 proj = glm::perspective(kFovY, kAspect, kNear, kFar);
-    const float ipx = 1.0f / proj[0][0], ipy = 1.0f / proj[1][1];
-    // NDC z = (A·vz + B) / −vz  →  vz = −B / (zn + A)
-    const float A = proj[2][2], B = proj[3][2];
-    const glm::vec3 L = glm::normalize(glm::vec3(0.3f, 0.8f, 0.5f));
-    const uint32_t prog = program(h, pcf ? kFpSunPcf : kFpSun,
-                                  {L.x, L.y, L.z, 0, 1.0f, 0.95f, 0.9f, 1, ipx, ipy, A, -B, 0.02f, 0, 0, 0.5f, 0, 0.02f, 0, 0.5f,
-                                   0, 0, -0.005f, 0.5f});
+    const uint32_t prog = program(h, pcf ? kFpSunPcf : kFpSun, scene::sunConstants());
     const Mesh tri = fullscreenTriangle(h);
     check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = prog}) &&
           w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = kVpFullscreen}) &&
@@ -403,24 +375,11 @@ size_t sunStream(Harness& h, cmdbuf::CommandWriter& w, bool pcf) {
 }
 
 Mesh sphere(Harness& h) {
-    // 10 × 10 latitude/longitude: 200 triangles, outward-facing (counter-clockwise seen from outside).
-    constexpr int kSlices = 10, kStacks = 10;
-    std::vector<float> v;
-    for (int j = 0; j <= kStacks; ++j)
-        for (int i = 0; i <= kSlices; ++i) {
-            const float th = 3.14159265f * static_cast<float>(j) / kStacks, ph = 6.2831853f * static_cast<float>(i) / kSlices;
-            v.insert(v.end(), {std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph)});
-        }
-    std::vector<uint32_t> idx;
-    for (int j = 0; j < kStacks; ++j)
-        for (int i = 0; i < kSlices; ++i) {
-            const uint32_t a0 = static_cast<uint32_t>(j * (kSlices + 1) + i), a1 = a0 + 1, b0 = a0 + kSlices + 1, b1 = b0 + 1;
-            idx.insert(idx.end(), {a0, b0, a1, a1, b0, b1});
-        }
+    const scene::Geometry g = scene::sphere();
     Mesh m;
-    m.vertexOffset = h.upload(v.data(), v.size() * 4);
-    m.indexOffset = h.upload(idx.data(), idx.size() * 4);
-    m.indexCount = static_cast<uint32_t>(idx.size());
+    m.vertexOffset = h.upload(g.vertices.data(), g.vertices.size() * 4);
+    m.indexOffset = h.upload(g.indices.data(), g.indices.size() * 4);
+    m.indexCount = static_cast<uint32_t>(g.indices.size());
     return m;
 }
 
@@ -429,7 +388,6 @@ size_t lightsStream(Harness& h, cmdbuf::CommandWriter& w) {
     textureUnit(w, 1, kRt[1], kW, kH, g::TextureFormat::A8R8G8B8);
     textureUnit(w, 3, kRt[3], kW, kH, g::TextureFormat::A8R8G8B8);
     const Mesh s = sphere(h);
-    const glm::mat4 proj = glm::perspective(kFovY, kAspect, kNear, kFar);
     const uint32_t nullProgram = program(h, 0, {});
     check(w.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{.slot = kVpSphere}) && w.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = true}) &&
           w.put(a::NV4097_SET_FRONT_FACE{.face = g::FrontFace::CCW}) && w.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
@@ -437,22 +395,12 @@ size_t lightsStream(Harness& h, cmdbuf::CommandWriter& w) {
           w.put(a::NV4097_SET_STENCIL_MASK{.mask = 0xFF}) && w.put(a::NV4097_SET_STENCIL_FUNC_MASK{.mask = 0xFF}) &&
           w.put(a::NV4097_SET_BLEND_FUNC_SFACTOR{.rgb = g::BlendFactor::ONE, .alpha = g::BlendFactor::ONE}) &&
           w.put(a::NV4097_SET_BLEND_FUNC_DFACTOR{.rgb = g::BlendFactor::ONE, .alpha = g::BlendFactor::ONE}));
-    uint32_t seed = 12345;
-    auto rnd = [&seed] {
-        seed = seed * 1664525u + 1013904223u;
-        return static_cast<float>(seed >> 8) / 16777216.0f;
-    };
-    for (int l = 0; l < 100; ++l) {
-        const float x = (rnd() * 2 - 1) * 7, y = (rnd() * 2 - 1) * 4, z = -(8.5f + rnd() * 4), r = 0.8f + rnd() * 1.2f;
-        const glm::mat4 model = glm::scale(glm::translate(glm::mat4(1), glm::vec3(x, y, z)), glm::vec3(r));
-        const glm::mat4 mvp = proj * model;
+    for (const scene::Light& light : scene::lights()) {
         float c[16];
         for (int rr = 0; rr < 4; ++rr)
-            for (int k = 0; k < 4; ++k) c[rr * 4 + k] = mvp[k][rr];
+            for (int k = 0; k < 4; ++k) c[rr * 4 + k] = light.mvp[k][rr];
         check(g::setTransformConstants(w, 0, std::span<const float>(c, 16)));
-        const glm::vec4 clip = proj * glm::vec4(x, y, z, 1);
-        const float su = clip.x / clip.w * 0.5f + 0.5f, sv = 0.5f - clip.y / clip.w * 0.5f;
-        const uint32_t prog = program(h, kFpLight, {su, sv, 0, r, rnd(), rnd(), rnd(), 1});
+        const uint32_t prog = program(h, kFpLight, std::vector<float>(std::begin(light.constants), std::end(light.constants)));
         // Mark: back faces behind the geometry (GEQUAL) set stencil to 1.
         check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = nullProgram}) &&
               w.put(a::NV4097_SET_CULL_FACE{.face = g::CullFace::FRONT}) && w.put(a::NV4097_SET_DEPTH_FUNC{.func = g::CompareFunc::GEQUAL}) &&
@@ -526,7 +474,7 @@ std::vector<RasterResult> runRasterBench(const RasterBenchOptions& o) {
         {
             std::vector<uint32_t> sm(size_t{2048} * 2048);
             for (uint32_t y = 0; y < 2048; ++y)
-                for (uint32_t x = 0; x < 2048; ++x) sm[size_t{y} * 2048 + x] = static_cast<uint32_t>((0.3 + 0.4 * x / 2048.0) * 0xFFFFFF) << 8;
+                for (uint32_t x = 0; x < 2048; ++x) sm[size_t{y} * 2048 + x] = static_cast<uint32_t>(scene::shadowDepth(x) * 0xFFFFFF) << 8;
             if (!h.rsx.memory().writeLocal(kShadowMap, std::as_bytes(std::span(sm)))) std::abort();
         }
         for (const RasterCase& c : allCases()) {
@@ -555,6 +503,7 @@ std::vector<RasterResult> runRasterBench(const RasterBenchOptions& o) {
             else if (name == "sun") words = sunStream(h, w, false), triangles = 1;
             else if (name == "sun-pcf12") words = sunStream(h, w, true), triangles = 1;
             else if (name == "lights-100") words = lightsStream(h, w), triangles = 100 * 400;
+            h.run(words);  // warm-up, untimed, as on the llvmpipe side
             std::vector<double> ms;
             const RsxCounters before = h.rsx.counters();
             for (uint32_t r = 0; r < std::max(1u, o.repetitions); ++r) ms.push_back(h.run(words));
@@ -569,6 +518,7 @@ std::vector<RasterResult> runRasterBench(const RasterBenchOptions& o) {
             res.triangles = triangles;
             res.fragmentsShaded = static_cast<uint64_t>((after.fragmentsShaded - before.fragmentsShaded) / reps);
             res.samplesTested = static_cast<uint64_t>((after.samplesTested - before.samplesTested) / reps);
+            res.samplesPassed = static_cast<uint64_t>((after.samplesPassed - before.samplesPassed) / reps);
             res.estRsxMs = static_cast<double>(after.gpuCycles - before.gpuCycles) / reps / Rsx::kClockHz * 1e3;
             results.push_back(res);
         }
@@ -593,41 +543,95 @@ cf::Status runRasterBenchCommand(const RasterBenchCommand& cmd, std::ostream& ou
     }
     for (uint32_t t : cmd.options.threads)
         if (t == 0 || t > 64) return cf::Error{"invalid option", "--threads", "thread counts are 1..64", cf::ExitCode::kUsage};
+    const bool peer = !cmd.peer.empty();
+    if (peer && cmd.peer != "llvmpipe")
+        return cf::Error{"unknown peer", "--peer " + cmd.peer, "the only peer is llvmpipe", cf::ExitCode::kUsage};
+    if (peer && !rasterPeerBuilt()) return runRasterPeerInProcess(0, "").error();
     std::ofstream csv;
     if (!cmd.csvPath.empty()) {
         csv.open(cmd.csvPath);
         if (!csv) return cf::Error{"cannot write", cmd.csvPath, std::strerror(errno)};
-        csv << "name,threads,ms_median,ms_min,llvmpipe_ms,ratio,triangles,fragments_shaded,est_rsx_ms\n";
+        csv << "name,threads,ms_median,ms_min,llvmpipe_ms,ratio,triangles,fragments_shaded,est_rsx_ms";
+        if (peer) csv << ",samples_passed,llvmpipe_samples_passed,llvmpipe_triangles";
+        csv << '\n';
     }
-    const std::vector<RasterResult> results = runRasterBench(cmd.options);
+    // Per thread count: cellframe's cases, then the peer's at the same count (a child process).
+    std::vector<RasterResult> results;
+    for (uint32_t threads : cmd.options.threads) {
+        RasterBenchOptions one = cmd.options;
+        one.threads = {threads};
+        std::vector<RasterResult> part = runRasterBench(one);
+        if (peer) {
+            auto peerResults = runRasterPeerChild(threads, cmd.options.repetitions, cmd.options.only);
+            if (!peerResults) return peerResults.error();
+            for (RasterResult& r : part)
+                for (const RasterPeerResult& q : *peerResults)
+                    if (q.name == r.name) {
+                        r.peerRan = true;
+                        r.peerMsMedian = q.msMedian;
+                        r.peerMsMin = q.msMin;
+                        r.peerTriangles = q.triangles;
+                        r.peerSamplesPassed = q.samplesPassed;
+                    }
+        }
+        results.insert(results.end(), part.begin(), part.end());
+    }
     if (!cmd.json) {
-        char line[200];
-        std::snprintf(line, sizeof line, "%-20s %7s %10s %10s %12s %7s %10s\n", "case", "threads", "median ms", "min ms",
-                      "llvmpipe ms", "ratio", "est RSX ms");
+        char line[240];
+        if (peer)
+            std::snprintf(line, sizeof line, "%-20s %7s %10s %10s %12s %7s %10s %12s %12s %10s %10s\n", "case", "threads", "median ms",
+                          "min ms", "llvmpipe ms", "ratio", "est RSX ms", "samples", "lp samples", "triangles", "lp tris");
+        else
+            std::snprintf(line, sizeof line, "%-20s %7s %10s %10s %12s %7s %10s\n", "case", "threads", "median ms", "min ms",
+                          "llvmpipe ms", "ratio", "est RSX ms");
         out << line;
     }
     for (const RasterResult& r : results) {
-        const double ratio = r.llvmpipeMs > 0 ? r.msMedian / r.llvmpipeMs : 0;
+        // With the peer, llvmpipe's figure is the peer's, measured now; never the table's.
+        const double llvmpipeMs = peer ? (r.peerRan ? r.peerMsMedian : 0) : r.llvmpipeMs;
+        const double ratio = llvmpipeMs > 0 ? r.msMedian / llvmpipeMs : 0;
         if (cmd.json) {
-            out << nlohmann::json{{"name", r.name}, {"threads", r.threads}, {"ms_median", r.msMedian}, {"ms_min", r.msMin},
-                                  {"llvmpipe_ms", r.llvmpipeMs}, {"ratio", ratio}, {"triangles", r.triangles},
-                                  {"fragments_shaded", r.fragmentsShaded}, {"samples_tested", r.samplesTested},
-                                  {"est_rsx_ms", r.estRsxMs}}
-                       .dump()
-                << '\n';
+            nlohmann::json j{{"name", r.name}, {"threads", r.threads}, {"ms_median", r.msMedian}, {"ms_min", r.msMin},
+                             {"llvmpipe_ms", llvmpipeMs}, {"ratio", ratio}, {"triangles", r.triangles},
+                             {"fragments_shaded", r.fragmentsShaded}, {"samples_tested", r.samplesTested},
+                             {"est_rsx_ms", r.estRsxMs}};
+            if (peer) {
+                j["samples_passed"] = r.samplesPassed;
+                j["llvmpipe_ms_min"] = r.peerMsMin;
+                j["llvmpipe_samples_passed"] = r.peerSamplesPassed;
+                j["llvmpipe_triangles"] = r.peerTriangles;
+                j["llvmpipe_table_ms"] = r.llvmpipeMs;
+            }
+            out << j.dump() << '\n';
         } else {
-            char line[200];
-            std::snprintf(line, sizeof line, "%-20s %7u %10.1f %10.1f %12.1f %7.2f %10.2f\n", r.name.c_str(), r.threads, r.msMedian,
-                          r.msMin, r.llvmpipeMs, ratio, r.estRsxMs);
+            char line[240];
+            if (peer)
+                std::snprintf(line, sizeof line, "%-20s %7u %10.1f %10.1f %12.1f %7.2f %10.2f %12llu %12llu %10llu %10llu\n", r.name.c_str(),
+                              r.threads, r.msMedian, r.msMin, llvmpipeMs, ratio, r.estRsxMs, static_cast<unsigned long long>(r.samplesPassed),
+                              static_cast<unsigned long long>(r.peerSamplesPassed), static_cast<unsigned long long>(r.triangles),
+                              static_cast<unsigned long long>(r.peerTriangles));
+            else
+                std::snprintf(line, sizeof line, "%-20s %7u %10.1f %10.1f %12.1f %7.2f %10.2f\n", r.name.c_str(), r.threads, r.msMedian,
+                              r.msMin, r.llvmpipeMs, ratio, r.estRsxMs);
             out << line;
         }
-        if (csv)
-            csv << r.name << ',' << r.threads << ',' << r.msMedian << ',' << r.msMin << ',' << r.llvmpipeMs << ',' << ratio << ','
-                << r.triangles << ',' << r.fragmentsShaded << ',' << r.estRsxMs << '\n';
+        if (csv) {
+            csv << r.name << ',' << r.threads << ',' << r.msMedian << ',' << r.msMin << ',' << llvmpipeMs << ',' << ratio << ','
+                << r.triangles << ',' << r.fragmentsShaded << ',' << r.estRsxMs;
+            if (peer) csv << ',' << r.samplesPassed << ',' << r.peerSamplesPassed << ',' << r.peerTriangles;
+            csv << '\n';
+        }
     }
-    if (!cmd.json)
-        out << "ratio = median / llvmpipe's median on the same work (Mesa 22.3.6, 2 threads, this machine); "
-               "est RSX ms = the timing model's estimate for the real RSX\n";
+    if (!cmd.json) {
+        if (peer)
+            out << "llvmpipe ms = the peer's median in this invocation (Mesa's llvmpipe through EGL surfaceless, "
+                   "LP_NUM_THREADS = threads); ratio = median / llvmpipe ms; samples = samples that passed every test per "
+                   "frame (cellframe's zpass counter, llvmpipe's GL_SAMPLES_PASSED); est RSX ms = the timing model's estimate "
+                   "for the real RSX\n";
+        else
+            out << "ratio = median / llvmpipe's median on the same work (Mesa 22.3.6, 2 threads, this machine); "
+                   "est RSX ms = the timing model's estimate for the real RSX\n";
+    }
     return {};
 }
 

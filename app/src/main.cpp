@@ -154,6 +154,15 @@ int main(int argc, char** argv) {
     benchRasterCmd->add_option("--threads", benchRaster.options.threads, "Raster thread counts to run (default 1,2)")
         ->delimiter(',');
     benchRasterCmd->add_option("--case", benchRaster.options.only, "Run only this case");
+    benchRasterCmd->add_option("--peer", benchRaster.peer,
+                               "Also run the cases on llvmpipe (EGL surfaceless) at each thread count in this invocation")
+        ->check(CLI::IsMember({"llvmpipe"}));
+    // The peer's child process (`--peer llvmpipe` starts it with the driver's environment); hidden.
+    cf::bench::RasterPeerCommand benchRasterPeer;
+    CLI::App* benchRasterPeerCmd = benchCmd->add_subcommand("raster-peer", "The llvmpipe peer of bench raster, in this process");
+    benchRasterPeerCmd->group("");
+    benchRasterPeerCmd->add_option("--reps", benchRasterPeer.repetitions)->check(CLI::PositiveNumber);
+    benchRasterPeerCmd->add_option("--case", benchRasterPeer.only);
 
     cf::bench::FrameBenchCommand benchFrame;
     CLI::App* benchFrameCmd = benchCmd->add_subcommand(
@@ -210,6 +219,12 @@ int main(int argc, char** argv) {
         cf::Status s = cf::bench::runRasterBenchCommand(benchRaster, std::cout);
         std::cout.flush();
         return s.ok() ? 0 : fail(s.error());
+    }
+    if (benchRasterPeerCmd->parsed()) {
+        // A failure is reported as a JSON line on stdout, which the parent reads and prints.
+        cf::Status s = cf::bench::runRasterPeerCommand(benchRasterPeer, std::cout);
+        std::cout.flush();
+        return s.ok() ? 0 : static_cast<int>(s.error().code);
     }
     if (benchFrameCmd->parsed()) {
         cf::Status s = cf::bench::runFrameBenchCommand(benchFrame, std::cout);
