@@ -605,7 +605,11 @@ cf::Status runRasterBenchCommand(const RasterBenchCommand& cmd, std::ostream& ou
             out << j.dump() << '\n';
         } else {
             char line[240];
-            if (peer)
+            if (peer && !r.peerRan)  // a case llvmpipe has no twin of (gbuffer-240k-msaa2: llvmpipe has no 2x)
+                std::snprintf(line, sizeof line, "%-20s %7u %10.1f %10.1f %12s %7s %10.2f %12llu %12s %10llu %10s\n", r.name.c_str(),
+                              r.threads, r.msMedian, r.msMin, "-", "-", r.estRsxMs, static_cast<unsigned long long>(r.samplesPassed), "-",
+                              static_cast<unsigned long long>(r.triangles), "-");
+            else if (peer)
                 std::snprintf(line, sizeof line, "%-20s %7u %10.1f %10.1f %12.1f %7.2f %10.2f %12llu %12llu %10llu %10llu\n", r.name.c_str(),
                               r.threads, r.msMedian, r.msMin, llvmpipeMs, ratio, r.estRsxMs, static_cast<unsigned long long>(r.samplesPassed),
                               static_cast<unsigned long long>(r.peerSamplesPassed), static_cast<unsigned long long>(r.triangles),

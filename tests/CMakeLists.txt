@@ -112,6 +112,13 @@ cellframe_cli_test(replay_bad_watchdog ARGS "replay;--raw;--watchdog-ms;0;empty.
 cellframe_cli_test(bench_raster_quick ARGS "bench;raster;--json;--reps;1;--threads;2;--case;sun" EXIT 0
                    MATCH "\"ms_median\":[0-9.]+.*\"name\":\"sun\"")
 cellframe_cli_test(bench_raster_unknown_case ARGS "bench;raster;--case;nope" EXIT 2 MATCH "unknown case")
+cellframe_cli_test(bench_raster_unknown_peer ARGS "bench;raster;--peer;swiftshader;--case;sun" EXIT 2 MATCH "--peer")
+# `bench raster --peer llvmpipe`: llvmpipe draws the same work in the same invocation (the sample
+# counts agree). Registered whether or not the peer was built: without EGL/GL it fails, saying so.
+add_test(NAME cli.bench_raster_peer_same_work
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> "-DCASES=sun;gbuffer-240k-f2b;lights-100"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/app/bench_raster_peer.cmake)
+set_tests_properties(cli.bench_raster_peer_same_work PROPERTIES LABELS "app;cli;bench" TIMEOUT 600)
 cellframe_cli_test(disasm_example ARGS "disasm;--raw;${PROJECT_BINARY_DIR}/examples/light_volume.rsx" EXIT 0
                    MATCH "NV4097_SET_RENDER_ENABLE conditional report=0x")
 

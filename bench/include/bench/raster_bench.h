@@ -6,7 +6,9 @@
 // 0.25·sin(x·6/hw + i)·cos(y·5/hh); indexed u32, vertex = position3 + normal3 + uv2 floats;
 // back-face culling; depth LESS with write; a G-buffer program writing 4 RGBA8 targets. The
 // clear of the 4 targets + D24S8 is part of every timed frame. Cases and the llvmpipe figures
-// measured on this machine (Mesa 22.3.6, 2 threads, median ms) are in kRasterCases.
+// measured earlier on this machine (Mesa 22.3.6, 2 threads, median ms) are in kRasterCases;
+// `--peer llvmpipe` measures llvmpipe on the same work in the same invocation instead. The
+// geometry, lights and constants both sides draw are in bench/raster_scene.h.
 #pragma once
 
 #include <cstdint>
@@ -19,7 +21,7 @@ namespace cf::bench {
 
 struct RasterCase {
     const char* name;
-    double llvmpipeMs;  // median, 2 threads, same work
+    double llvmpipeMs;  // median, 2 threads, same work: the table shown without --peer
     const char* what;
 };
 
