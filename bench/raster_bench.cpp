@@ -241,7 +241,7 @@ void check(bool ok) {
     }
 }
 
-uint32_t program(Harness& h, uint32_t id, const std::vector<float>& c) {
+uint32_t program(Harness& h, uint32_t id, std::span<const float> c) {
     std::vector<uint32_t> d = {id, static_cast<uint32_t>((c.size() + 3) / 4)};
     for (float f : c) d.push_back(std::bit_cast<uint32_t>(f));
     while ((d.size() - 2) % 4) d.push_back(0);
@@ -324,7 +324,7 @@ void gridState(Harness& h, cmdbuf::CommandWriter& w, bool depthOnly) {
         check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = program(h, 0, {})}));
     } else {
         check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL,
-                                                 .offset = program(h, kFpGbuffer, std::vector<float>(std::begin(scene::kGbufferConstants), std::end(scene::kGbufferConstants)))}));
+                                                 .offset = program(h, kFpGbuffer, scene::kGbufferConstants)}));
     }
 }
 
@@ -400,7 +400,7 @@ size_t lightsStream(Harness& h, cmdbuf::CommandWriter& w) {
         for (int rr = 0; rr < 4; ++rr)
             for (int k = 0; k < 4; ++k) c[rr * 4 + k] = light.mvp[k][rr];
         check(g::setTransformConstants(w, 0, std::span<const float>(c, 16)));
-        const uint32_t prog = program(h, kFpLight, std::vector<float>(std::begin(light.constants), std::end(light.constants)));
+        const uint32_t prog = program(h, kFpLight, light.constants);
         // Mark: back faces behind the geometry (GEQUAL) set stencil to 1.
         check(w.put(a::NV4097_SET_SHADER_PROGRAM{.location = g::LocationPlus1::LOCAL, .offset = nullProgram}) &&
               w.put(a::NV4097_SET_CULL_FACE{.face = g::CullFace::FRONT}) && w.put(a::NV4097_SET_DEPTH_FUNC{.func = g::CompareFunc::GEQUAL}) &&
