@@ -71,11 +71,12 @@ void StreetGenerator::materials() {
 }
 
 void StreetGenerator::environment() {
-    // A low evening sun (32° up) over the far left buildings: their facades throw long shadows
-    // diagonally across the street, the right facades catch the light on their upper floors.
-    m_scene.sun.direction = glm::normalize(glm::vec3(-0.38f, 0.53f, -0.76f));
+    // A low evening sun (37° up) ahead of the street camera, a little to the left: the road and
+    // the right pavement are sunlit, the left facades throw their roofline's shadow diagonally
+    // onto the road, the right facades catch the light at a grazing angle.
+    m_scene.sun.direction = glm::normalize(glm::vec3(-0.25f, 0.60f, -0.76f));
     m_scene.sun.color = {1.0f, 0.62f, 0.36f};
-    m_scene.sun.intensity = 3.5f;
+    m_scene.sun.intensity = 2.2f;
     // The optional lightning (cellframe render --lightning): a double strike, then a long one.
     m_scene.sun.flashes = {{0.20, 0.25, 6.0f}, {0.50, 0.15, 4.0f}, {2.30, 0.40, 8.0f}};
     m_scene.skyColor = {0.40f, 0.34f, 0.29f};  // Helghan haze
