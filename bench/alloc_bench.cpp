@@ -48,17 +48,8 @@ double percentile(std::vector<uint32_t>& v, double p) {
     return v[k];
 }
 
-// The claim timer reads steady_clock twice; one read's cost is in every sample, so report it.
-double timerCostNs() {
-    using Clock = std::chrono::steady_clock;
-    std::vector<double> d(20000);
-    for (double& x : d) {
-        const auto a = Clock::now();
-        const auto b = Clock::now();
-        x = static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count());
-    }
-    return median(std::move(d));
-}
+// What the claim timer adds to every sample (taken off each; alloc::ClaimTimer), in ns.
+double timerCostNs() { return alloc::ClaimTimer::overheadTicks() / alloc::ClaimTimer::ticksPerNs(); }
 
 struct Defaults {
     uint64_t frames;
@@ -195,6 +186,7 @@ std::vector<AllocBenchResult> runAllocBench(const AllocBenchOptions& o) {
                 out.blockCount = cases[i].kind == StrategyKind::kFencedBlocks ? cfg.runner.alloc.blockCount : 0;
                 out.claims = r.alloc.claims;
                 out.timerNs = timer;
+                out.timerTicksPerNs = alloc::ClaimTimer::ticksPerNs();
                 const size_t n = r.memorySamples.size();
                 const size_t keep = std::min(n, kKeptSamples);
                 for (size_t k = 0; k < keep; ++k) out.memorySamples.push_back(r.memorySamples[k * n / keep]);
@@ -265,6 +257,7 @@ std::string formatAllocJsonLines(const std::vector<AllocBenchResult>& results) {
         j["claim_ns_median"] = r.claimNsMedian;
         j["claim_ns_p99"] = r.claimNsP99;
         j["timer_ns"] = r.timerNs;
+        j["timer_ticks_per_ns"] = r.timerTicksPerNs;
         j["frames_per_s"] = r.framesPerS;
         j["claims"] = r.claims;
         j["list_failures"] = r.listFailures;
@@ -294,8 +287,9 @@ std::string formatAllocTable(const std::vector<AllocBenchResult>& results) {
     }
     if (!results.empty())
         s << "(" << results.front().gpu << " GPU, " << results.front().jobsPerFrame << " jobs/frame, " << results.front().frames
-          << " frames x " << results.front().repetitions << " reps, medians; one clock read costs "
-          << fmt(results.front().timerNs, 0) << " ns)\n";
+          << " frames x " << results.front().repetitions << " reps, medians; claims timed with the time-stamp counter at "
+          << fmt(results.front().timerTicksPerNs, 3) << " ticks/ns, its own " << fmt(results.front().timerNs, 1)
+          << " ns taken off each)\n";
     return s.str();
 }
 

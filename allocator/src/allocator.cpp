@@ -1,8 +1,14 @@
 #include "allocator/allocator.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <vector>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <x86intrin.h>
+#endif
 
 #include "cmdbuf/args.h"
 #include "common/check.h"
@@ -45,6 +51,52 @@ std::optional<Injection> parseInjection(std::string_view name) {
     return std::nullopt;
 }
 
+uint64_t ClaimTimer::ticks() {
+#if defined(__x86_64__) || defined(__i386__)
+    _mm_lfence();
+    return __rdtsc();
+#else
+    return detail::nowNs();
+#endif
+}
+
+double ClaimTimer::ticksPerNs() {
+#if defined(__x86_64__) || defined(__i386__)
+    static const double ratio = [] {
+        using Clock = std::chrono::steady_clock;
+        const auto c0 = Clock::now();
+        const uint64_t t0 = ticks();
+        Clock::time_point c1;
+        do c1 = Clock::now();
+        while (c1 - c0 < std::chrono::milliseconds(20));
+        const uint64_t t1 = ticks();
+        const double ns = std::chrono::duration<double, std::nano>(c1 - c0).count();
+        return static_cast<double>(t1 - t0) / ns;
+    }();
+    return ratio;
+#else
+    return 1.0;
+#endif
+}
+
+double ClaimTimer::overheadTicks() {
+    static const double overhead = [] {
+        std::vector<uint64_t> d(20000);
+        for (uint64_t& x : d) {
+            const uint64_t a = ticks();
+            x = ticks() - a;
+        }
+        std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+        return static_cast<double>(d[d.size() / 2]);
+    }();
+    return overhead;
+}
+
+uint32_t ClaimTimer::toNs(uint64_t t) {
+    const double ns = (static_cast<double>(t) - overheadTicks()) / ticksPerNs();
+    return ns <= 0 ? 0u : static_cast<uint32_t>(std::min(ns + 0.5, static_cast<double>(UINT32_MAX)));
+}
+
 void CommandAllocator::FreeDeleter::operator()(void* p) const { std::free(p); }
 
 CommandAllocator::CommandAllocator(const AllocatorConfig& config, FenceLabels& labels, size_t regionBytes)
@@ -56,7 +108,12 @@ CommandAllocator::CommandAllocator(const AllocatorConfig& config, FenceLabels& l
     CHECK(p);
     std::memset(p, 0, m_regionBytes);
     m_region.reset(static_cast<uint32_t*>(p));
-    if (config.measureClaims) m_claimSamples = std::make_unique<std::atomic<uint32_t>[]>(kMaxClaimSamples);
+    if (config.measureClaims) {
+        m_claimSamples = std::make_unique<std::atomic<uint32_t>[]>(kMaxClaimSamples);
+        // Calibrate now (once per process), not in the middle of a run.
+        (void)ClaimTimer::ticksPerNs();
+        (void)ClaimTimer::overheadTicks();
+    }
 }
 
 std::unique_ptr<CommandAllocator> CommandAllocator::create(const AllocatorConfig& config, FenceLabels& labels) {
@@ -81,7 +138,7 @@ AllocatorStats CommandAllocator::stats() const {
     if (m_claimSamples) {
         const size_t n = std::min(m_claimSampleCount.load(), kMaxClaimSamples);
         s.claimNs.reserve(n);
-        for (size_t i = 0; i < n; ++i) s.claimNs.push_back(m_claimSamples[i].load(std::memory_order_relaxed));
+        for (size_t i = 0; i < n; ++i) s.claimNs.push_back(ClaimTimer::toNs(m_claimSamples[i].load(std::memory_order_relaxed)));
     }
     return s;
 }
@@ -93,10 +150,10 @@ void CommandAllocator::recordStall(uint64_t ns) {
     }
 }
 
-void CommandAllocator::recordClaimCost(uint64_t ns) {
+void CommandAllocator::recordClaimTicks(uint64_t ticks) {
     if (!m_claimSamples) return;
     const size_t i = m_claimSampleCount.fetch_add(1, std::memory_order_relaxed);
-    if (i < kMaxClaimSamples) m_claimSamples[i].store(static_cast<uint32_t>(std::min<uint64_t>(ns, UINT32_MAX)), std::memory_order_relaxed);
+    if (i < kMaxClaimSamples) m_claimSamples[i].store(static_cast<uint32_t>(std::min<uint64_t>(ticks, UINT32_MAX)), std::memory_order_relaxed);
 }
 
 void CommandAllocator::notePeak(size_t bytes) {

@@ -64,11 +64,12 @@ public:
         // Only an injection needs a ticket before the claim: a shared counter less on the hot path.
         const bool injected = m_config.inject != Injection::kNone &&
                               m_tickets.fetch_add(1, std::memory_order_relaxed) % std::max(1u, m_config.injectEvery) == 0;
-        const uint64_t t0 = nowNs();
+        // The claim's own cost, with the tick counter (no clock read on the claim path: ClaimTimer).
+        const uint64_t t0 = m_claimSamples ? ClaimTimer::ticks() : 0;
         uint64_t stallStart = 0;
         WaitBackoff backoff;
         int32_t block = -1;
-        while ((block = tryClaim(injected, isHead(writer))) < 0) {
+        while ((block = tryClaim(writer, injected)) < 0) {
             if (m_config.failWhenFull) {
                 m_failures.fetch_add(1, std::memory_order_relaxed);
                 return Error{"no free block", where(writer), "all " + std::to_string(m_config.blockCount) +
@@ -92,9 +93,8 @@ public:
             }
             backoff.pause(isHead(writer));
         }
-        const uint64_t t1 = nowNs();
-        if (stallStart) recordStall(t1 - stallStart);
-        else recordClaimCost(t1 - t0);
+        if (stallStart) recordStall(nowNs() - stallStart);
+        else if (m_claimSamples) recordClaimTicks(ClaimTimer::ticks() - t0);
 
         const uint64_t claimNumber = m_claims.fetch_add(1, std::memory_order_relaxed);
         // A load first: after warm-up every block has been claimed, and a plain read keeps the
@@ -102,7 +102,8 @@ public:
         std::atomic<bool>& ever = m_everClaimed[static_cast<size_t>(block)];
         if (ever.load(std::memory_order_relaxed) || ever.exchange(true, std::memory_order_relaxed))
             m_reuses.fetch_add(1, std::memory_order_relaxed);
-        // First fit: the highest block ever needed is the memory the pool must provide.
+        // The window only grows when a claim found every block below it busy (tryClaim), so the
+        // highest block ever claimed is the memory the pool must provide.
         notePeak(size_t{static_cast<uint32_t>(block) + 1} * m_config.blockBytes);
 
         Chunk c;
@@ -157,30 +158,72 @@ private:
         return "frame " + std::to_string(w.frame) + " slot " + std::to_string(w.slot);
     }
 
-    // The walk over every block (seed notes): a block whose fence says free is taken by a CAS
-    // from free to busy, so two SPUs never get the same block. No lock. Blocks below
-    // kHeadReserve are the head's reserve: only the sub-list the RSX will wait on next may take
-    // them (docs/ALLOCATOR.md "Progress").
-    int32_t tryClaim(bool injected, bool head) {
+    // The walk over the blocks (seed notes): a block whose fence says free is taken by a CAS from
+    // free to busy, so two SPUs never get the same block. No lock. Blocks below kHeadReserve are
+    // the head's reserve: only the sub-list the RSX will wait on next may take them
+    // (docs/ALLOCATOR.md "Progress").
+    //
+    // Where the walk starts (docs/ALLOCATOR.md "Where a claim looks"): blocks [reserve, window)
+    // have been claimed before. Each SPU walks them from where its last claim ended — the blocks
+    // after it are the ones it and the others claimed longest ago, so the first it looks at is
+    // nearly always free again, instead of walking past every busy low block as first fit does.
+    // Only when the whole window is busy does the walk go on above it, first fit, and widen the
+    // window: so, as with first fit, the highest block ever claimed is a block the workload
+    // needed (every block below it was busy when the walk looked).
+    int32_t tryClaim(const WriterId& writer, bool injected) {
         const uint32_t n = m_config.blockCount;
         if (injected && m_config.inject == Injection::kReuseUnfenced) {
             const uint32_t b = static_cast<uint32_t>(m_roundRobin.fetch_add(1, std::memory_order_relaxed) % n);
             m_labels.store(label(b), kFenceBusy);
             return static_cast<int32_t>(b);
         }
-        for (uint32_t i = head ? 0 : std::min(kHeadReserve, n); i < n; ++i) {
-            if (m_labels.load(label(i)) != kFenceFree) continue;
-            if (injected && m_config.inject == Injection::kSkipFence) return static_cast<int32_t>(i);
-            uint32_t expected = kFenceFree;
-            if (m_labels.compareExchange(label(i), expected, kFenceBusy)) return static_cast<int32_t>(i);
+        const uint32_t lo = std::min(kHeadReserve, n);
+        const uint32_t window = std::max(lo, m_window.load(std::memory_order_relaxed));
+        std::atomic<uint32_t>* hint = writer.spu >= 0 ? &m_hints[static_cast<size_t>(writer.spu) % kHints].next : nullptr;
+        uint32_t start = hint ? hint->load(std::memory_order_relaxed) : lo;
+        if (start < lo || start >= window) start = lo;
+        int32_t got = -1;
+        // The window, from the hint round to it.
+        for (uint32_t i = start; got < 0 && i < window; ++i) got = tryBlock(i, injected);
+        for (uint32_t i = lo; got < 0 && i < start; ++i) got = tryBlock(i, injected);
+        // Above the window, first fit; a claim here widens the window.
+        for (uint32_t i = window; got < 0 && i < n; ++i) {
+            if ((got = tryBlock(i, injected)) >= 0) {
+                uint32_t w = m_window.load(std::memory_order_relaxed);
+                while (i + 1 > w && !m_window.compare_exchange_weak(w, i + 1, std::memory_order_relaxed)) {
+                }
+            }
         }
-        return -1;
+        // The reserve, for the head only, once nothing else is free: kept for when the pool runs
+        // short, and not looked at on every claim of the head (its labels are the ones the RSX
+        // writes most often when heads use them).
+        if (got < 0 && isHead(writer))
+            for (uint32_t i = 0; got < 0 && i < lo; ++i) got = tryBlock(i, injected);
+        if (got >= static_cast<int32_t>(lo) && hint) hint->store(static_cast<uint32_t>(got) + 1, std::memory_order_relaxed);
+        return got;
+    }
+
+    // One look at block i's fence; the CAS takes it if it reads free.
+    int32_t tryBlock(uint32_t i, bool injected) {
+        if (m_labels.load(label(i)) != kFenceFree) return -1;
+        if (injected && m_config.inject == Injection::kSkipFence) return static_cast<int32_t>(i);
+        uint32_t expected = kFenceFree;
+        return m_labels.compareExchange(label(i), expected, kFenceBusy) ? static_cast<int32_t>(i) : -1;
     }
 
     const uint32_t m_blockWords;
     std::vector<std::atomic<bool>> m_everClaimed;
     alignas(64) std::atomic<uint64_t> m_tickets{0};
     alignas(64) std::atomic<uint64_t> m_roundRobin{0};
+    // One past the highest block ever claimed; read by every claim, written only when it grows.
+    alignas(64) std::atomic<uint32_t> m_window{0};
+    // Per SPU: the block after its last claim. Each on its own cache line, written only by the
+    // SPU's own claims (a job runs on one SPU thread at a time).
+    struct alignas(64) Hint {
+        std::atomic<uint32_t> next{0};
+    };
+    static constexpr size_t kHints = 8;
+    Hint m_hints[kHints];
 };
 
 }  // namespace

@@ -62,7 +62,7 @@ public:
     Status beginFrame(uint64_t) override { return {}; }
 
     Result<Chunk> acquire(const WriterId& writer, const Chunk* previous, uint32_t minWords) override {
-        const uint64_t t0 = nowNs();
+        const uint64_t t0 = m_claimSamples ? ClaimTimer::ticks() : 0;
         uint64_t stallStart = 0;
         WaitBackoff backoff;
         auto timedOut = [&](uint64_t now) {
@@ -89,9 +89,8 @@ public:
                 const uint32_t at = static_cast<uint32_t>(m_head % m_words);
                 m_head += want;
                 notePeak(static_cast<size_t>(m_head - m_tail.load(std::memory_order_relaxed)) * 4);
-                const uint64_t t1 = nowNs();
-                if (stallStart) recordStall(t1 - stallStart);
-                else recordClaimCost(t1 - t0);
+                if (stallStart) recordStall(nowNs() - stallStart);
+                else if (m_claimSamples) recordClaimTicks(ClaimTimer::ticks() - t0);
                 m_claims.fetch_add(1, std::memory_order_relaxed);
                 if (m_head > m_words) m_reuses.fetch_add(1, std::memory_order_relaxed);
                 Chunk c;
@@ -187,7 +186,7 @@ public:
     }
 
     Result<Chunk> acquire(const WriterId& writer, const Chunk* previous, uint32_t minWords) override {
-        const uint64_t t0 = nowNs();
+        const uint64_t t0 = m_claimSamples ? ClaimTimer::ticks() : 0;
         const uint32_t half = static_cast<uint32_t>(writer.frame % 2);
         const uint32_t want = std::max(minWords, m_config.blockBytes / 4);
         const uint32_t at = m_used[half].fetch_add(want, std::memory_order_relaxed);
@@ -199,7 +198,7 @@ public:
         }
         // Each half must hold the largest frame: the memory double buffering needs is twice that.
         notePeak(size_t{at + want} * 4 * 2);
-        recordClaimCost(nowNs() - t0);
+        if (m_claimSamples) recordClaimTicks(ClaimTimer::ticks() - t0);
         const uint64_t claimNumber = m_claims.fetch_add(1, std::memory_order_relaxed);
         Chunk c;
         const uint32_t word = half * m_halfWords + at;

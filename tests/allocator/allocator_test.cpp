@@ -44,7 +44,8 @@ TEST(FencedBlocks, ClaimsEachFreeBlockOnceThenFailsWhenFull) {
         got.push_back(c->block);
         EXPECT_EQ(labels.load(72 + static_cast<uint32_t>(c->block)), kFenceBusy);
     }
-    EXPECT_EQ(got, (std::vector<int32_t>{0, 1, 2, 3}));
+    // Every block once; the head (list 0) takes its reserve, blocks 0 and 1, only when the rest is busy.
+    EXPECT_EQ(got, (std::vector<int32_t>{2, 3, 0, 1}));
     EXPECT_FALSE(a->acquire(WriterId{}, nullptr, 8).ok());
     labels.store(72 + 2, kFenceFree);  // the RSX passed block 2's fence
     auto c = a->acquire(WriterId{}, nullptr, 8);
@@ -75,6 +76,77 @@ TEST(FencedBlocks, ConcurrentClaimersNeverShareABlock) {
     EXPECT_GT(a->stats().claims, 6000u);
 }
 
+// A claim looks first where this SPU's last claim ended, inside the blocks claimed before (the
+// window); above the window it goes first fit, so the highest block claimed is still a block the
+// workload needed: the peak does not grow while a lower block is free.
+TEST(FencedBlocks, ClaimsStartWhereTheSpusLastClaimEndedAndThePeakStaysWhatWasNeeded) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(12), labels);
+    a->initLabels();
+    auto free = [&](int32_t b) { labels.store(72 + static_cast<uint32_t>(b), kFenceFree); };
+    const WriterId spu0{0, 1, 1, false, 0, "a"}, spu1{0, 2, 2, false, 1, "b"};
+    std::vector<int32_t> got;
+    for (int i = 0; i < 4; ++i) {  // the window grows first fit: 2, 3, 4, 5
+        auto c = a->acquire(i % 2 ? spu1 : spu0, nullptr, 8);
+        ASSERT_TRUE(c.ok());
+        got.push_back(c->block);
+    }
+    EXPECT_EQ(got, (std::vector<int32_t>{2, 3, 4, 5}));
+    EXPECT_EQ(a->stats().peakBytes, 6u * 256);
+    // The RSX frees 2, 3 and 5. SPU 0 last ended at 4: it looks at 5 first, not at 2 (first fit).
+    free(2);
+    free(3);
+    free(5);
+    auto c = a->acquire(spu0, nullptr, 8);
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(c->block, 5);
+    // SPU 1 ended at 3: it looks at 4 (busy), 5 (busy now), then round the window: 2.
+    c = a->acquire(spu1, nullptr, 8);
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(c->block, 2);
+    // SPU 0 ended at the top of the window: round to 2 (busy), 3.
+    c = a->acquire(spu0, nullptr, 8);
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(c->block, 3);
+    // The window is all busy: the next claim goes above it, and only then does the peak grow.
+    EXPECT_EQ(a->stats().peakBytes, 6u * 256);
+    c = a->acquire(spu1, nullptr, 8);
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(c->block, 6);
+    EXPECT_EQ(a->stats().peakBytes, 7u * 256);
+}
+
+// Six SPUs with hints, claiming and freeing in turn: never one block twice.
+TEST(FencedBlocks, ConcurrentClaimersWithHintsNeverShareABlock) {
+    ArrayLabels labels;
+    auto a = CommandAllocator::create(fenced(40), labels);
+    a->initLabels();
+    std::array<std::atomic<int>, 40> owners{};
+    std::atomic<int> bad{0};
+    std::vector<std::thread> ts;
+    for (int t = 0; t < 6; ++t)
+        ts.emplace_back([&, t] {
+            const WriterId w{0, 1, 1, false, t, "w"};
+            std::vector<int32_t> held;
+            for (int i = 0; i < 3000; ++i) {
+                auto c = a->acquire(w, nullptr, 8);
+                if (c.ok()) {
+                    if (owners[static_cast<size_t>(c->block)].fetch_add(1) != 0) bad.fetch_add(1);
+                    held.push_back(c->block);
+                }
+                // Each SPU holds up to three blocks, then the oldest is fenced free.
+                if (held.size() > 3 || (!c.ok() && !held.empty())) {
+                    owners[static_cast<size_t>(held.front())].fetch_sub(1);
+                    labels.store(72 + static_cast<uint32_t>(held.front()), kFenceFree);
+                    held.erase(held.begin());
+                }
+            }
+        });
+    for (auto& t : ts) t.join();
+    EXPECT_EQ(bad.load(), 0);
+    EXPECT_GT(a->stats().claims, 6000u);
+}
+
 TEST(SubListWriter, ChainsBlocksWithJumpAndFenceFreeingThePreviousBlock) {
     ArrayLabels labels;
     auto a = CommandAllocator::create(fenced(4, 64), labels);  // 16 words a block
@@ -86,15 +158,17 @@ TEST(SubListWriter, ChainsBlocksWithJumpAndFenceFreeingThePreviousBlock) {
         ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0x3f000000u));
     }
     ASSERT_TRUE(w.finish().ok());
-    ASSERT_GE(w.chunks(), 2u);
+    ASSERT_EQ(w.chunks(), 2u);
     const uint32_t* mem = static_cast<const uint32_t*>(a->regionHost());
-    // Block 0 ends in a JUMP to block 1; block 1 starts with SET_SEMAPHORE_OFFSET(label 72) and
-    // a back-end release of "free".
+    const uint32_t first = (w.startOffset() - a->ioBase()) / 4, second = (w.lastChunk().io - a->ioBase()) / 4;
+    ASSERT_NE(first, second);
+    // The first block ends in a JUMP to the second; the second starts with
+    // SET_SEMAPHORE_OFFSET(the first block's label) and a back-end release of "free".
     bool sawJump = false;
-    for (int i = 0; i < 16; ++i) sawJump |= mem[i] == cmdbuf::oldJumpWord(a->ioBase() + 64);
+    for (uint32_t i = 0; i < 16; ++i) sawJump |= mem[first + i] == cmdbuf::oldJumpWord(w.lastChunk().io);
     EXPECT_TRUE(sawJump);
-    EXPECT_EQ(mem[16 + 1], 72u * kLabelStride);
-    EXPECT_EQ(mem[16 + 3], backEndArgument(kFenceFree));
+    EXPECT_EQ(mem[second + 1], (72u + first / 16) * kLabelStride);
+    EXPECT_EQ(mem[second + 3], backEndArgument(kFenceFree));
     uint32_t tail[4];
     cmdbuf::CommandWriter tw(tail);
     a->writeListEpilogue(tw, w.lastChunk());
@@ -173,11 +247,12 @@ TEST(SubListWriter, EmbeddedDataSharesItsChunkWithItsConsumer) {
     ASSERT_TRUE(w.begin().ok());
     for (int i = 0; i < 5; ++i) ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));  // 10 words
     const uint32_t data[4] = {1, 2, 3, 4};
-    // 4 data words + JUMP + 18 consumer words + the tail do not fit the 22 words left of block 0:
-    // the data moves to block 1, beside its consumer.
+    // 4 data words + JUMP + 18 consumer words + the tail do not fit the 22 words left of the first
+    // block: the data moves to the next block, beside its consumer.
     auto at = w.embedData(data, 18);
     ASSERT_TRUE(at.ok()) << at.error().message();
-    EXPECT_EQ((*at - a->ioBase()) / 128, 1u);
+    EXPECT_NE(*at / 128, w.startOffset() / 128);
+    EXPECT_EQ(*at / 128, w.lastChunk().io / 128);
     for (int i = 0; i < 9; ++i) {
         ASSERT_TRUE(w.ensure(2).ok());
         ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));
@@ -215,17 +290,18 @@ TEST(SubListWriter, LinksEachChunkBehindTheTailOfThePreviousOne) {
         ASSERT_TRUE(w.ensure(2).ok());
         ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));
     }
-    // Block 0 is complete: the slot calls it, and its tail still jumps to itself (block 1 is
-    // being written).
-    ASSERT_GE(w.chunks(), 2u);
-    EXPECT_EQ(main[0], cmdbuf::callWord(a->ioBase()));
+    // The first block is complete: the slot calls it, and its tail still jumps to itself (the
+    // second is being written).
+    ASSERT_EQ(w.chunks(), 2u);
+    EXPECT_EQ(main[0], cmdbuf::callWord(w.startOffset()));
     const uint32_t* mem = static_cast<const uint32_t*>(a->regionHost());
+    const uint32_t first = (w.startOffset() - a->ioBase()) / 4, secondIo = w.lastChunk().io;
     bool selfTail = false;
-    for (uint32_t i = 0; i < 16; ++i) selfTail |= mem[i] == cmdbuf::oldJumpWord(a->ioBase() + 4 * i);
+    for (uint32_t i = 0; i < 16; ++i) selfTail |= mem[first + i] == cmdbuf::oldJumpWord(w.startOffset() + 4 * i);
     EXPECT_TRUE(selfTail);
     ASSERT_TRUE(w.finish().ok());
     bool linked = false;
-    for (uint32_t i = 0; i < 16; ++i) linked |= mem[i] == cmdbuf::oldJumpWord(a->ioBase() + 64);
+    for (uint32_t i = 0; i < 16; ++i) linked |= mem[first + i] == cmdbuf::oldJumpWord(secondIo);
     EXPECT_TRUE(linked);
     EXPECT_EQ(main[2], (72u + static_cast<uint32_t>(w.lastChunk().block)) * kLabelStride);  // the epilogue frees the last block
 }
@@ -309,14 +385,14 @@ TEST(SubListWriter, APacketLargerThanWhatIsLeftChainsWholeBehindAJump) {
     EXPECT_EQ(w.chunks(), 2u);
     ASSERT_TRUE(w.finish().ok());
     const uint32_t* mem = static_cast<const uint32_t*>(a->regionHost());
-    const uint32_t block1 = (w.lastChunk().io - a->ioBase()) / 4;
-    // Block 0 ends with the tail right after its last command: a JUMP to block 1.
-    EXPECT_EQ(mem[12], cmdbuf::oldJumpWord(w.lastChunk().io));
-    // Block 1: the prologue that frees block 0, then the packet, whole.
-    EXPECT_EQ(mem[block1 + 1], 72u * kLabelStride);
+    const uint32_t block0 = (w.startOffset() - a->ioBase()) / 4, block1 = (w.lastChunk().io - a->ioBase()) / 4;
+    // The first block ends with the tail right after its last command: a JUMP to the second.
+    EXPECT_EQ(mem[block0 + 12], cmdbuf::oldJumpWord(w.lastChunk().io));
+    // The second: the prologue that frees the first, then the packet, whole.
+    EXPECT_EQ(mem[block1 + 1], (72u + block0 / 16) * kLabelStride);
     EXPECT_EQ(mem[block1 + 4], cmdbuf::methodHeader(cmdbuf::methodInfo(cmdbuf::Method::NV4097_SET_VIEWPORT_SCALE).address(0), 4));
     EXPECT_EQ(mem[block1 + 5], std::bit_cast<uint32_t>(32.0f));
-    const Walked s = walk(*a, a->ioBase(), 64);
+    const Walked s = walk(*a, w.startOffset(), 64);
     EXPECT_FALSE(s.partial);
     EXPECT_TRUE(s.returned);
     ASSERT_EQ(s.jumps.size(), 1u);
@@ -394,12 +470,12 @@ TEST(SubListWriterDeathTest, AConsumerOutgrowingItsReservationIsCaught) {
 
 TEST(SubListWriter, AConsumerWithinItsReservationStaysBesideItsData) {
     Writing f(4, 128);  // 32 words a block
-    auto& a = f.a;
     SubListWriter& w = f.w;
     for (int i = 0; i < 14; ++i) ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));
     const uint32_t data[2] = {7, 8};
     uint32_t dataIo = 0, consumerIo = 0;
-    // 2 data words + JUMP + 6 consumer words do not fit the 3 left of block 0: all go to block 1.
+    // 2 data words + JUMP + 6 consumer words do not fit the 3 left of the first block: all go to
+    // the second.
     const Status s = w.embed(data, 6, [&](cmdbuf::CommandWriter& c, uint32_t io) {
         dataIo = io;
         consumerIo = c.offset();
@@ -407,8 +483,10 @@ TEST(SubListWriter, AConsumerWithinItsReservationStaysBesideItsData) {
     });
     ASSERT_TRUE(s.ok()) << s.error().message();
     EXPECT_EQ(w.chunks(), 2u);
-    EXPECT_EQ((dataIo - a->ioBase()) / 128, 1u);
-    EXPECT_EQ((consumerIo - a->ioBase()) / 128, 1u);
+    const uint32_t second = w.lastChunk().io / 128;
+    EXPECT_NE(second, w.startOffset() / 128);
+    EXPECT_EQ(dataIo / 128, second);
+    EXPECT_EQ(consumerIo / 128, second);
     // After the consumer the writer has the whole chunk again (18 words: 9 writes fit), then chains.
     for (int i = 0; i < 10; ++i) ASSERT_TRUE(w.writer().putRaw(cmdbuf::Method::NV4097_SET_DEPTH_BOUNDS_MIN, 0, 0));
     EXPECT_EQ(w.chunks(), 3u);

@@ -93,7 +93,7 @@ struct AllocatorConfig {
     bool failWhenFull = false;      // false: a claimer waits (stall time); true: it fails at once
     std::chrono::milliseconds watchdog{2000};  // the longest wait before a claim fails
     bool poison = false;            // fill a block with invalid words when it is claimed
-    bool measureClaims = false;     // record the cost of every claim (median, p99)
+    bool measureClaims = false;     // record the cost of every claim (median, p99) with ClaimTimer
     Injection inject = Injection::kNone;
     uint32_t injectEvery = 4;       // apply the injection to one claim in this many
     ClaimListener* listener = nullptr;
@@ -122,7 +122,26 @@ struct AllocatorStats {
     uint64_t maxStallNs = 0;      // the longest single wait
     uint64_t frameWaitNs = 0;     // beginFrame() waiting for a frame fence (PPU)
     size_t peakBytes = 0;         // the most memory the strategy needed at once
-    std::vector<uint32_t> claimNs;  // with measureClaims: one sample per uncontended claim
+    // With measureClaims: one sample per uncontended claim, ns, the timer's own cost taken off
+    // (ClaimTimer).
+    std::vector<uint32_t> claimNs;
+};
+
+// The claim timer (measureClaims). A claim costs tens of nanoseconds, as much as one
+// steady_clock read on a virtual machine (~20 ns), so it is not timed with the clock: on x86 it
+// reads the time-stamp counter (LFENCE; RDTSC — the fence keeps the read after the claim's last
+// instruction) before and after the claim, and converts with a ratio measured once per process:
+// counter ticks over steady_clock nanoseconds across 20 ms. The counter must tick at a constant
+// rate (the CPU's constant_tsc, nonstop_tsc flags; every x86-64 server of the last decade).
+// A sample is (ticks − overheadTicks()) / ticksPerNs(), where overheadTicks() is the median of
+// two reads back to back: what the timer adds to every sample. Elsewhere the counter is
+// steady_clock's nanoseconds (ticksPerNs() = 1), with the same overhead taken off.
+struct ClaimTimer {
+    static uint64_t ticks();
+    static double ticksPerNs();
+    static double overheadTicks();
+    // Raw tick difference → ns, the overhead taken off (0 at least).
+    static uint32_t toNs(uint64_t ticks);
 };
 
 class CommandAllocator {
@@ -182,7 +201,7 @@ public:
 protected:
     CommandAllocator(const AllocatorConfig& config, FenceLabels& labels, size_t regionBytes);
     void recordStall(uint64_t ns);
-    void recordClaimCost(uint64_t ns);
+    void recordClaimTicks(uint64_t ticks);  // ClaimTimer::ticks() after − before
     void notePeak(size_t bytes);
     static void writeBackEndLabel(cmdbuf::CommandWriter& w, uint32_t label, uint32_t value);
     static void padToSyncWords(cmdbuf::CommandWriter& w, size_t startSize);

@@ -60,8 +60,9 @@ struct AllocBenchResult {
     double ppuWaitUs = 0;     // of stallMeanUs: the PPU waiting (frame fence, main list, sub-list window)
     double starvationPct = 0; // RSX time spent spinning on unpatched slots
     double latencyMeanFrames = 0, latencyMaxFrames = 0;
-    double claimNsMedian = 0, claimNsP99 = 0;  // uncontended claims, including one clock read
-    double timerNs = 0;       // the cost of one clock read on this host (the claim timer's floor)
+    double claimNsMedian = 0, claimNsP99 = 0;  // uncontended claims (alloc::ClaimTimer, its cost taken off)
+    double timerNs = 0;       // what the claim timer adds to a sample (taken off every sample), ns
+    double timerTicksPerNs = 0;  // the claim timer's conversion (time-stamp counter ticks per ns)
     double framesPerS = 0;
     uint64_t claims = 0;      // of the first repetition
     uint64_t listFailures = 0, faults = 0;  // summed over repetitions (should be 0)
@@ -77,7 +78,7 @@ std::vector<AllocBenchResult> runAllocBench(const AllocBenchOptions& options);
 // "jobs_per_frame", "frames", "reps", "budget_bytes", "block_count", "peak_bytes",
 // "mem_mean_bytes", "mem_max_bytes", "mem_samples", "stall_mean_us", "stall_max_us", "spu_stall_us", "ppu_wait_us",
 // "starvation_pct", "latency_mean_frames", "latency_max_frames", "claim_ns_median", "claim_ns_p99",
-// "timer_ns", "frames_per_s", "claims", "list_failures", "faults", "peak_vs_double",
+// "timer_ns", "timer_ticks_per_ns", "frames_per_s", "claims", "list_failures", "faults", "peak_vs_double",
 // "stall_vs_double".
 std::string formatAllocJsonLines(const std::vector<AllocBenchResult>& results);
 std::string formatAllocTable(const std::vector<AllocBenchResult>& results);
