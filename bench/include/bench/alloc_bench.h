@@ -15,7 +15,8 @@
 // Killzone allocator: blocks are recycled within the frame, so a pool smaller than two frames
 // suffices. The runner's guarantee of progress (docs/ALLOCATOR.md "Progress") means a small pool
 // shows up as SPU stall, never as a failed claim or a deadlock. Its peak is the highest block ever
-// claimed (claims are first fit).
+// claimed (docs/ALLOCATOR.md "Where a claim looks": a claim goes above the blocks claimed before
+// only when all of them were busy).
 #pragma once
 
 #include <cstdint>
