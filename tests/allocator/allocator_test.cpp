@@ -4,6 +4,7 @@
 
 #include <array>
 #include <bit>
+#include <chrono>
 #include <atomic>
 #include <thread>
 #include <vector>
@@ -145,6 +146,27 @@ TEST(FencedBlocks, ConcurrentClaimersWithHintsNeverShareABlock) {
     for (auto& t : ts) t.join();
     EXPECT_EQ(bad.load(), 0);
     EXPECT_GT(a->stats().claims, 6000u);
+}
+
+// The claim timer's conversion: its own cost reads as 0 ns, and a microsecond of ticks as about a
+// microsecond (the ratio was calibrated against steady_clock); a spin of 2 ms measured with it
+// agrees with steady_clock.
+TEST(ClaimTimer, ConvertsTicksToNanosecondsWithItsOwnCostTakenOff) {
+    const double perNs = ClaimTimer::ticksPerNs();
+    ASSERT_GT(perNs, 0.0);
+    EXPECT_GE(ClaimTimer::overheadTicks(), 0.0);
+    EXPECT_EQ(ClaimTimer::toNs(static_cast<uint64_t>(ClaimTimer::overheadTicks())), 0u);
+    const uint64_t us = static_cast<uint64_t>(ClaimTimer::overheadTicks() + 1000.0 * perNs);
+    EXPECT_NEAR(static_cast<double>(ClaimTimer::toNs(us)), 1000.0, 2.0);
+    const auto c0 = std::chrono::steady_clock::now();
+    const uint64_t t0 = ClaimTimer::ticks();
+    while (std::chrono::steady_clock::now() - c0 < std::chrono::milliseconds(2)) {
+    }
+    const uint64_t t1 = ClaimTimer::ticks();
+    const double clockNs = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - c0).count();
+    const double timerNs = static_cast<double>(t1 - t0) / perNs;
+    EXPECT_GT(timerNs, 2e6 * 0.9);
+    EXPECT_LT(timerNs, clockNs * 1.1 + 1e5);
 }
 
 TEST(SubListWriter, ChainsBlocksWithJumpAndFenceFreeingThePreviousBlock) {

@@ -18,14 +18,15 @@ endif()
 set(seen "")
 foreach(line IN LISTS lines)
   foreach(key strategy spus block_size peak_bytes mem_samples stall_mean_us stall_max_us starvation_pct
-              latency_mean_frames latency_max_frames claim_ns_median claim_ns_p99 list_failures faults)
+              latency_mean_frames latency_max_frames claim_ns_median claim_ns_p99 timer_ns timer_ticks_per_ns
+              list_failures faults)
     string(JSON value ERROR_VARIABLE error GET "${line}" ${key})
     if(error)
       message(FATAL_ERROR "line without \"${key}\": ${line}\n${error}")
     endif()
   endforeach()
   foreach(key spus block_size peak_bytes stall_mean_us stall_max_us starvation_pct latency_mean_frames
-              claim_ns_median claim_ns_p99)
+              claim_ns_median claim_ns_p99 timer_ns timer_ticks_per_ns)
     string(JSON type TYPE "${line}" ${key})
     if(NOT type STREQUAL "NUMBER")
       message(FATAL_ERROR "\"${key}\" is not a number: ${line}")
