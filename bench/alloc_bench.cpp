@@ -297,7 +297,7 @@ std::string formatAllocCsv(const std::vector<AllocBenchResult>& results) {
     std::ostringstream s;
     s << "strategy,spus,block_size,gpu,jobs_per_frame,frames,reps,budget_bytes,block_count,peak_bytes,mem_mean_bytes,"
          "mem_max_bytes,stall_mean_us,stall_max_us,spu_stall_us,ppu_wait_us,starvation_pct,latency_mean_frames,latency_max_frames,"
-         "claim_ns_median,claim_ns_p99,timer_ns,frames_per_s,claims,list_failures,faults,peak_vs_double,stall_vs_double\n";
+         "claim_ns_median,claim_ns_p99,timer_ns,timer_ticks_per_ns,frames_per_s,claims,list_failures,faults,peak_vs_double,stall_vs_double\n";
     for (const AllocBenchResult& r : results) {
         s << r.strategy << ',' << r.spus << ',' << r.blockBytes << ',' << r.gpu << ',' << r.jobsPerFrame << ',' << r.frames
           << ',' << r.repetitions << ',' << r.budgetBytes << ',' << r.blockCount << ',' << fmt(r.peakBytes, 0) << ','
@@ -305,7 +305,7 @@ std::string formatAllocCsv(const std::vector<AllocBenchResult>& results) {
           << fmt(r.stallMaxUs, 3) << ',' << fmt(r.spuStallUs, 3) << ',' << fmt(r.ppuWaitUs, 3) << ','
           << fmt(r.starvationPct, 3) << ',' << fmt(r.latencyMeanFrames, 3) << ','
           << fmt(r.latencyMaxFrames, 0) << ',' << fmt(r.claimNsMedian, 0) << ',' << fmt(r.claimNsP99, 0) << ','
-          << fmt(r.timerNs, 0) << ',' << fmt(r.framesPerS, 1) << ',' << r.claims << ',' << r.listFailures << ',' << r.faults
+          << fmt(r.timerNs, 1) << ',' << fmt(r.timerTicksPerNs, 4) << ',' << fmt(r.framesPerS, 1) << ',' << r.claims << ',' << r.listFailures << ',' << r.faults
           << ',' << fmt(r.peakVsDouble, 4) << ',' << fmt(r.stallVsDouble, 4) << '\n';
     }
     return s.str();
