@@ -48,17 +48,8 @@ double percentile(std::vector<uint32_t>& v, double p) {
     return v[k];
 }
 
-// The claim timer reads steady_clock twice; one read's cost is in every sample, so report it.
-double timerCostNs() {
-    using Clock = std::chrono::steady_clock;
-    std::vector<double> d(20000);
-    for (double& x : d) {
-        const auto a = Clock::now();
-        const auto b = Clock::now();
-        x = static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count());
-    }
-    return median(std::move(d));
-}
+// What the claim timer adds to every sample (taken off each; alloc::ClaimTimer), in ns.
+double timerCostNs() { return alloc::ClaimTimer::overheadTicks() / alloc::ClaimTimer::ticksPerNs(); }
 
 struct Defaults {
     uint64_t frames;
@@ -195,6 +186,7 @@ std::vector<AllocBenchResult> runAllocBench(const AllocBenchOptions& o) {
                 out.blockCount = cases[i].kind == StrategyKind::kFencedBlocks ? cfg.runner.alloc.blockCount : 0;
                 out.claims = r.alloc.claims;
                 out.timerNs = timer;
+                out.timerTicksPerNs = alloc::ClaimTimer::ticksPerNs();
                 const size_t n = r.memorySamples.size();
                 const size_t keep = std::min(n, kKeptSamples);
                 for (size_t k = 0; k < keep; ++k) out.memorySamples.push_back(r.memorySamples[k * n / keep]);
@@ -265,6 +257,7 @@ std::string formatAllocJsonLines(const std::vector<AllocBenchResult>& results) {
         j["claim_ns_median"] = r.claimNsMedian;
         j["claim_ns_p99"] = r.claimNsP99;
         j["timer_ns"] = r.timerNs;
+        j["timer_ticks_per_ns"] = r.timerTicksPerNs;
         j["frames_per_s"] = r.framesPerS;
         j["claims"] = r.claims;
         j["list_failures"] = r.listFailures;
@@ -294,8 +287,9 @@ std::string formatAllocTable(const std::vector<AllocBenchResult>& results) {
     }
     if (!results.empty())
         s << "(" << results.front().gpu << " GPU, " << results.front().jobsPerFrame << " jobs/frame, " << results.front().frames
-          << " frames x " << results.front().repetitions << " reps, medians; one clock read costs "
-          << fmt(results.front().timerNs, 0) << " ns)\n";
+          << " frames x " << results.front().repetitions << " reps, medians; claims timed with the time-stamp counter at "
+          << fmt(results.front().timerTicksPerNs, 3) << " ticks/ns, its own " << fmt(results.front().timerNs, 1)
+          << " ns taken off each)\n";
     return s.str();
 }
 
@@ -303,7 +297,7 @@ std::string formatAllocCsv(const std::vector<AllocBenchResult>& results) {
     std::ostringstream s;
     s << "strategy,spus,block_size,gpu,jobs_per_frame,frames,reps,budget_bytes,block_count,peak_bytes,mem_mean_bytes,"
          "mem_max_bytes,stall_mean_us,stall_max_us,spu_stall_us,ppu_wait_us,starvation_pct,latency_mean_frames,latency_max_frames,"
-         "claim_ns_median,claim_ns_p99,timer_ns,frames_per_s,claims,list_failures,faults,peak_vs_double,stall_vs_double\n";
+         "claim_ns_median,claim_ns_p99,timer_ns,timer_ticks_per_ns,frames_per_s,claims,list_failures,faults,peak_vs_double,stall_vs_double\n";
     for (const AllocBenchResult& r : results) {
         s << r.strategy << ',' << r.spus << ',' << r.blockBytes << ',' << r.gpu << ',' << r.jobsPerFrame << ',' << r.frames
           << ',' << r.repetitions << ',' << r.budgetBytes << ',' << r.blockCount << ',' << fmt(r.peakBytes, 0) << ','
@@ -311,7 +305,7 @@ std::string formatAllocCsv(const std::vector<AllocBenchResult>& results) {
           << fmt(r.stallMaxUs, 3) << ',' << fmt(r.spuStallUs, 3) << ',' << fmt(r.ppuWaitUs, 3) << ','
           << fmt(r.starvationPct, 3) << ',' << fmt(r.latencyMeanFrames, 3) << ','
           << fmt(r.latencyMaxFrames, 0) << ',' << fmt(r.claimNsMedian, 0) << ',' << fmt(r.claimNsP99, 0) << ','
-          << fmt(r.timerNs, 0) << ',' << fmt(r.framesPerS, 1) << ',' << r.claims << ',' << r.listFailures << ',' << r.faults
+          << fmt(r.timerNs, 1) << ',' << fmt(r.timerTicksPerNs, 4) << ',' << fmt(r.framesPerS, 1) << ',' << r.claims << ',' << r.listFailures << ',' << r.faults
           << ',' << fmt(r.peakVsDouble, 4) << ',' << fmt(r.stallVsDouble, 4) << '\n';
     }
     return s.str();
