@@ -140,7 +140,7 @@ cellframe_test(allocator_test
   DEPS cellframe::allocator
   LABELS "allocator;concurrency;memory")
 cellframe_test(allocator_frame_test
-  SOURCES allocator/frame_test.cpp
+  SOURCES allocator/frame_test.cpp support/injected_race_suppressions.cpp
   DEPS cellframe::app cellframe::display
   LABELS "allocator;concurrency")
 cellframe_cli_test(stress_none ARGS "stress;--seconds;0.5;--blocks;8;--json" EXIT 0 MATCH "\"violations\": 0")
@@ -176,7 +176,7 @@ target_include_directories(renderer_frame_test PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 # The product's own frame with the reuse checker on (docs/ALLOCATOR.md): every allocator checked,
 # every injection caught, no deadlock with two blocks or lists longer than the pool.
 cellframe_test(renderer_display_safety_test
-  SOURCES renderer/display_safety_test.cpp
+  SOURCES renderer/display_safety_test.cpp support/injected_race_suppressions.cpp
   DEPS cellframe::renderer
   LABELS "renderer;concurrency")
 target_include_directories(renderer_display_safety_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
