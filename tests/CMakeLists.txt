@@ -30,7 +30,7 @@ cellframe_test(cmdbuf_codec_test
   LABELS "cmdbuf;memory")
 
 cellframe_test(gpu_emu_test
-  SOURCES gpu_emu/memory_test.cpp gpu_emu/fifo_test.cpp gpu_emu/sync_test.cpp
+  SOURCES gpu_emu/memory_test.cpp gpu_emu/fifo_test.cpp gpu_emu/sync_test.cpp gpu_emu/hand_over_test.cpp
   DEPS cellframe::gpu_emu
   LABELS "gpu_emu;concurrency")
 

@@ -14,6 +14,8 @@ using detail::bump;
 using detail::Condition;
 using detail::DataRange;
 using detail::hex;
+using detail::kAtFetch;
+using detail::kPrefetchWords;
 using detail::nameThisThread;
 using detail::nowNs;
 namespace g = cmdbuf::gcm;
@@ -22,13 +24,49 @@ namespace {
 
 // Back-end queue depth; a full queue stalls the front end (counted as drain time).
 constexpr size_t kMaxQueuedOps = 4096;
-// Ops the front end collects before handing them to the back end in one go.
+// Draws, clears and blits the front end collects before handing them to the back end in one go
+// (the cheap ops — labels, reports — do not count towards it: a fence per block costs no more
+// hand-overs than a fence per frame).
 constexpr size_t kHandOverOps = 64;
+// Ops of any kind pending at most (a stream of nothing but labels and reports).
+constexpr size_t kMaxPendingOps = 1024;
 
 }  // namespace
 
-// Queues back-end work. Ops collect in a local batch that is handed over once per FIFO batch,
-// before every front-end wait, or when it grows large: one lock per batch, not per op.
+// ---- the hand-over --------------------------------------------------------------------------
+//
+// The front end queues ops in m_pending (its own, no lock) and hands them to the back end in
+// batches (flushOps: one lock, at most one wake-up, per batch). A batch is handed over
+//   (a) once kHandOverOps draws, clears or blits are pending, or kPrefetchWords words were
+//       consumed since the batch began (handOverIfDue, at the end of each fetch batch) — the
+//       longest a back-end label waits in the front end while it keeps consuming: one fetch
+//       batch's length, as when every fetch batch handed its ops over;
+//   (b) before every wait of the front end: going idle (get == put), the spin on an unpatched
+//       slot, SEMAPHORE_ACQUIRE, a packet put cuts short, SET_REFERENCE / WAIT_FOR_IDLE;
+//   (c) on a fault (work queued before it still executes).
+// So a fetch batch does not hand its ops over by itself: a stream of chained blocks (each
+// block's JUMP ends a fetch batch) no longer wakes a sleeping back end once per block, and a
+// back-end label per block adds an op to a batch, not a hand-over. An awake back end finds the
+// next batch queued well before it drains the current one (64 draws take the front end a few
+// microseconds, the back end far longer when it rasterizes).
+//
+// Why a reader spinning on a back-end label (an SPU waiting for a fence to free its block)
+// always progresses. The label is in one of three places. (1) In m_pending: if the front end
+// keeps consuming, (a) hands it over within kPrefetchWords words; if it stops — for whatever
+// the reader may be holding back (an unpatched slot, put, a label it acquires) — (b) hands it
+// over first. (2) In m_queue: the back end is awake or will be, by the handshake below. (3) In
+// the back end's batch: it executes the batch to the end without waiting for the front end.
+// The label is written after every earlier op completed — never earlier — and ops keep their
+// stream order, so values land in the order the stream gives them.
+//
+// The wake-up handshake. The back end tests the queue and sets m_backEndAsleep under m_mutex,
+// then sleeps on m_workCv (which releases m_mutex atomically), and tests again after every
+// return from the wait; flushOps appends to the queue and reads m_backEndAsleep under the same
+// m_mutex. Either the append comes first and the back end sees a non-empty queue and does not
+// sleep, or the back end is asleep by the time flushOps holds the lock and flushOps notifies it
+// (clearing the flag: the queue stays non-empty until the woken back end takes it, so it cannot
+// go back to sleep unseen). No wake-up is lost.
+
 // Front end: nothing is queued or running in the back end.
 bool Rsx::Impl::backEndIdle() {
     if (!m_pending.empty()) return false;
@@ -42,9 +80,18 @@ bool Rsx::Impl::push(size_t at, BackEndOp&& op) {
         retireOp(op);
         return true;
     }
+    const bool heavy = op.kind == BackEndOp::Kind::kDraw || op.kind == BackEndOp::Kind::kClear || op.kind == BackEndOp::Kind::kBlit;
     m_pending.push_back(std::move(op));
-    if (m_pending.size() >= kHandOverOps) return flushOps(at);
+    if (heavy && ++m_pendingHeavy >= kHandOverOps) return flushOps(at);
+    if (m_pending.size() >= kMaxPendingOps) return flushOps(at);
     return true;
+}
+
+// The end of a fetch batch of `words` words: hand the pending ops over when (a) says so.
+bool Rsx::Impl::handOverIfDue(size_t at, size_t words) {
+    if (m_pending.empty()) return true;
+    m_pendingWords += words;
+    return m_pendingWords < kPrefetchWords || flushOps(at);
 }
 
 bool Rsx::Impl::flushOps(size_t at) {
@@ -59,15 +106,29 @@ bool Rsx::Impl::flushOps(size_t at) {
         if (m_stop.load() || m_faulted.load()) return false;
         if (!room) {
             lk.unlock();
+            if (at == kAtFetch) {  // going idle: no word to blame, get stays where the FIFO is
+                m_get.store(m_fetch, std::memory_order_release);
+                setFault(FaultKind::kHang, m_fetch, 0, "the back end's queue stayed full");
+                m_failed = true;
+                return false;
+            }
             return fail(FaultKind::kHang, at, "the back end's queue stayed full");
         }
     }
-    const bool wake = m_backEndWaiting;  // the back end sleeps only on an empty queue
+    // Cleared by the waker: a second hand-over before the back end runs needs no second notify.
+    const bool wake = m_backEndAsleep;
+    if (wake) m_backEndAsleep = false;
     m_queue.insert(m_queue.end(), std::make_move_iterator(m_pending.begin()), std::make_move_iterator(m_pending.end()));
     m_pushed += m_pending.size();
     m_pending.clear();
+    m_pendingHeavy = 0;
+    m_pendingWords = 0;
     lk.unlock();
-    if (wake) m_workCv.notify_one();
+    bump(m_counters.backEndHandOvers);
+    if (wake) {
+        bump(m_counters.backEndWakeups);
+        m_workCv.notify_one();
+    }
     return true;
 }
 
@@ -79,9 +140,13 @@ void Rsx::Impl::backEndLoop() {
     while (true) {
         {
             std::unique_lock lk(m_mutex);
-            m_backEndWaiting = true;
-            m_workCv.wait(lk, [&] { return m_stop.load() || !m_queue.empty(); });
-            m_backEndWaiting = false;
+            // The handshake's first half (see above): the queue tested and asleep set under
+            // m_mutex, again after every return from the wait.
+            while (!m_stop.load() && m_queue.empty()) {
+                m_backEndAsleep = true;
+                m_workCv.wait(lk);
+            }
+            m_backEndAsleep = false;
             if (m_stop.load()) return;
             batch.assign(std::make_move_iterator(m_queue.begin()), std::make_move_iterator(m_queue.end()));
             m_queue.clear();

@@ -101,6 +101,8 @@ void Rsx::Impl::frontEndLoop() {
             if (m_fetch == p) break;
             runBatch(p);
         }
+        // About to wait for put: hand the pending ops over first (back_end.cpp "The hand-over").
+        if (!stopping()) flushOps(detail::kAtFetch);
         if (!m_faulted.load()) m_get.store(m_fetch, std::memory_order_release);
     }
 }
@@ -163,7 +165,9 @@ void Rsx::Impl::runBatch(uint32_t put) {
     }
     m_fetch = m_redirect ? m_redirectTo : addressOf(at);
     flush(at, flowWords);
-    if (!flushOps(at)) return;
+    // Not every fetch batch hands its ops over: a JUMP ends a batch, and a frame of chained
+    // blocks would wake a sleeping back end once per block (back_end.cpp "The hand-over").
+    if (!handOverIfDue(detail::kAtFetch, at)) return;
     m_get.store(m_fetch, std::memory_order_release);  // published only after the words were consumed
     if (t0) m_trace->complete("fetch", "rsx", t0, m_trace->nowNs() - t0, {{"words", static_cast<int64_t>(at)}});
 }

@@ -41,6 +41,8 @@ namespace g = cmdbuf::gcm;
 
 // Enough for the longest packet (2047 data words + header) plus the words after it.
 inline constexpr size_t kPrefetchWords = 4096;
+// flushOps' `at` when the front end hands over on going idle: no word of a fetch batch to name.
+inline constexpr size_t kAtFetch = SIZE_MAX;
 // Flow words in a row without a single method word: a JUMP loop that can never make progress.
 inline constexpr uint64_t kMaxFlowRun = uint64_t{1} << 20;
 
@@ -224,6 +226,7 @@ private:
     // ---- back end (back_end.cpp) ------------------------------------------------------------
     bool backEndIdle();
     bool push(size_t at, BackEndOp&& op);
+    bool handOverIfDue(size_t at, size_t words);
     bool flushOps(size_t at);
     void backEndLoop();
     uint32_t reportValue(Location loc, uint32_t offset) const;
@@ -271,12 +274,14 @@ private:
     mutable std::mutex m_mutex;
     std::condition_variable m_doorCv, m_workCv, m_doneCv;
     std::deque<BackEndOp> m_queue;
-    std::vector<BackEndOp> m_pending;  // front end's batch, not yet handed over
+    std::vector<BackEndOp> m_pending;  // front end's batch, not yet handed over (front-end thread)
+    size_t m_pendingHeavy = 0;         // draws, clears, blits in m_pending (front-end thread)
+    size_t m_pendingWords = 0;         // words consumed since m_pending began (front-end thread)
     uint64_t m_pushed = 0, m_completed = 0;
     uint64_t m_issued = 0;   // ops the front end created (front-end thread)
     uint64_t m_retired = 0;  // ops the back end finished (back-end thread)
     bool m_frontIdle = false;
-    bool m_backEndWaiting = false;
+    bool m_backEndAsleep = false;  // on m_workCv (back_end.cpp "The wake-up handshake")
     std::atomic<bool> m_stop{false};
     std::atomic<bool> m_faulted{false};
 

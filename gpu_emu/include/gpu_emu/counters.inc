@@ -72,5 +72,9 @@ CF_COUNTER(uint64_t, blits,               "blits",                0,   0,  Own, 
 CF_COUNTER(uint64_t, acquireStallNs,      "acquire_stall_ns",     0,   0,  Own, 0, "front end waiting in SEMAPHORE_ACQUIRE")
 CF_COUNTER(uint64_t, starvationNs,        "starvation_ns",        0,   0,  Own, 0,
            "front end spinning on a JUMP to itself (an unpatched slot)")
+CF_COUNTER(uint64_t, backEndHandOvers,    "back_end_hand_overs",  0,   0,  Own, 0,
+           "batches of ops the front end handed to the back-end thread")
+CF_COUNTER(uint64_t, backEndWakeups,      "back_end_wakeups",     0,   0,  Own, 0,
+           "hand-overs that woke the sleeping back-end thread")
 CF_COUNTER(uint64_t, drainNs,             "drain_ns",             0,   0,  Own, 0,
            "front end waiting for the back end (SET_REFERENCE, WAIT_FOR_IDLE, full queue)")
