@@ -5,6 +5,7 @@
 // Each iteration re-executes a 1 MiB FIFO (262144 words) from get = 0 to put = its end and waits
 // for idle; items/s are words/s. BM_CopyBaseline copies the same words with memcpy: the speed of
 // touching the words at all, the reference the RSX's figures are read against.
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -130,6 +131,66 @@ void BM_RealisticMix(benchmark::State& state) { realisticMix(state, true); }
 void BM_RealisticMixInlineBackEnd(benchmark::State& state) { realisticMix(state, false); }
 BENCHMARK(BM_RealisticMix)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealisticMixInlineBackEnd)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Back-end fences: a frame of chained blocks (each block's last word a JUMP to the next, as the
+// fence-guarded allocator chains them) of small draws. PerBlock writes a back-end label at the
+// start of every block (the fence that frees the block before it); PerFrame writes the same words
+// with plain register writes in their place (SET_SEMAPHORE_OFFSET + NO_OPERATION) and one label
+// at the end of the frame, which both streams have. The argument is the block size in bytes.
+// docs/PERF.md "Back-end fences" compares the two.
+void fencedBlocks(benchmark::State& state, bool fencePerBlock) {
+    Bench b(true);
+    const uint32_t blockWords = static_cast<uint32_t>(state.range(0)) / 4;
+    const uint32_t blocks = static_cast<uint32_t>(kFifoBytes / 4 - 16) / blockWords;
+    uint32_t* words = b.main.get();
+    const std::vector<uint32_t> matrix(16, 0x3F800000);
+    uint32_t draws = 0;
+    size_t end = 0;
+    for (uint32_t blk = 0; blk < blocks; ++blk) {
+        const uint32_t base = blk * blockWords;
+        cmdbuf::CommandWriter w(std::span<uint32_t>(words + base, blockWords), base * 4);
+        const uint32_t label = 64 + blk % 128;
+        bool ok = w.put(a::NV4097_SET_SEMAPHORE_OFFSET{.offset = label * 16});
+        ok = ok && (fencePerBlock && blk > 0 ? w.put(a::NV4097_BACK_END_WRITE_SEMAPHORE_RELEASE{.value = blk})
+                                             : w.put(a::NV4097_NO_OPERATION{.value = 0}));
+        const bool last = blk + 1 == blocks;
+        const size_t tail = last ? 4 : 1;  // the frame's fence, or the JUMP to the next block
+        while (ok && w.fits(32 + tail)) {  // an object: its matrix (4 constants) and a draw
+            ok = gcm::setTransformConstants(w, 4 * (draws % 64), matrix) &&
+                 w.put(a::NV4097_SET_DEPTH_FUNC{.func = draws % 2 ? gcm::CompareFunc::LEQUAL : gcm::CompareFunc::LESS}) &&
+                 w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = 12}, 0) &&
+                 w.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = 0}, 0) &&
+                 w.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::TRIANGLES}) &&
+                 w.put(a::NV4097_DRAW_ARRAYS{.first = 0, .count = 36}) &&
+                 w.put(a::NV4097_SET_BEGIN_END{.primitive = gcm::Primitive::END});
+            if (ok) ++draws;
+        }
+        if (ok) ok = w.nop(w.remaining() - tail);
+        if (last) {
+            ok = ok && w.put(a::NV4097_SET_SEMAPHORE_OFFSET{.offset = 63 * 16}) &&
+                 w.put(a::NV4097_BACK_END_WRITE_SEMAPHORE_RELEASE{.value = 1});
+            end = base + w.size();
+        } else {
+            ok = ok && w.jump((base + blockWords) * 4);
+        }
+        if (!ok) {
+            state.SkipWithError("the frame does not fit");
+            return;
+        }
+    }
+    b.run(state, end);
+    state.counters["draws/s"] = benchmark::Counter(static_cast<double>(state.iterations() * draws), benchmark::Counter::kIsRate);
+    state.counters["blocks/s"] = benchmark::Counter(static_cast<double>(state.iterations() * blocks), benchmark::Counter::kIsRate);
+    const cf::gpu::RsxCounters c = b.rsx.counters();
+    const double frames = static_cast<double>(std::max<int64_t>(1, state.iterations()));
+    state.counters["labels/frame"] = static_cast<double>(c.backEndLabelWrites) / frames;
+    state.counters["handovers/frame"] = static_cast<double>(c.backEndHandOvers) / frames;
+    state.counters["wakeups/frame"] = static_cast<double>(c.backEndWakeups) / frames;
+}
+void BM_FencePerBlock(benchmark::State& state) { fencedBlocks(state, true); }
+void BM_FencePerFrame(benchmark::State& state) { fencedBlocks(state, false); }
+BENCHMARK(BM_FencePerBlock)->Arg(512)->Arg(4096)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FencePerFrame)->Arg(512)->Arg(4096)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The reference: copying the same 1 MiB of words.
 void BM_CopyBaseline(benchmark::State& state) {
