@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <memory>
 #include <vector>
 
@@ -26,6 +27,12 @@ using cf::gpu::RsxConfig;
 
 constexpr size_t kFifoBytes = cf::gpu::kIoPageSize;
 
+double processCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec) * 1e-9;
+}
+
 struct Bench {
     explicit Bench(bool backEndThread)
         : rsx([&] {
@@ -41,6 +48,7 @@ struct Bench {
     cmdbuf::CommandWriter writer() { return cmdbuf::CommandWriter(std::span<uint32_t>(main.get(), kFifoBytes / 4 - 16), 0); }
 
     void run(benchmark::State& state, size_t words) {
+        const double cpu0 = processCpuSeconds();
         for (auto _ : state) {
             rsx.setGetPut(0, static_cast<uint32_t>(words * 4));
             if (rsx.waitIdle(std::chrono::seconds(30)) != cf::gpu::WaitResult::kIdle) {
@@ -48,6 +56,10 @@ struct Bench {
                 break;
             }
         }
+        // CPU time of every thread of the process (front end, back end, this one) per iteration:
+        // what an iteration costs, less sensitive than real time to a loaded host.
+        state.counters["cpu_ms/iter"] =
+            (processCpuSeconds() - cpu0) * 1e3 / static_cast<double>(std::max<int64_t>(1, state.iterations()));
         state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * words));
         state.counters["MB/s"] = benchmark::Counter(static_cast<double>(state.iterations() * words * 4) / 1e6,
                                                     benchmark::Counter::kIsRate);
