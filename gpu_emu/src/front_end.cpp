@@ -101,8 +101,9 @@ void Rsx::Impl::frontEndLoop() {
             if (m_fetch == p) break;
             runBatch(p);
         }
-        // About to wait for put: hand the pending ops over first (back_end.cpp "The hand-over").
-        if (!stopping()) flushOps(detail::kAtFetch);
+        // About to wait for put, or stopped by a fault: hand the pending ops over first
+        // (back_end.cpp "The hand-over"; work queued before a fault still executes).
+        if (!m_stop.load()) flushOps(detail::kAtFetch);
         if (!m_faulted.load()) m_get.store(m_fetch, std::memory_order_release);
     }
 }
