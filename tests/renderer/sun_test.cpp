@@ -179,13 +179,14 @@ TEST(Sun, LightningFlashesTheSunOverFrames) {
 
 // The brute-force reference (RenderOptions::reference): every cascade's pass on every pixel, no
 // mask, no depth bounds, no caster culling, every sample all of its cascade's taps, full MSAA. The
-// optimised sun matches it exactly at 1× (but for at most 0.1 % of the pixels, by one 8-bit step)
-// and shades at least 3× fewer sun-lit fragments. At 2× the optimised frame gives each sample half
-// of its cascade's taps (PCF across the samples): where a pixel's samples agree that is the full
-// PCF (PcfSplitAmongSamplesEqualsFullPcfOffEdges), where they do not — geometry edges, and
-// penumbrae on surfaces at a slant, whose two samples lie far apart in the map — the two frames
-// differ: by more than one 8-bit step on at most 6 % of the pixels, more than four on at most 1 %,
-// and on average by less than 8 % of the sun's light. The lights are off (their reference is
+// optimised sun matches it with the lights' tolerance rules (lights_test.cpp): at 1× at most 0.1 %
+// of the pixels may differ by more than one 8-bit step, at 2× at most 3 %. At 2× the optimised
+// frame gives each sample half of its cascade's taps (PCF across the samples): where a pixel's
+// samples agree that is the full PCF (PcfSplitAmongSamplesEqualsFullPcfOffEdges); where they do
+// not — geometry edges, and penumbrae on surfaces at a slant, whose two samples lie far apart in
+// the map — the frames differ, by more than four steps on at most 1 % of the pixels and on average
+// by less than 8 % of the sun's light. The cascades' passes (every sun pass but the mask, which
+// only marks stencil) shade at least 3× fewer fragments. The lights are off (their reference is
 // lights_test.cpp's).
 TEST(Sun, OptimisedSunMatchesTheBruteForceReference) {
     RenderOptions o = small();
@@ -207,7 +208,7 @@ TEST(Sun, OptimisedSunMatchesTheBruteForceReference) {
     RenderOptions noSun2 = o;
     noSun2.sun = false;
     const FrameResult dark2 = renderFrame(street(), noSun2, cam);
-    EXPECT_LE(differingPixels(opt2, ref2, 1.0f), pixels * 6 / 100);
+    EXPECT_LE(differingPixels(opt2, ref2, 1.0f), pixels * 3 / 100);
     EXPECT_LE(differingPixels(opt2, ref2, 4.0f), pixels / 100);
     EXPECT_LT(meanDiff(opt2, ref2), 0.08 * meanDiff(ref2, dark2));
     // The sun-lit fragments: the cascades' shading. The mask's own pass (a kill program, one
