@@ -50,10 +50,11 @@ LightPlan planLight(const PassContext& ctx, uint32_t index, const FrameView& fv)
 }
 
 // RT0 only, additive, the G-buffer's depth and stencil and its layers on units 0–3.
-Status writeLightState(alloc::SubListWriter& w, const PassContext& ctx) {
+Status writeLightState(alloc::SubListWriter& w, const PassContext& ctx, uint32_t mrt1) {
     cmdbuf::CommandWriter& c = w.writer();
     gcm::SurfaceDesc target = gbufferSurface(ctx.opt, ctx.res.layout);
-    target.target = gcm::SurfaceTarget::TARGET_0;
+    target.target = mrt1 ? gcm::SurfaceTarget::TARGET_MRT1 : gcm::SurfaceTarget::TARGET_0;
+    if (mrt1) target.colorOffset[1] = mrt1;
     return w.result(gcm::setRenderTarget(c, target) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
                     gcm::setBlend(c, {.enable = true, .srcRgb = gcm::BlendFactor::ONE, .srcAlpha = gcm::BlendFactor::ONE,
                                       .dstRgb = gcm::BlendFactor::ONE, .dstAlpha = gcm::BlendFactor::ONE}) &&

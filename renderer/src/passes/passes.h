@@ -71,7 +71,8 @@ struct LightPlan {
 };
 LightPlan planLight(const PassContext& ctx, uint32_t index, const FrameView& fv);
 // The state every light job starts with: RT0 only, additive, the G-buffer on units 0–3.
-Status writeLightState(alloc::SubListWriter& w, const PassContext& ctx);
+// `mrt1`: a second colour target beside RT0 (the sun's sun.shadow layer), added to like it; 0 = none.
+Status writeLightState(alloc::SubListWriter& w, const PassContext& ctx, uint32_t mrt1 = 0);
 Status writeLight(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, LightPart part);
 
 // shadow_maps.cpp: light `index`'s shadow map, with its casters counted.

@@ -177,15 +177,9 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
     const RenderOptions& opt = ctx.opt;
     const FrameResources& res = ctx.res;
     const SunCascadePlan& cp = plan.cascades[cascade];
-    if (Status s = writeLightState(w, ctx); !s) return s;
     // The sun.shadow layer: a second target, added to like RT0 (each sample has one cascade).
     const bool layer = res.layout.sunShadow != 0;
-    if (layer) {
-        gcm::SurfaceDesc target = gbufferSurface(opt, res.layout);
-        target.target = gcm::SurfaceTarget::TARGET_MRT1;
-        target.colorOffset[1] = res.layout.sunShadow;
-        if (Status s = w.result(gcm::setRenderTarget(w.writer(), target)); !s) return s;
-    }
+    if (Status s = writeLightState(w, ctx, res.layout.sunShadow); !s) return s;
     std::vector<float> k = {plan.towardsSunView.x, plan.towardsSunView.y, plan.towardsSunView.z, 0.0f,
                             plan.radiance.x,       plan.radiance.y,       plan.radiance.z,       0.0f,
                             cp.shadowed ? 1.0f : 0.0f, static_cast<float>(cp.taps), plan.allTaps ? 1.0f : 0.0f, 0.0f,
