@@ -257,6 +257,21 @@ inline void viewPositions(const FragmentQuad& q, const float* invProj, float W, 
     }
 }
 
+// The G-buffer's material layers at a sample's coordinates: RT1 (normal), RT2 (motion,
+// specular), RT3 (albedo, sun occlusion) on units 1–3.
+inline void sampleMaterial(FragmentQuad& q, const float u[4], const float v[4], float rt1[4][4], float rt2[4][4], float rt3[4][4]) {
+    gpu::quadSample(q, 1, u, v, rt1);
+    gpu::quadSample(q, 2, u, v, rt2);
+    gpu::quadSample(q, 3, u, v, rt3);
+}
+
+// A view-space position through a shadow map's clip rows (constants 9–12 of the light and sun
+// programs, `rows` = k + 36).
+inline void shadowClip(const float* rows, const float P[3], float c[4]) {
+    const float pv[4] = {P[0], P[1], P[2], 1.0f};
+    for (int i = 0; i < 4; ++i) c[i] = dot4(rows + 4 * i, pv);
+}
+
 // RT1's view-space normal: X and Y as FP16 split into bytes, Z reconstructed (facing the viewer).
 inline void decodeNormal(const float rt1[4], float N[3]) {
     const auto byte = [](float c) { return static_cast<uint32_t>(c * 255.0f + 0.5f); };
@@ -304,9 +319,7 @@ void fpLight(FragmentQuad& q) {
         }
         // A dynamic branch the RSX's shaders also take: out of range everywhere, read nothing else.
         if (!any) continue;
-        gpu::quadSample(q, 1, u, v, rt1);
-        gpu::quadSample(q, 2, u, v, rt2);
-        gpu::quadSample(q, 3, u, v, rt3);
+        sampleMaterial(q, u, v, rt1, rt2, rt3);
         float shadow[4] = {1.0f, 1.0f, 1.0f, 1.0f};
         if constexpr (kShadowed) {
             const float strength = k[52], bias = k[53], radius = k[54];
@@ -314,9 +327,8 @@ void fpLight(FragmentQuad& q) {
             float su[4], sv[4], ref[4];
             bool inMap[4];
             for (int p = 0; p < 4; ++p) {
-                const float pv[4] = {P[p][0], P[p][1], P[p][2], 1.0f};
                 float c[4];
-                for (int i = 0; i < 4; ++i) c[i] = dot4(k + 36 + 4 * i, pv);
+                shadowClip(k + 36, P[p], c);
                 inMap[p] = valid[p] && c[3] > 0.0f;
                 const float iw = inMap[p] ? 1.0f / c[3] : 0.0f;
                 su[p] = c[0] * iw * 0.5f + 0.5f;
@@ -449,17 +461,14 @@ void fpSun(FragmentQuad& q) {
             any |= valid[p];
         }
         if (!any) continue;
-        gpu::quadSample(q, 1, u, v, rt1);
-        gpu::quadSample(q, 2, u, v, rt2);
-        gpu::quadSample(q, 3, u, v, rt3);
+        sampleMaterial(q, u, v, rt1, rt2, rt3);
         float shadow[4] = {1.0f, 1.0f, 1.0f, 1.0f};
         if (shadowed) {
             float su[4], sv[4], ref[4];
             bool inMap[4];
             for (int p = 0; p < 4; ++p) {
-                const float pv[4] = {P[p][0], P[p][1], P[p][2], 1.0f};
                 float c[4];
-                for (int i = 0; i < 4; ++i) c[i] = dot4(k + 36 + 4 * i, pv);
+                shadowClip(k + 36, P[p], c);
                 su[p] = c[0] * 0.5f + 0.5f;
                 sv[p] = 0.5f - c[1] * 0.5f;
                 ref[p] = std::clamp(c[2] - bias, 0.0f, 1.0f);
