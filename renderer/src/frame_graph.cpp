@@ -91,7 +91,7 @@ Status FrameGraph::compile(uint32_t base, uint32_t alignment) {
         if (n.exported && n.used) n.last = static_cast<uint32_t>(m_passes.size());
     auto alignUp = [&](uint64_t v) { return (v + alignment - 1) / alignment * alignment; };
     for (SurfaceNode& n : m_surfaces)
-        n.bytes = static_cast<uint32_t>(uint64_t{n.desc.width} * n.desc.height * n.desc.samples * 4);
+        n.bytes = static_cast<uint32_t>(uint64_t{n.desc.width} * n.desc.height * n.desc.samples * bytesPerSample(n.desc.format));
     // Persistent surfaces: in declaration order, never shared.
     uint64_t at = alignUp(base);
     for (SurfaceNode& n : m_surfaces)
@@ -148,7 +148,14 @@ std::vector<std::string> FrameGraph::passNames() const {
 
 namespace {
 
-const char* formatName(SurfaceFormat f) { return f == SurfaceFormat::kD24S8 ? "D24S8" : "A8R8G8B8"; }
+const char* formatName(SurfaceFormat f) {
+    switch (f) {
+        case SurfaceFormat::kD24S8: return "D24S8";
+        case SurfaceFormat::kRGBA16F: return "RGBA16F";
+        case SurfaceFormat::kA8R8G8B8: break;
+    }
+    return "A8R8G8B8";
+}
 
 std::string quoted(const std::string& s) {
     std::string q = "\"";

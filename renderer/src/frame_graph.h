@@ -26,7 +26,10 @@
 
 namespace cf::render {
 
-enum class SurfaceFormat : uint8_t { kA8R8G8B8, kD24S8 };  // both 4 bytes per sample
+// A8R8G8B8 and D24S8: 4 bytes per sample; RGBA16F (CELL_GCM_SURFACE_F_W16Z16Y16X16, the RSX's FP16
+// target, blendable, never multisampled here): 8 bytes.
+enum class SurfaceFormat : uint8_t { kA8R8G8B8, kD24S8, kRGBA16F };
+constexpr uint32_t bytesPerSample(SurfaceFormat f) { return f == SurfaceFormat::kRGBA16F ? 8 : 4; }
 
 struct SurfaceDesc {
     std::string name;

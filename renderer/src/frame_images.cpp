@@ -26,16 +26,15 @@ void readImages(const gpu::RsxMemory& mem, const Layout& layout, const RenderOpt
         return v;
     };
     const std::vector<uint32_t> ldr = read(L.ldr, size_t{W} * H * 4);
-    const std::vector<uint32_t> hdr = read(L.resolved, size_t{W} * H * 4);
+    std::vector<uint16_t> hdr(size_t{W} * H * 4);  // RGBA16F
+    CHECK(mem.readLocal(L.hdr, std::as_writable_bytes(std::span(hdr))));
     out.ldr.resize(size_t{W} * H * 4);
     out.hdr.resize(size_t{W} * H * 4);
     for (size_t i = 0; i < size_t{W} * H; ++i) {
-        const uint32_t v = ldr[i], h = hdr[i];
+        const uint32_t v = ldr[i];
         out.ldr[i * 4 + 0] = static_cast<uint8_t>(v >> 16), out.ldr[i * 4 + 1] = static_cast<uint8_t>(v >> 8);
         out.ldr[i * 4 + 2] = static_cast<uint8_t>(v), out.ldr[i * 4 + 3] = static_cast<uint8_t>(v >> 24);
-        out.hdr[i * 4 + 0] = static_cast<float>((h >> 16) & 0xFF) / 255.0f * kAccumScale;
-        out.hdr[i * 4 + 1] = static_cast<float>((h >> 8) & 0xFF) / 255.0f * kAccumScale;
-        out.hdr[i * 4 + 2] = static_cast<float>(h & 0xFF) / 255.0f * kAccumScale;
+        for (int c = 0; c < 3; ++c) out.hdr[i * 4 + c] = halfToFloat(hdr[i * 4 + c]);
         out.hdr[i * 4 + 3] = 1.0f;
     }
     // The G-buffer: all samples hashed, sample 0 of each pixel decoded into named channels.

@@ -197,20 +197,20 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
         "resolve",
         [&](PassBuilder& b) {
             b.read(s.rt[0]);
-            s.resolved = b.create({"resolved", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
+            s.hdr = b.create({"HDR", opt.width, opt.height, 1, SurfaceFormat::kRGBA16F});
         },
         oneJob("resolve", [&ctx](alloc::SubListWriter& w) { return writeResolve(w, ctx); }));
     graph.addPass(
         "tonemap",
         [&](PassBuilder& b) {
-            b.read(s.resolved);
+            b.read(s.hdr);
             s.ldr = b.create({"LDR", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
         },
         oneJob("tonemap", [&ctx](alloc::SubListWriter& w) { return writeToneMap(w, ctx); }));
     // The host reads the image, the resolved HDR image and every G-buffer layer after the frame.
     for (SurfaceId rt : s.rt) graph.exportSurface(rt);
     graph.exportSurface(s.depth);
-    graph.exportSurface(s.resolved);
+    graph.exportSurface(s.hdr);
     graph.exportSurface(s.ldr);
     if (opt.sunMapsReadBack)
         for (SurfaceId m : s.sunMaps) graph.exportSurface(m);
@@ -226,7 +226,7 @@ Layout layoutFromGraph(const FrameGraph& graph, const FrameSurfaces& s, const Re
     L.zetaPitch = L.colorPitch;
     for (int i = 0; i < 4; ++i) L.rt[i] = graph.offset(s.rt[i]);
     L.zeta = graph.offset(s.depth);
-    L.resolved = graph.offset(s.resolved);
+    L.hdr = graph.offset(s.hdr);
     L.ldr = graph.offset(s.ldr);
     if (s.sunShadow) L.sunShadow = graph.offset(*s.sunShadow);
     L.end = graph.end();

@@ -33,7 +33,12 @@ struct FrameWork {
 
 // The frame's surfaces in the graph.
 struct FrameSurfaces {
-    SurfaceId rt[4] = {}, depth = 0, resolved = 0, ldr = 0;
+    SurfaceId rt[4] = {}, depth = 0;
+    // The post chain's current images: the resolve creates `hdr` (RGBA16F, linear radiance) and
+    // each HDR post pass after it replaces it with the surface it writes; the tone map reads the
+    // last one (frame.exr) and creates `ldr`, which each LDR pass after it replaces in the same
+    // way; the last `ldr` is frame.png.
+    SurfaceId hdr = 0, ldr = 0;
     std::vector<SurfaceId> shadowMaps;  // per shadow candidate light, in light order
     std::vector<SurfaceId> sunMaps;     // per shadowed sun cascade, nearest first
     std::optional<SurfaceId> sunShadow;  // RenderOptions::sunShadowLayer

@@ -17,7 +17,8 @@ namespace cf::render {
 struct Layout {
     uint32_t sx = 1, sy = 1;  // samples across and down a pixel in the super-sampled layout
     uint32_t colorPitch = 0, zetaPitch = 0;
-    uint32_t rt[4] = {}, zeta = 0, resolved = 0, ldr = 0;
+    uint32_t rt[4] = {}, zeta = 0, ldr = 0;
+    uint32_t hdr = 0;         // the resolved frame, RGBA16F linear radiance, W × H, pitch W · 8
     uint32_t sunShadow = 0;   // RenderOptions::sunShadowLayer's target (same layout as RT0); 0 = none
     uint32_t end = 0;         // the first byte after the surfaces (4 KiB aligned)
 };

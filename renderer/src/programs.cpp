@@ -171,15 +171,44 @@ void fpSky(FragmentQuad& q) {
     }
 }
 
+// RT0's samples of each pixel into linear radiance (kFpResolve).
+void fpResolve(FragmentQuad& q) {
+    const float* k = q.constants;
+    float sum[4][4] = {};
+    if (k[4] > 0.5f) {
+        gpu::quadSample(q, 0, q.varyings[0][0], q.varyings[0][1], sum);
+    } else {
+        const int sx = static_cast<int>(k[0]), sy = static_cast<int>(k[1]);
+        for (int j = 0; j < sy; ++j)
+            for (int i = 0; i < sx; ++i) {
+                float u[4], v[4], texel[4][4];
+                for (int p = 0; p < 4; ++p) {
+                    u[p] = q.varyings[0][0][p] + (static_cast<float>(i) + 0.5f - 0.5f * k[0]) * k[2];
+                    v[p] = q.varyings[0][1][p] + (static_cast<float>(j) + 0.5f - 0.5f * k[1]) * k[3];
+                }
+                gpu::quadSample(q, 0, u, v, texel);
+                for (int p = 0; p < 4; ++p)
+                    for (int c = 0; c < 3; ++c) sum[p][c] += texel[p][c];
+            }
+        const float inv = 1.0f / static_cast<float>(sx * sy);
+        for (int p = 0; p < 4; ++p)
+            for (int c = 0; c < 3; ++c) sum[p][c] *= inv;
+    }
+    for (int p = 0; p < 4; ++p) {
+        for (int c = 0; c < 3; ++c) q.color[0][c][p] = sum[p][c] * kAccumScale;
+        q.color[0][3][p] = 1.0f;
+    }
+}
+
 // The provisional post chain: exposure, a filmic curve (Narkowicz's fit of ACES) and the sRGB
-// transfer function. Unit 0 = the resolved light accumulation.
+// transfer function. Unit 0 = the HDR surface (linear radiance).
 void fpToneMap(FragmentQuad& q) {
     const float exposure = q.constants[0];
     float texel[4][4];
     gpu::quadSample(q, 0, q.varyings[0][0], q.varyings[0][1], texel);
     for (int p = 0; p < 4; ++p) {
         for (int i = 0; i < 3; ++i) {
-            const float x = texel[p][i] * kAccumScale * exposure;
+            const float x = texel[p][i] * exposure;
             const float mapped = saturate((x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f));
             q.color[0][i][p] = mapped <= 0.0031308f ? mapped * 12.92f : 1.055f * std::pow(mapped, 1.0f / 2.4f) - 0.055f;
         }
@@ -533,6 +562,7 @@ void registerPrograms(gpu::ProgramRegistry& r) {
     r.addFragment(kFpGBuffer, {"g-buffer", fpGBuffer<false>, 6, false});
     r.addFragment(kFpGBufferMasked, {"g-buffer (alpha mask)", fpGBuffer<true>, 6, true});
     r.addFragment(kFpSky, {"sky", fpSky, 0, false});
+    r.addFragment(kFpResolve, {"resolve", fpResolve, 1, false});
     r.addFragment(kFpToneMap, {"tone map", fpToneMap, 1, false});
     r.addVertex(kVpLightVolume, {"light volume", vpLightVolume, 0});
     r.addFragment(kFpLightPoint, {"point light", fpLight<kFpLightPoint, false>, 0, false});

@@ -20,6 +20,10 @@ inline constexpr uint32_t kFpGBuffer = 1;
 inline constexpr uint32_t kFpGBufferMasked = 2;  // alpha mask: may kill
 inline constexpr uint32_t kFpSky = 3;
 inline constexpr uint32_t kFpToneMap = 10;
+// The resolve into the HDR surface (unit 0 = RT0): constants 0: samples across, down, 1 / texture
+// width, 1 / texture height; 1: 1 = unit 0 is set up for the quincunx convolution (one fetch), else
+// every sample is fetched (nearest) and averaged. Writes linear radiance (RT0 · kAccumScale).
+inline constexpr uint32_t kFpResolve = 11;
 inline constexpr uint32_t kFpLightPoint = 20;
 inline constexpr uint32_t kFpLightSpot = 21;
 inline constexpr uint32_t kFpLightFrankenstein = 22;  // its point part (outside the cone); the cone is a spot

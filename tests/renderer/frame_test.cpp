@@ -180,8 +180,14 @@ TEST(Frame, QuincunxResolveDiffersFromTheBoxOnlyAtEdges) {
     const size_t p = (size_t{20} * 96 + 80) * 4;
     EXPECT_EQ(lq[p], lb[p]);
     EXPECT_EQ(lq[p + 1], lb[p + 1]);
-    // The HDR output is the box resolve in both.
-    EXPECT_EQ(q.frame.images.hdr, b.frame.images.hdr);
+    // The HDR image (frame.exr) is the resolve's output: the same filter, so the same edges.
+    const auto& hq = q.frame.images.hdr;
+    const auto& hb = b.frame.images.hdr;
+    size_t hdrDiffering = 0;
+    for (size_t i = 0; i < hq.size(); i += 4) hdrDiffering += hq[i] != hb[i] || hq[i + 1] != hb[i + 1] || hq[i + 2] != hb[i + 2];
+    EXPECT_GT(hdrDiffering, 0u);
+    EXPECT_LT(hdrDiffering, hq.size() / 4 / 10);
+    EXPECT_EQ(hq[p], hb[p]);
 }
 
 TEST(Frame, BadOptionsAreErrorsNotCrashes) {

@@ -305,6 +305,9 @@ TEST(Sun, PcfSplitAmongSamplesEqualsFullPcfOffEdges) {
     o.width = W, o.height = H, o.msaa = 2, o.spus = 2, o.rasterThreads = 2;
     o.sunCascades = 2;  // the wall in cascade 0 (12 taps), the rest unshadowed
     o.sunMsaa = RenderOptions::SunMsaa::kFull;
+    // The box resolve: each pixel's HDR value is its own samples' average (the quincunx filter
+    // would mix in the neighbours', and the comparisons below are per pixel).
+    o.quincunx = false;
     RenderOptions r = o;
     r.reference = true;
     const FrameResult split = renderFrame(sc, o, cam), all = renderFrame(sc, r, cam);

@@ -33,7 +33,9 @@ Status passEnd(alloc::SubListWriter& w, uint32_t p) {
 }
 
 gcm::TextureDesc textureDesc(const GpuTexture& t, bool linearFilter, uint32_t wrap, uint32_t format) {
-    return {.offset = t.offset, .format = format, .width = t.width, .height = t.height, .levels = t.levels, .wrap = wrap,
+        const uint32_t texelBytes = format == gcm::TextureFormat::W16_Z16_Y16_X16_FLOAT ? 8 : 4;
+    return {.offset = t.offset, .format = format, .width = t.width, .height = t.height, .pitch = t.width * texelBytes,
+            .levels = t.levels, .wrap = wrap,
             .minFilter = linearFilter ? gcm::TextureMinFilter::LINEAR_NEAREST : gcm::TextureMinFilter::NEAREST,
             .magFilter = linearFilter ? gcm::TextureMagFilter::LINEAR : gcm::TextureMagFilter::NEAREST};
 }

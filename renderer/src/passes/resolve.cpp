@@ -1,34 +1,45 @@
-// The resolve pass: RT0's samples averaged by the NV3089 scaled blit (frame.exr).
+// The resolve pass: RT0's samples into the HDR surface (RGBA16F, one sample per pixel, linear
+// radiance), where the post chain starts. 2× MSAA through the texture unit's quincunx convolution
+// (Killzone 2's resolve: the pixel's two samples and three of its neighbours'), otherwise the box
+// filter: every sample of the pixel fetched (nearest) and averaged.
 #include "passes/commands.h"
+
+#include "programs.h"
 
 namespace cf::render {
 
 namespace a = cmdbuf::args;
-using cmdbuf::Method;
 
 Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx) {
     const RenderOptions& opt = ctx.opt;
     const FrameResources& res = ctx.res;
     const Layout& L = res.layout;
     const uint32_t W = opt.width, H = opt.height;
-    // Resolve RT0: the NV3089 scaled blit averages the samples of each pixel (box filter).
-    cmdbuf::CommandWriter& c = w.writer();
-    const bool ok = c.put(a::NV3089_SET_CONTEXT_DMA_IMAGE{.handle = gcm::ContextDma::MEMORY_FRAME_BUFFER}) &&
-          c.put(a::NV3089_SET_CONTEXT_SURFACE{.handle = gcm::ContextSurface::SURFACE2D}) &&
-          c.put(a::NV3062_SET_CONTEXT_DMA_IMAGE_DESTIN{.handle = gcm::ContextDma::MEMORY_FRAME_BUFFER}) &&
-          c.put(a::NV3062_SET_COLOR_FORMAT{.format = gcm::Surface2dFormat::A8R8G8B8}) &&
-          c.put(a::NV3062_SET_PITCH{.source = L.colorPitch, .destin = W * 4}) &&
-          c.put(a::NV3062_SET_OFFSET_DESTIN{.offset = L.resolved}) &&
-          c.put(a::NV3089_SET_COLOR_FORMAT{.format = gcm::TransferScaleFormat::A8R8G8B8}) &&
-          c.put(a::NV3089_SET_OPERATION{.operation = gcm::TransferOperation::SRCCOPY}) &&
-          c.put(a::NV3089_CLIP_POINT{.x = 0, .y = 0}) && c.put(a::NV3089_CLIP_SIZE{.width = W, .height = H}) &&
-          c.put(a::NV3089_IMAGE_OUT_POINT{.x = 0, .y = 0}) && c.put(a::NV3089_IMAGE_OUT_SIZE{.width = W, .height = H}) &&
-          c.put(a::NV3089_DS_DX{.ratio = L.sx << 20}) && c.put(a::NV3089_DT_DY{.ratio = L.sy << 20}) &&
-          c.put(a::NV3089_IMAGE_IN_SIZE{.width = W * L.sx, .height = H * L.sy}) &&
-          c.put(a::NV3089_IMAGE_IN_FORMAT{.pitch = L.colorPitch, .origin = gcm::TransferOrigin::CORNER,
-                                          .interpolator = gcm::TransferInterpolator::FOH}) &&
-          c.put(a::NV3089_IMAGE_IN_OFFSET{.offset = L.rt[0]}) && c.put(a::NV3089_IMAGE_IN{.x = 0, .y = 0});
-    return w.result(ok);
+    const bool quincunx = opt.quincunx && opt.msaa == 2;
+    const uint32_t desc[10] = {kFpResolve, 2,
+                               f2u(static_cast<float>(L.sx)), f2u(static_cast<float>(L.sy)),
+                               f2u(1.0f / static_cast<float>(W * L.sx)), f2u(1.0f / static_cast<float>(H * L.sy)),
+                               f2u(quincunx ? 1.0f : 0.0f), 0, 0, 0};
+    gcm::TextureDesc source = textureDesc(GpuTexture{L.rt[0], W * L.sx, H * L.sy, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE);
+    if (quincunx) {
+        source.convolution = gcm::TextureConvolution::QUINCUNX;
+        source.minFilter = gcm::TextureMinFilter::CONVOLUTION_MIN;
+        source.magFilter = gcm::TextureMagFilter::CONVOLUTION_MAG;
+    }
+    constexpr uint32_t kStateWords = 8 * gcm::kPutWords;
+    const uint32_t consumer =
+        static_cast<uint32_t>(gcm::kSetRenderTargetWords + kStateWords + gcm::kBindTexture2DWords + kFullScreenTriangleWords);
+    return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+        return gcm::setRenderTarget(c, {.colorFormat = gcm::SurfaceColorFormat::F_W16Z16Y16X16, .target = gcm::SurfaceTarget::TARGET_0,
+                                        .colorOffset = {L.hdr}, .colorPitch = {W * 8}, .zetaOffset = L.zeta, .zetaPitch = W * 4,
+                                        .width = W, .height = H}) &&
+               c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+               c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
+               c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) &&
+               c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
+               c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+               gcm::bindTexture2D(c, 0, source) && fullScreenTriangle(c, res.fullScreenVb);
+    });
 }
 
 }  // namespace cf::render

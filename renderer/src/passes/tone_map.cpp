@@ -15,16 +15,9 @@ Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx) {
     const uint32_t W = opt.width, H = opt.height;
     // Tone map into the LDR target: one sample per pixel, no depth.
     const uint32_t desc[6] = {kFpToneMap, 1, f2u(opt.exposure), 0, 0, 0};
-    // Killzone 2's resolve: the tone map reads the 2× accumulation through the texture unit's
-    // quincunx convolution (frame.exr keeps the box resolve, resolve.cpp).
-    const bool quincunx = opt.quincunx && opt.msaa == 2;
-    gcm::TextureDesc source = textureDesc(quincunx ? GpuTexture{L.rt[0], W * 2, H, 1} : GpuTexture{L.resolved, W, H, 1}, false,
-                                          gcm::TextureWrap::CLAMP_TO_EDGE);
-    if (quincunx) {
-        source.convolution = gcm::TextureConvolution::QUINCUNX;
-        source.minFilter = gcm::TextureMinFilter::CONVOLUTION_MIN;
-        source.magFilter = gcm::TextureMagFilter::CONVOLUTION_MAG;
-    }
+    // The source: the HDR surface the resolve wrote (RGBA16F), one texel per pixel.
+    const gcm::TextureDesc source = textureDesc(GpuTexture{L.hdr, W, H, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE,
+                                                gcm::TextureFormat::W16_Z16_Y16_X16_FLOAT);
     constexpr uint32_t kStateWords = 8 * gcm::kPutWords;
     const uint32_t consumer =
         static_cast<uint32_t>(gcm::kSetRenderTargetWords + kStateWords + gcm::kBindTexture2DWords + kFullScreenTriangleWords);
