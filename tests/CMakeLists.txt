@@ -289,3 +289,18 @@ cellframe_test(renderer_lights_test
   DEPS cellframe::renderer
   LABELS "renderer;memory")
 target_include_directories(renderer_lights_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The post chain after the HDR effects: exposure and adaptation, tone map, grading, vignette.
+cellframe_test(renderer_exposure_test
+  SOURCES renderer/exposure_test.cpp
+  DEPS cellframe::renderer cellframe_test_support
+  LABELS "renderer")
+target_include_directories(renderer_exposure_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/short.cube "TITLE \"short\"\nLUT_3D_SIZE 2\n0 0 0\n1 0 0\n")
+cellframe_cli_test(render_bad_lut ARGS "render;--lut;short.cube;--size;64x48;--detail;0.1;--out;render_bad" EXIT 3
+                   MATCH "short.cube:4: bad .cube LUT: 2 data lines where LUT_3D_SIZE 2 needs 8")
+cellframe_cli_test(render_missing_lut ARGS "render;--lut;no-such.cube;--size;64x48;--detail;0.1;--out;render_bad" EXIT 3 MATCH "no-such.cube")
+cellframe_cli_test(render_bad_white_point ARGS "render;--white-point;0;--size;64x48;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--white-point")
+cellframe_cli_test(render_bad_exposure_key ARGS "render;--exposure-key;-1;--size;64x48;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--exposure-key")
+cellframe_cli_test(render_bad_adaptation ARGS "render;--adaptation-rate;nan;--size;64x48;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--adaptation-rate")
+cellframe_cli_test(render_bad_vignette ARGS "render;--vignette-strength;1.5;--size;64x48;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--vignette-strength")

@@ -115,7 +115,17 @@ int main(int argc, char** argv) {
                           "Write the frame's pass graph (passes, surfaces, their sizes and places) to FILE in Graphviz's dot language");
     renderCmd->add_option("--capture", render.capturePath, "Write the frame's command stream to FILE (not implemented yet)");
     renderCmd->add_option("--export-gltf", render.exportGltf, "Write the (baked) scene as glTF 2.0 to FILE.glb or FILE.gltf");
-    renderCmd->add_option("--exposure", render.exposure, "Exposure of the provisional tone map");
+    renderCmd->add_option("--exposure", render.exposure, "The fixed exposure (a multiplier of the HDR image) with --no-auto-exposure");
+    renderCmd->add_flag("--no-auto-exposure", render.noAutoExposure,
+                        "No log-average luminance and adaptation: the tone map scales by the fixed --exposure");
+    renderCmd->add_option("--exposure-key", render.exposureKey, "The key value a the log-average luminance maps to (0.18)");
+    renderCmd->add_option("--adaptation-rate", render.adaptationRate,
+                          "Exposure adaptation per second: each frame moves 1 - exp(-rate dt) of the way to the frame's luminance (1.5)");
+    renderCmd->add_option("--white-point", render.whitePoint, "The tone map's white point: the exposed luminance mapped to white (4)");
+    renderCmd->add_flag("--no-grade", render.noGrade, "No colour grading");
+    renderCmd->add_option("--lut", render.lutPath, "Grade through this 3D LUT (.cube; default: a neutral 32^3 table)");
+    renderCmd->add_flag("--no-vignette", render.noVignette, "No vignette");
+    renderCmd->add_option("--vignette-strength", render.vignetteStrength, "The vignette's darkening at the corners, 0..1 (0.35)");
     renderCmd->add_option("--detail", render.detail, "builtin:street's tessellation and scatter density (1 = full)");
     renderCmd->add_option("--raster-threads", render.rasterThreads, "The RSX's tile threads (0 = one per host core)");
     renderCmd->add_option("--blocks", render.blocks, "Fence-guarded blocks, 2..184");

@@ -118,6 +118,16 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.sunMsaa = o.sunMsaa == "full" ? render::RenderOptions::SunMsaa::kFull
                : o.sunMsaa == "reduced" ? render::RenderOptions::SunMsaa::kReduced : render::RenderOptions::SunMsaa::kPerCascade;
     ro.exposure = o.exposure;
+    ro.autoExposure = !o.noAutoExposure;
+    ro.exposureKey = o.exposureKey;
+    ro.adaptationRate = o.adaptationRate;
+    ro.whitePoint = o.whitePoint;
+    ro.grading = !o.noGrade;
+    ro.lutPath = o.lutPath;
+    ro.vignette = !o.noVignette;
+    ro.vignetteStrength = o.vignetteStrength;
+    if (!o.lutPath.empty() && o.noGrade)
+        return fail(Error{"conflicting options", "--lut", "a LUT with --no-grade: the LUT would not be used", ExitCode::kUsage});
     ro.rasterThreads = o.rasterThreads;
     ro.trace = o.tracePath.empty() ? nullptr : &trace;
     auto renderer = render::FrameRenderer::create(*scene, ro);

@@ -1,12 +1,15 @@
 #include "renderer/frame.h"
 
 #include <atomic>
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "common/check.h"
+#include "common/half.h"
+#include "renderer/color_lut.h"
 #include "display/labels.h"
 #include "display/runner.h"
 #include "frame_graph.h"
@@ -46,6 +49,7 @@ public:
     FrameWork work;  // the frame being built, read by the graph's records
     Bounds sunBounds;  // the scene's extent for the sun's cascades, fixed for the run
     std::optional<FrameView> lastView;  // the previous render()'s view: RT2's camera motion
+    std::optional<uint64_t> exposureFrame;  // the frame the adapted luminance was last written in
 };
 
 Status FrameRenderer::Impl::init() {
@@ -73,6 +77,28 @@ Status FrameRenderer::Impl::init() {
         return Error{"bad sun cascades", "--sun-distance", "the distance must be in (0, 1e6] and the split's λ in [0, 1]", ExitCode::kUsage};
     if (opt.inject != alloc::Injection::kNone && opt.allocator != alloc::StrategyKind::kFencedBlocks)
         return Error{"bad option", "--inject", "the injections are bugs of the fenced blocks: use --allocator blocks", ExitCode::kUsage};
+    auto finite = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+    if (!finite(opt.exposure, 1e-6f, 1e6f) || opt.exposure <= 0.0f)
+        return Error{"bad exposure", "--exposure", std::to_string(opt.exposure) + " is not a positive number (at most 1e6)", ExitCode::kUsage};
+    if (!finite(opt.exposureKey, 1e-4f, 10.0f))
+        return Error{"bad exposure key", "--exposure-key", std::to_string(opt.exposureKey) + " is not in 0.0001 … 10", ExitCode::kUsage};
+    if (!finite(opt.adaptationRate, 0.0f, 1000.0f))
+        return Error{"bad adaptation rate", "--adaptation-rate", std::to_string(opt.adaptationRate) + " is not in 0 … 1000 per second",
+                     ExitCode::kUsage};
+    if (!finite(opt.whitePoint, 1e-3f, 1e4f))
+        return Error{"bad white point", "--white-point", std::to_string(opt.whitePoint) + " is not in 0.001 … 10000", ExitCode::kUsage};
+    if (!finite(opt.vignetteStrength, 0.0f, 1.0f))
+        return Error{"bad vignette strength", "--vignette-strength", std::to_string(opt.vignetteStrength) + " is not in 0 … 1", ExitCode::kUsage};
+    ColorLut lut;
+    if (opt.grading) {
+        if (opt.lutPath.empty()) {
+            lut = neutralLut();
+        } else {
+            auto loaded = loadCubeLut(opt.lutPath);
+            if (!loaded) return loaded.error();
+            lut = std::move(*loaded);
+        }
+    }
     registerPrograms(programs);
 
     if (scene.lights.size() > kMaxLights)
@@ -84,7 +110,8 @@ Status FrameRenderer::Impl::init() {
     surfaces = declareFramePasses(graph, ctx, work);
     if (Status s = graph.compile(0, 4096); !s) return s;
     const Layout layout = layoutFromGraph(graph, surfaces, opt);
-    const uint64_t need = localMemoryNeed(layout, scene);
+    const uint64_t lutBytes = uint64_t{lut.size} * lut.size * lut.size * 8;
+    const uint64_t need = localMemoryNeed(layout, scene) + lutBytes + 4096;
     const size_t localBytes = std::max<size_t>(size_t{64} << 20, (need + (size_t{16} << 20)) & ~((size_t{1} << 20) - 1));
     if (localBytes > (size_t{1} << 30))
         return Error{"the scene does not fit the RSX's memory", scene.source,
@@ -110,6 +137,27 @@ Status FrameRenderer::Impl::init() {
     runner = std::make_unique<display::DisplayRunner>(dc);
     observer.attach(&runner->rsx());
     res = uploadResources(runner->rsx().memory(), scene, layout, localBytes);
+    if (opt.grading) {
+        // The LUT as a 2D strip of FP16 texels (N² × N: slice b at x = b · N), uploaded once.
+        const uint32_t n = lut.size;
+        std::vector<uint16_t> strip(size_t{n} * n * n * 4);
+        for (uint32_t b = 0; b < n; ++b)
+            for (uint32_t g = 0; g < n; ++g)
+                for (uint32_t r = 0; r < n; ++r) {
+                    const float* e = lut.at(r, g, b);
+                    uint16_t* t = &strip[(size_t{g} * n * n + size_t{b} * n + r) * 4];
+                    for (int c = 0; c < 3; ++c) t[c] = floatToHalf(e[c]);
+                    t[3] = floatToHalf(1.0f);
+                }
+        res.lut.offset = (res.uploadEnd + 4095u) & ~4095u;
+        res.lut.size = n;
+        for (int c = 0; c < 3; ++c) {
+            res.lut.domainMin[c] = lut.domainMin[static_cast<size_t>(c)];
+            res.lut.invRange[c] = 1.0f / (lut.domainMax[static_cast<size_t>(c)] - lut.domainMin[static_cast<size_t>(c)]);
+        }
+        CHECK_LE(uint64_t{res.lut.offset} + strip.size() * 2, localBytes);
+        CHECK(runner->rsx().memory().writeLocal(res.lut.offset, std::as_bytes(std::span(strip))));
+    }
     res.shadowMaps.assign(scene.lights.size(), 0);
     for (uint32_t i = 0, k = 0; i < scene.lights.size(); ++i)
         if (shadowCandidate(scene, opt, i)) res.shadowMaps[i] = graph.offset(surfaces.shadowMaps[k++]);
@@ -129,6 +177,15 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     work.reset(fv, t, tPrev, splitGeometry(ctx, fv, t), lightCount);
     work.sun = planSun(ctx, camera, fv, t, sunBounds);
+    // The exposure's adaptation: the adapted luminance moves 1 − exp(−rate · dt) of the way to
+    // this frame's value, dt the scene time since the frame that last wrote it; the first frame
+    // (or one that goes back in time) has no history and takes its own value.
+    work.adaptationHistory = exposureFrame && frame > *exposureFrame;
+    work.adaptation = work.adaptationHistory
+                          ? static_cast<float>(1.0 - std::exp(-static_cast<double>(opt.adaptationRate) *
+                                                              static_cast<double>(frame - *exposureFrame) * opt.frameSeconds))
+                          : 1.0f;
+    if (opt.autoExposure) exposureFrame = frame;
     const std::vector<ListJob> jobs = graph.jobs();
 
     observer.begin(graph.passNames());
@@ -233,6 +290,15 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
                                     {{"frame", static_cast<int64_t>(frame)}}, track);
     }
     const gpu::RsxMemory& mem = runner->rsx().memory();
+    if (surfaces.luminance && surfaces.adapted) {
+        // For the stats only: the frame itself never reads them back (the tone map samples the
+        // adapted value on the RSX).
+        uint16_t lum[4], adapted[4];
+        CHECK(mem.readLocal(graph.offset(*surfaces.luminance), std::as_writable_bytes(std::span(lum))));
+        CHECK(mem.readLocal(graph.offset(*surfaces.adapted), std::as_writable_bytes(std::span(adapted))));
+        st.sceneLuminance = std::exp(halfToFloat(lum[0]) + halfToFloat(lum[1]));
+        st.adaptedLuminance = halfToFloat(adapted[0]);
+    }
     if (wantImages) {
         readImages(mem, res.layout, opt, result.images, st.gbufferHash);
         st.imageHash = fnv1a(result.images.ldr.data(), result.images.ldr.size());

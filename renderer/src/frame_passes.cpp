@@ -200,18 +200,76 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
             s.hdr = b.create({"HDR", opt.width, opt.height, 1, SurfaceFormat::kRGBA16F});
         },
         oneJob("resolve", [&ctx](alloc::SubListWriter& w) { return writeResolve(w, ctx); }));
-    graph.addPass(
-        "tonemap",
-        [&](PassBuilder& b) {
-            b.read(s.hdr);
-            s.ldr = b.create({"LDR", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
-        },
-        oneJob("tonemap", [&ctx](alloc::SubListWriter& w) { return writeToneMap(w, ctx); }));
+    // The exposure and the tone map, then the LDR passes (docs/RENDERER.md "Post chain: exposure,
+    // tone map, grading, vignette"). Each output is declared before its pass so the pass's record
+    // can capture it; each LDR pass reads the current `s.ldr` and makes its output the next.
+    if (opt.autoExposure) {
+        const SurfaceId hdr = s.hdr;
+        std::vector<SurfaceId> chain;
+        const auto levels = luminanceChain(opt.width, opt.height);
+        for (size_t i = 0; i < levels.size(); ++i)
+            chain.push_back(graph.declare({"log luminance " + std::to_string(i), levels[i].first, levels[i].second, 1, SurfaceFormat::kRGBA16F}));
+        const SurfaceId adapted = graph.declare({"adapted luminance", 1, 1, 1, SurfaceFormat::kRGBA16F, true});
+        s.luminance = chain.back();
+        s.adapted = adapted;
+        graph.addPass(
+            "exposure",
+            [&, hdr, adapted](PassBuilder& b) {
+                b.read(hdr);
+                for (SurfaceId c : chain) b.write(c);
+                b.read(adapted);  // the ROP blends into the previous frames' value
+                b.write(adapted);
+            },
+            [&ctx, &work, hdr, chain, levels, adapted](const FrameGraph& g) {
+                ExposureTargets t;
+                t.hdr = g.offset(hdr);
+                for (size_t i = 0; i < chain.size(); ++i) t.chain.push_back({g.offset(chain[i]), levels[i].first, levels[i].second, true});
+                t.adapted = g.offset(adapted);
+                return std::vector<ListJob>{{"exposure", [&ctx, &work, t](alloc::SubListWriter& w, int) {
+                                                 return writeExposure(w, ctx, t, work.adaptation, work.adaptationHistory);
+                                             }}};
+            });
+    }
+    {
+        const SurfaceId hdr = s.hdr;
+        const std::optional<SurfaceId> adapted = s.adapted;
+        const SurfaceId ldr = graph.declare({"LDR", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
+        graph.addPass(
+            "tonemap",
+            [&, hdr, adapted, ldr](PassBuilder& b) {
+                b.read(hdr);
+                if (adapted) b.read(*adapted);
+                b.write(ldr);
+            },
+            [&ctx, hdr, adapted, ldr](const FrameGraph& g) {
+                const uint32_t h = g.offset(hdr), a = adapted ? g.offset(*adapted) : kNoSurface, l = g.offset(ldr);
+                return std::vector<ListJob>{{"tonemap", [&ctx, h, a, l](alloc::SubListWriter& w, int) { return writeToneMap(w, ctx, h, a, l); }}};
+            });
+        s.ldr = ldr;
+    }
+    auto ldrPass = [&](const char* name, const char* surface, Status (*write)(alloc::SubListWriter&, const PassContext&, uint32_t, uint32_t)) {
+        const SurfaceId in = s.ldr;
+        const SurfaceId out = graph.declare({surface, opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
+        graph.addPass(
+            name,
+            [in, out](PassBuilder& b) {
+                b.read(in);
+                b.write(out);
+            },
+            [&ctx, name, in, out, write](const FrameGraph& g) {
+                const uint32_t i = g.offset(in), o = g.offset(out);
+                return std::vector<ListJob>{{name, [&ctx, i, o, write](alloc::SubListWriter& w, int) { return write(w, ctx, i, o); }}};
+            });
+        s.ldr = out;
+    };
+    if (opt.grading) ldrPass("grade", "LDR graded", writeGrade);
+    if (opt.vignette) ldrPass("vignette", "LDR vignette", writeVignette);
     // The host reads the image, the resolved HDR image and every G-buffer layer after the frame.
     for (SurfaceId rt : s.rt) graph.exportSurface(rt);
     graph.exportSurface(s.depth);
     graph.exportSurface(s.hdr);
     graph.exportSurface(s.ldr);
+    if (s.luminance) graph.exportSurface(*s.luminance);  // the stats' scene luminance
     if (opt.sunMapsReadBack)
         for (SurfaceId m : s.sunMaps) graph.exportSurface(m);
     if (s.sunShadow) graph.exportSurface(*s.sunShadow);

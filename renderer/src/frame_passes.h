@@ -26,6 +26,10 @@ struct FrameWork {
     std::vector<LightMode> modes;   // per light
     std::vector<uint8_t> shadowed;  // per light
     SunPlan sun;
+    // The exposure's adaptation this frame: the blend weight 1 − exp(−rate · dt), and whether the
+    // adapted surface holds an earlier frame's value (else this frame's is taken as it is).
+    float adaptation = 1.0f;
+    bool adaptationHistory = false;
     std::array<SunCasterCounts, kMaxSunCascades> sunCasters{};  // each written by its cascade's shadow job
 
     void reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights);
@@ -39,13 +43,16 @@ struct FrameSurfaces {
     // last one (frame.exr) and creates `ldr`, which each LDR pass after it replaces in the same
     // way; the last `ldr` is frame.png.
     SurfaceId hdr = 0, ldr = 0;
+    // The exposure pass (RenderOptions::autoExposure): the chain's 1 × 1 level (this frame's mean
+    // log luminance, hi + lo in r, g) and the persistent adapted luminance (r).
+    std::optional<SurfaceId> luminance, adapted;
     std::vector<SurfaceId> shadowMaps;  // per shadow candidate light, in light order
     std::vector<SurfaceId> sunMaps;     // per shadowed sun cascade, nearest first
     std::optional<SurfaceId> sunShadow;  // RenderOptions::sunShadowLayer
 };
 
 // Declares the passes — setup, geometry, sky, lights (with the shadow maps between each spot's
-// query and its shading), resolve, tone map — into `graph` (not compiled). `ctx` and `work` must
+// query and its shading), resolve, exposure, tone map, grading, vignette — into `graph` (not compiled). `ctx` and `work` must
 // outlive the graph's records.
 FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, FrameWork& work);
 

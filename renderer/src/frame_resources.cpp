@@ -165,6 +165,7 @@ FrameResources uploadResources(gpu::RsxMemory& mem, const Scene& scene, const La
     res.coneVb = upload(cn.positions.data(), cn.positions.size() * 4);
     res.coneIb = upload(cn.indices.data(), cn.indices.size() * 4);
     res.coneIndices = static_cast<uint32_t>(cn.indices.size());
+    res.uploadEnd = static_cast<uint32_t>(at);
     CHECK_LE(at, localBytes);
     return res;
 }

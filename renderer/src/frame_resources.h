@@ -31,6 +31,12 @@ struct GpuMesh {
     uint32_t indexCount = 0, vertexCount = 0;
 };
 
+// The grading pass's 3D LUT as a 2D strip (N² × N texels, RGBA16F; slice b at x = b · N).
+struct GpuLut {
+    uint32_t offset = 0, size = 0;
+    float domainMin[3] = {0, 0, 0}, invRange[3] = {1, 1, 1};
+};
+
 struct FrameResources {
     Layout layout;
     std::vector<GpuTexture> textures;
@@ -39,6 +45,8 @@ struct FrameResources {
     uint32_t fullScreenVb = 0;
     uint32_t sphereVb = 0, sphereIb = 0, sphereIndices = 0, coneVb = 0, coneIb = 0, coneIndices = 0;
     std::vector<uint32_t> sunMaps;     // per shadowed sun cascade: local offset of its map (the frame graph's)
+    GpuLut lut;                        // RenderOptions::grading (uploaded once, after the scene)
+    uint32_t uploadEnd = 0;            // the first byte after the scene's uploads
     std::vector<uint32_t> shadowMaps;  // per light: local offset of its shadow map (0 = none; placed by the frame graph)
 };
 

@@ -85,6 +85,16 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
         j["sun"] = {{"cascades", cascades}, {"intensity", s.sunIntensity}, {"baked_objects", s.sunBakedObjects}, {"lightning", o.lightning}, {"split_lambda", o.sunLambda}, {"distance", o.sunDistance}, {"stable", o.sunStable},
                     {"mask", o.sunMask}, {"depth_bounds", o.sunDepthBounds}, {"caster_culling", o.sunCasterCulling}};
     }
+    j["post"] = {{"auto_exposure", o.autoExposure},
+                 {"scene_luminance", o.autoExposure ? json(s.sceneLuminance) : json(nullptr)},
+                 {"adapted_luminance", o.autoExposure ? json(s.adaptedLuminance) : json(nullptr)},
+                 {"exposure_key", o.exposureKey},
+                 {"adaptation_rate", o.adaptationRate},
+                 {"fixed_exposure", o.exposure},
+                 {"white_point", o.whitePoint},
+                 {"grading", o.grading},
+                 {"lut", o.grading ? json(o.lutPath.empty() ? std::string("neutral") : o.lutPath) : json(nullptr)},
+                 {"vignette", o.vignette ? json(o.vignetteStrength) : json(nullptr)}};
     if (s.reuseChecked)
         j["reuse_check"] = {{"blocks_checked", s.reuseClaimsChecked}, {"reads_checked", s.reuseReadsChecked},
                             {"violations", s.reuseViolations},

@@ -200,18 +200,156 @@ void fpResolve(FragmentQuad& q) {
     }
 }
 
-// The provisional post chain: exposure, a filmic curve (Narkowicz's fit of ACES) and the sRGB
-// transfer function. Unit 0 = the HDR surface (linear radiance).
+inline float linearToSrgb(float c) { return c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f; }
+inline float srgbDecode(float c) { return c <= 0.04045f ? c * (1.0f / 12.92f) : std::pow((c + 0.055f) * (1.0f / 1.055f), 2.4f); }
+// The value an FP16 target stores for `v` (the RSX's PK2H/UP2H pair in a real program).
+inline float roundToHalf(float v) { return cf::halfToFloat(cf::floatToHalf(v)); }
+
+// The tone map (kFpToneMap): the seed's photographic operator. Exposure scales the pixel so the
+// adapted log-average maps to the key (L = a / L̄ · L_w; or the fixed exposure), then Reinhard's
+// extended curve L_d = L (1 + L / L_white²) / (1 + L) compresses it (L = L_white maps to 1); the
+// colour keeps its ratios (scaled by L_d / L), is clamped and sRGB-encoded.
 void fpToneMap(FragmentQuad& q) {
-    const float exposure = q.constants[0];
+    const float* k = q.constants;
+    float texel[4][4];
+    gpu::quadSample(q, 0, q.varyings[0][0], q.varyings[0][1], texel);
+    float scale = k[2];
+    if (k[0] > 0.5f) {
+        float adapted[4][4];
+        const float centre[4] = {0.5f, 0.5f, 0.5f, 0.5f};
+        gpu::quadSample(q, 1, centre, centre, adapted);
+        scale = k[1] / std::max(adapted[0][0], 1e-6f);
+    }
+    for (int p = 0; p < 4; ++p) {
+        const float c[3] = {std::max(texel[p][0], 0.0f) * scale, std::max(texel[p][1], 0.0f) * scale, std::max(texel[p][2], 0.0f) * scale};
+        const float L = k[4] * c[0] + k[5] * c[1] + k[6] * c[2];
+        const float ratio = L > 0.0f ? (1.0f + L * k[3]) / (1.0f + L) : 1.0f;  // L_d / L
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = linearToSrgb(saturate(c[i] * ratio));
+        q.color[0][3][p] = 1.0f;
+    }
+}
+
+// The log-luminance chain's first level (kFpLogLuminance): per output texel, the mean of
+// log(δ + L) over its 4 × 4 pixels of the HDR image, those inside the image only.
+void fpLogLuminance(FragmentQuad& q) {
+    const float* k = q.constants;
+    float sum[4] = {}, count[4] = {};
+    float bx[4], by[4];
+    for (int p = 0; p < 4; ++p) bx[p] = std::floor(q.x[p]) * 4.0f, by[p] = std::floor(q.y[p]) * 4.0f;
+    for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i) {
+            float u[4], v[4], texel[4][4];
+            bool inside[4];
+            for (int p = 0; p < 4; ++p) {
+                const float x = bx[p] + static_cast<float>(i), y = by[p] + static_cast<float>(j);
+                inside[p] = x < k[2] && y < k[3];
+                u[p] = (std::min(x, k[2] - 1.0f) + 0.5f) * k[0];
+                v[p] = (std::min(y, k[3] - 1.0f) + 0.5f) * k[1];
+            }
+            gpu::quadSample(q, 0, u, v, texel);
+            for (int p = 0; p < 4; ++p) {
+                if (!inside[p]) continue;
+                const float L = std::max(k[4] * texel[p][0] + k[5] * texel[p][1] + k[6] * texel[p][2], 0.0f);
+                sum[p] += std::log(k[7] + L);
+                count[p] += 1.0f;
+            }
+        }
+    for (int p = 0; p < 4; ++p) {
+        const float mean = count[p] > 0.0f ? sum[p] / count[p] : 0.0f;
+        const float hi = roundToHalf(mean);
+        q.color[0][0][p] = hi;
+        q.color[0][1][p] = mean - hi;
+        q.color[0][2][p] = 0.0f;
+        q.color[0][3][p] = 1.0f;
+    }
+}
+
+// A 4 × 4 reduction of the chain (kFpLuminanceReduce), each source texel weighted by the image
+// pixels it covers: the weighted mean of means is the mean over those pixels.
+void fpLuminanceReduce(FragmentQuad& q) {
+    const float* k = q.constants;
+    const float span = k[4], W = k[5], H = k[6];
+    auto cover = [span](float i, float size) { return std::max(std::min((i + 1.0f) * span, size) - i * span, 0.0f); };
+    float sum[4] = {}, weight[4] = {};
+    float bx[4], by[4];
+    for (int p = 0; p < 4; ++p) bx[p] = std::floor(q.x[p]) * 4.0f, by[p] = std::floor(q.y[p]) * 4.0f;
+    for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i) {
+            float u[4], v[4], w[4], texel[4][4];
+            for (int p = 0; p < 4; ++p) {
+                const float x = bx[p] + static_cast<float>(i), y = by[p] + static_cast<float>(j);
+                w[p] = x < k[2] && y < k[3] ? cover(x, W) * cover(y, H) : 0.0f;
+                u[p] = (std::min(x, k[2] - 1.0f) + 0.5f) * k[0];
+                v[p] = (std::min(y, k[3] - 1.0f) + 0.5f) * k[1];
+            }
+            gpu::quadSample(q, 0, u, v, texel);
+            for (int p = 0; p < 4; ++p)
+                if (w[p] > 0.0f) sum[p] += w[p] * (texel[p][0] + texel[p][1]), weight[p] += w[p];
+        }
+    for (int p = 0; p < 4; ++p) {
+        const float mean = weight[p] > 0.0f ? sum[p] / weight[p] : 0.0f;
+        const float hi = roundToHalf(mean);
+        q.color[0][0][p] = hi;
+        q.color[0][1][p] = mean - hi;
+        q.color[0][2][p] = 0.0f;
+        q.color[0][3][p] = 1.0f;
+    }
+}
+
+// The adaptation (kFpAdapt): this frame's log-average, exp(mean log(δ + L)), with the blend
+// weight in alpha for the ROP (the seed's Lum_n = Lum_{n−1} + (Lum − Lum_{n−1})(1 − e^{−τ})).
+void fpAdapt(FragmentQuad& q) {
+    float texel[4][4];
+    const float centre[4] = {0.5f, 0.5f, 0.5f, 0.5f};
+    gpu::quadSample(q, 0, centre, centre, texel);
+    const float average = std::exp(texel[0][0] + texel[0][1]);
+    for (int p = 0; p < 4; ++p) {
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = average;
+        q.color[0][3][p] = q.constants[0];
+    }
+}
+
+// Colour grading (kFpGrade): the LUT's trilinear lookup of the LDR colour (sRGB-encoded values,
+// as .cube files for display-referred grading expect).
+void fpGrade(FragmentQuad& q) {
+    const float* k = q.constants;
+    const float N = k[0];
+    float texel[4][4];
+    gpu::quadSample(q, 0, q.varyings[0][0], q.varyings[0][1], texel);
+    float u0[4], u1[4], v[4], f[4];
+    for (int p = 0; p < 4; ++p) {
+        float idx[3];
+        for (int i = 0; i < 3; ++i) idx[i] = saturate((texel[p][i] - k[4 + i]) * k[8 + i]) * (N - 1.0f);
+        const float b0 = std::min(std::floor(idx[2]), N - 1.0f), b1 = std::min(b0 + 1.0f, N - 1.0f);
+        f[p] = idx[2] - b0;
+        u0[p] = (b0 * N + 0.5f + idx[0]) * k[1];
+        u1[p] = (b1 * N + 0.5f + idx[0]) * k[1];
+        v[p] = (idx[1] + 0.5f) * k[2];
+    }
+    float s0[4][4], s1[4][4];
+    gpu::quadSample(q, 1, u0, v, s0);
+    gpu::quadSample(q, 1, u1, v, s1);
+    for (int p = 0; p < 4; ++p) {
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = saturate(s0[p][i] + (s1[p][i] - s0[p][i]) * f[p]);
+        q.color[0][3][p] = 1.0f;
+    }
+}
+
+// The vignette (kFpVignette): 1 − strength · smoothstep(inner, 1, r), r the distance from the
+// centre over the half diagonal, applied in linear light; pixels inside the inner radius are
+// passed through untouched.
+void fpVignette(FragmentQuad& q) {
+    const float* k = q.constants;
     float texel[4][4];
     gpu::quadSample(q, 0, q.varyings[0][0], q.varyings[0][1], texel);
     for (int p = 0; p < 4; ++p) {
-        for (int i = 0; i < 3; ++i) {
-            const float x = texel[p][i] * exposure;
-            const float mapped = saturate((x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f));
-            q.color[0][i][p] = mapped <= 0.0031308f ? mapped * 12.92f : 1.055f * std::pow(mapped, 1.0f / 2.4f) - 0.055f;
-        }
+        const float dx = q.x[p] - k[1], dy = q.y[p] - k[2];
+        const float r = std::sqrt(dx * dx + dy * dy) * k[3];
+        float t = saturate((r - k[4]) / (1.0f - k[4]));
+        t = t * t * (3.0f - 2.0f * t);
+        const float factor = 1.0f - k[0] * t;
+        for (int i = 0; i < 3; ++i)
+            q.color[0][i][p] = factor >= 1.0f ? texel[p][i] : linearToSrgb(saturate(srgbDecode(texel[p][i]) * factor));
         q.color[0][3][p] = 1.0f;
     }
 }
@@ -564,6 +702,11 @@ void registerPrograms(gpu::ProgramRegistry& r) {
     r.addFragment(kFpSky, {"sky", fpSky, 0, false});
     r.addFragment(kFpResolve, {"resolve", fpResolve, 1, false});
     r.addFragment(kFpToneMap, {"tone map", fpToneMap, 1, false});
+    r.addFragment(kFpLogLuminance, {"log luminance", fpLogLuminance, 0, false});
+    r.addFragment(kFpLuminanceReduce, {"luminance reduction", fpLuminanceReduce, 0, false});
+    r.addFragment(kFpAdapt, {"adaptation", fpAdapt, 0, false});
+    r.addFragment(kFpGrade, {"colour grading", fpGrade, 1, false});
+    r.addFragment(kFpVignette, {"vignette", fpVignette, 1, false});
     r.addVertex(kVpLightVolume, {"light volume", vpLightVolume, 0});
     r.addFragment(kFpLightPoint, {"point light", fpLight<kFpLightPoint, false>, 0, false});
     r.addFragment(kFpLightSpot, {"spot light", fpLight<kFpLightSpot, false>, 0, false});

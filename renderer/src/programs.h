@@ -19,11 +19,42 @@ inline constexpr uint32_t kVpSunShadow = 4;        // attribute 0 = position; a 
 inline constexpr uint32_t kFpGBuffer = 1;
 inline constexpr uint32_t kFpGBufferMasked = 2;  // alpha mask: may kill
 inline constexpr uint32_t kFpSky = 3;
+// The tone map (docs/RENDERER.md "Post chain"): unit 0 = the HDR image, unit 1 = the adapted
+// luminance (1 × 1, RGBA16F, r) when constant 0.x is 1. Constants 0: auto exposure (1/0), key
+// value a, fixed exposure, 1 / L_white²; 1: the luminance weights (the seed's 0.27, 0.67, 0.06).
+// Writes sRGB-encoded colour.
 inline constexpr uint32_t kFpToneMap = 10;
 // The resolve into the HDR surface (unit 0 = RT0): constants 0: samples across, down, 1 / texture
 // width, 1 / texture height; 1: 1 = unit 0 is set up for the quincunx convolution (one fetch), else
 // every sample is fetched (nearest) and averaged. Writes linear radiance (RT0 · kAccumScale).
 inline constexpr uint32_t kFpResolve = 11;
+// The post chain's programs (docs/RENDERER.md "Post chain: exposure, tone map, grading, vignette").
+// Log luminance: unit 0 = the HDR image (W × H); each output texel is the mean of log(δ + L) over
+// its 4 × 4 block of pixels (the pixels inside the image only). Constants 0: 1 / W, 1 / H, W, H;
+// 1: the luminance weights, δ. Output r = the mean rounded to FP16, g = the rest (mean − r), so
+// the pair carries ~22 bits through the FP16 chain.
+inline constexpr uint32_t kFpLogLuminance = 50;
+// A 4 × 4 box reduction of the chain: unit 0 = the previous level (hi, lo in r, g). Each source
+// texel weighs the pixels of the image it covers (edge texels of odd sizes cover fewer), so the
+// 1 × 1 level is the exact mean over the image. Constants 0: 1 / source width, 1 / source height,
+// source width, source height; 1: pixels per source texel across (and down), image W, H, 0.
+inline constexpr uint32_t kFpLuminanceReduce = 51;
+// The adaptation: unit 0 = the chain's 1 × 1 level. Writes exp(mean) (the log-average luminance)
+// in rgb and constant 0.x in a: the ROP blends it into the persistent adapted luminance with
+// SRC_ALPHA, ONE_MINUS_SRC_ALPHA (constant 0.x = 1 − exp(−rate · dt)).
+inline constexpr uint32_t kFpAdapt = 52;
+// Colour grading through a 3D LUT stored as a 2D strip (N² × N, FP16; slice b at x = b · N, r
+// across it, g down): unit 0 = the LDR image, unit 1 = the strip, bilinear within a slice and
+// interpolated between two slices in the program (trilinear). Constants 0: N, 1 / N², 1 / N, 0;
+// 1: DOMAIN_MIN rgb, 0; 2: 1 / (DOMAIN_MAX − DOMAIN_MIN) rgb, 0.
+inline constexpr uint32_t kFpGrade = 54;
+// Vignette: unit 0 = the LDR image. Constants 0: strength, centre x, centre y, 1 / half diagonal;
+// 1: inner radius (no darkening inside it), 0, 0, 0. Darkens in linear light.
+inline constexpr uint32_t kFpVignette = 55;
+// The luminance weights and δ of the log-average (the seed's equations 5 and 8).
+inline constexpr float kLumR = 0.27f, kLumG = 0.67f, kLumB = 0.06f;
+inline constexpr float kLogLumDelta = 1e-4f;
+inline constexpr float kVignetteInner = 0.35f;
 inline constexpr uint32_t kFpLightPoint = 20;
 inline constexpr uint32_t kFpLightSpot = 21;
 inline constexpr uint32_t kFpLightFrankenstein = 22;  // its point part (outside the cone); the cone is a spot

@@ -43,6 +43,15 @@ struct RenderCommandOptions {
     std::string capturePath;
     std::string exportGltf;      // write the scene (after the bake) as glTF here
     float exposure = 1.0f;
+    // The post chain (docs/RENDERER.md "Post chain: exposure, tone map, grading, vignette").
+    bool noAutoExposure = false;
+    float exposureKey = 0.18f;
+    float adaptationRate = 1.5f;
+    float whitePoint = 4.0f;
+    bool noGrade = false;
+    std::string lutPath;
+    bool noVignette = false;
+    float vignetteStrength = 0.35f;
     float detail = 1.0f;         // builtin:street only
     uint32_t rasterThreads = 0;
     bool json = false;           // stats JSON on stdout instead of the table

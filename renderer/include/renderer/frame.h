@@ -5,8 +5,9 @@
 // The passes, a linear pass graph (renderer/src/frame_graph.h): setup (surfaces, clears) →
 // geometry (the G-buffer, split into several jobs that cull and draw their share of the objects)
 // → sky → lights (stencil volumes, depth bounds, queries, shadow maps) → sun (occlusion mask,
-// stable cascaded shadow maps) → resolve (NV3089) → tone map (provisional: exposure and a filmic
-// curve; the forward pass and the post chain are not built yet).
+// stable cascaded shadow maps) → resolve → the HDR post passes → exposure (log-average luminance,
+// temporal adaptation) → tone map (Reinhard's operator with a white point) → grading (3D LUT) →
+// vignette.
 #pragma once
 
 #include <cstdint>
@@ -35,7 +36,22 @@ struct RenderOptions {
     uint32_t blockCount = 184;         // user labels 72 … 255, one fence each
     uint32_t geometryJobs = 12;        // the G-buffer pass split into this many jobs
     uint32_t rasterThreads = 0;        // the RSX's tile threads; 0 = one per host core
+    // The post chain after the HDR effects (docs/RENDERER.md "Post chain: exposure, tone map,
+    // grading, vignette"). Exposure: the log-average luminance L̄ of the HDR image with temporal
+    // adaptation (`adaptationRate` per second: the adapted value moves 1 − exp(−rate · dt) of the
+    // way to this frame's each frame), the pixel scaled by exposureKey / L̄; off: by the fixed
+    // `exposure`. The tone map's white point: the scaled luminance mapped to white.
+    bool autoExposure = true;
     float exposure = 1.0f;
+    float exposureKey = 0.18f;
+    float adaptationRate = 1.5f;
+    float whitePoint = 4.0f;
+    // Colour grading through a 3D LUT: `lutPath` a .cube file (renderer/color_lut.h), empty =
+    // the neutral table. The vignette: radial darkening by up to `vignetteStrength` (0 … 1).
+    bool grading = true;
+    std::string lutPath;
+    bool vignette = true;
+    float vignetteStrength = 0.35f;
     bool quincunx = true;              // 2× MSAA: the tone map resolves with the quincunx filter (else box)
     double frameSeconds = 1.0 / 30.0;  // scene time between frames (motion vectors)
     // The light passes (docs/RENDERER.md "Lights"). `reference`: every light as a brute-force
@@ -137,6 +153,9 @@ struct FrameStats {
     };
     std::vector<SunCascade> sunCascades;
     float sunIntensity = 0;  // this frame's, lightning included
+    // The exposure pass (RenderOptions::autoExposure; 0 when off): this frame's log-average
+    // luminance and the adapted value the tone map used, read back after the frame for the stats.
+    float sceneLuminance = 0, adaptedLuminance = 0;
     uint64_t sunBakedObjects = 0;  // objects with the sun in their light map (Object::sunBaked)
     uint64_t imageHash = 0;     // the final LDR image
     uint64_t gbufferHash = 0;   // every G-buffer surface, all samples

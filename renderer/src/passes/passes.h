@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -125,8 +126,32 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
 // The sun.shadow layer (RenderOptions::sunShadowLayer) cleared to 0: no sun where no cascade writes.
 Status writeSunShadowClear(alloc::SubListWriter& w, const PassContext& ctx);
 
-// resolve.cpp, tone_map.cpp: the post chain (provisional).
+// resolve.cpp: RT0's samples into the HDR surface, where the post chain starts.
 Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx);
-Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx);
+
+// The post chain after the HDR effects (docs/RENDERER.md "Post chain: exposure, tone map, grading,
+// vignette"); each takes the local offsets of the surfaces it reads and writes.
+inline constexpr uint32_t kNoSurface = ~0u;
+// A post surface drawn to: one sample per pixel, RGBA16F (`half`) or A8R8G8B8.
+struct PostTarget {
+    uint32_t offset = 0, width = 0, height = 0;
+    bool half = false;
+};
+// exposure.cpp. The log-luminance chain's levels (width, height), the first W/4 × H/4 (rounded
+// up), each next a quarter of the last across and down, the last 1 × 1.
+std::vector<std::pair<uint32_t, uint32_t>> luminanceChain(uint32_t width, uint32_t height);
+struct ExposureTargets {
+    uint32_t hdr = 0;
+    std::vector<PostTarget> chain;  // luminanceChain's levels
+    uint32_t adapted = 0;           // the persistent 1 × 1 adapted luminance
+};
+// `adaptation`: this frame's blend weight 1 − exp(−rate · dt); `history`: the adapted surface
+// holds an earlier frame's value (else this frame's is taken as it is).
+Status writeExposure(alloc::SubListWriter& w, const PassContext& ctx, const ExposureTargets& targets, float adaptation, bool history);
+// tone_map.cpp. `adapted` = kNoSurface: the fixed exposure (RenderOptions::autoExposure off).
+Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t hdr, uint32_t adapted, uint32_t ldr);
+// grade.cpp: the LUT (FrameResources::lut), the vignette.
+Status writeGrade(alloc::SubListWriter& w, const PassContext& ctx, uint32_t in, uint32_t out);
+Status writeVignette(alloc::SubListWriter& w, const PassContext& ctx, uint32_t in, uint32_t out);
 
 }  // namespace cf::render

@@ -1,36 +1,21 @@
-// The tone map (provisional post chain): exposure, filmic curve and sRGB into the LDR target.
-#include "passes/commands.h"
+// The tone map (docs/RENDERER.md "Post chain: exposure, tone map, grading, vignette"): the seed's
+// photographic operator — exposure from the adapted log-average luminance (key / L̄, read by the
+// program as a texture: no read-back) or a fixed exposure, Reinhard's extended curve with a white
+// point — and sRGB into an 8-bit target.
+#include "passes/post_draw.h"
 
 #include "programs.h"
 
 namespace cf::render {
 
-namespace a = cmdbuf::args;
-using cmdbuf::Method;
-
-Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx) {
+Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t hdr, uint32_t adapted, uint32_t ldr) {
     const RenderOptions& opt = ctx.opt;
-    const FrameResources& res = ctx.res;
-    const Layout& L = res.layout;
     const uint32_t W = opt.width, H = opt.height;
-    // Tone map into the LDR target: one sample per pixel, no depth.
-    const uint32_t desc[6] = {kFpToneMap, 1, f2u(opt.exposure), 0, 0, 0};
-    // The source: the HDR surface the resolve wrote (RGBA16F), one texel per pixel.
-    const gcm::TextureDesc source = textureDesc(GpuTexture{L.hdr, W, H, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE,
-                                                gcm::TextureFormat::W16_Z16_Y16_X16_FLOAT);
-    constexpr uint32_t kStateWords = 8 * gcm::kPutWords;
-    const uint32_t consumer =
-        static_cast<uint32_t>(gcm::kSetRenderTargetWords + kStateWords + gcm::kBindTexture2DWords + kFullScreenTriangleWords);
-    return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
-        return gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::TARGET_0, .colorOffset = {L.ldr}, .colorPitch = {W * 4},
-                                        .zetaOffset = L.zeta, .zetaPitch = W * 4, .width = W, .height = H}) &&
-               c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
-               c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
-               c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) &&
-               c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
-               c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
-               gcm::bindTexture2D(c, 0, source) && fullScreenTriangle(c, res.fullScreenVb);
-    });
+    const bool autoExposure = adapted != kNoSurface;
+    const uint32_t desc[10] = {kFpToneMap, 2, f2u(autoExposure ? 1.0f : 0.0f), f2u(opt.exposureKey), f2u(opt.exposure),
+                               f2u(1.0f / (opt.whitePoint * opt.whitePoint)), f2u(kLumR), f2u(kLumG), f2u(kLumB), 0};
+    const gcm::TextureDesc units[2] = {postTexture(hdr, W, H, true), postTexture(autoExposure ? adapted : hdr, 1, 1, true)};
+    return writePostDraw(w, ctx, desc, PostTarget{ldr, W, H, false}, std::span(units, autoExposure ? 2 : 1));
 }
 
 }  // namespace cf::render
