@@ -188,6 +188,13 @@ add_test(NAME cli.render_bit_identical_for_any_spu_count
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> "-DARGS=--size;320x180;--detail;0.25"
                  -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_determinism.cmake)
 set_tests_properties(cli.render_bit_identical_for_any_spu_count PROPERTIES LABELS "app;cli;renderer" TIMEOUT 600)
+# Over three frames of a moving camera: the exposure's persistent adaptation surface carries each
+# frame's luminance to the next, and the last frame is still bit-identical for 1 and 6 SPUs.
+add_test(NAME cli.render_bit_identical_over_frames
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe>
+                 "-DARGS=--size;160x96;--detail;0.25;--frames;3;--camera-move;0,0,-2;--adaptation-rate;20"
+                 -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/over_frames -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_determinism.cmake)
+set_tests_properties(cli.render_bit_identical_over_frames PROPERTIES LABELS "app;cli;renderer" TIMEOUT 600)
 add_test(NAME cli.render_5000_objects_with_the_default_blocks
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DSRC=${PROJECT_SOURCE_DIR} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_many_objects.cmake)

@@ -14,6 +14,7 @@
 
 #include "renderer/color_lut.h"
 #include "renderer/frame.h"
+#include "renderer/scene_spec.h"
 #include "support/png.h"
 #include "support/reduced_street.h"
 
@@ -390,6 +391,71 @@ TEST(PostGolden, Vignette) {
     o.vignette = true;
     o.vignetteStrength = 0.6f;
     EXPECT_EQ(test::checkGolden("vignette", asImage(renderOne(o).images), 2), "");
+}
+
+}  // namespace
+}  // namespace cf::render
+
+namespace cf::render {
+namespace {
+
+// The RT0 precision measurement of docs/RENDERER.md "Post chain" (not a check: it prints figures;
+// run with --gtest_also_run_disabled_tests --gtest_filter='*Rt0Precision*'). builtin:street at
+// 1280 × 720, 2× MSAA, its first camera, frame 0, as `cellframe render` draws it.
+TEST(Rt0Precision, DISABLED_StreetFigures) {
+    auto scene = loadScene("builtin:street", 1.0f);
+    ASSERT_TRUE(scene) << scene.error().message();
+    RenderOptions o;
+    o.sunShadowLayer = true;
+    auto r = FrameRenderer::create(*scene, o);
+    ASSERT_TRUE(r) << r.error().message();
+    auto f = (*r)->render(0, scene->cameras[0]);
+    ASSERT_TRUE(f) << f.error().message();
+    const FrameImages& img = f->images;
+    const size_t n = size_t{img.width} * img.height;
+    constexpr double step = 4.0 / 255.0;  // one RT0 step in radiance (kAccumScale / 255)
+    auto channel = [&](const char* name) -> const std::vector<float>& {
+        for (const auto& c : img.gbuffer)
+            if (c.name == name) return c.data;
+        ADD_FAILURE() << name;
+        return img.gbuffer[0].data;
+    };
+    const auto &ar = channel("accum.R"), &ag = channel("accum.G"), &ab = channel("accum.B");
+    size_t zero = 0, below[4] = {}, saturated = 0, above1 = 0, above2 = 0, resolvedZero = 0;
+    double logSum = 0, logLo = 0, logHi = 0, logZeroHalf = 0;
+    for (size_t i = 0; i < n; ++i) {
+        // Sample 0 of RT0 (the stored 8-bit values).
+        const double L0 = 0.27 * ar[i] + 0.67 * ag[i] + 0.06 * ab[i];
+        zero += ar[i] == 0 && ag[i] == 0 && ab[i] == 0;
+        for (int k = 0; k < 4; ++k) below[k] += L0 < step * (1 << k);
+        saturated += std::max({ar[i], ag[i], ab[i]}) >= 4.0f - 0.5 * step;
+        // The resolved image (frame.exr): its log-average and the bound from one rounding of
+        // half a step per channel.
+        const float* p = &img.hdr[i * 4];
+        const double L = std::max(luminance(p), 0.0);
+        above1 += L > 1.0, above2 += L > 2.0;
+        resolvedZero += L == 0.0;
+        logSum += std::log(1e-4 + L);
+        logLo += std::log(1e-4 + std::max(L - 0.5 * step, 0.0));
+        logHi += std::log(1e-4 + L + 0.5 * step);
+        logZeroHalf += std::log(1e-4 + (L == 0.0 ? 0.5 * step : L));
+    }
+    uint64_t lightFragments = 0;
+    for (const PassStats& p : f->stats.passes)
+        if (p.name == "lights" || p.name.rfind("sun cascade", 0) == 0) lightFragments += p.fragmentsShaded;
+    const double N = static_cast<double>(n);
+    std::printf("pixels %zu; RT0 sample 0: all channels 0 %.2f %%, luminance < 1/2/4/8 steps %.2f / %.2f / %.2f / %.2f %%, "
+                "a channel saturated (4.0) %.3f %%\n",
+                n, 100.0 * zero / N, 100.0 * below[0] / N, 100.0 * below[1] / N, 100.0 * below[2] / N, 100.0 * below[3] / N,
+                100.0 * saturated / N);
+    std::printf("resolved: luminance 0 %.2f %%, > 1.0 %.3f %%, > 2.0 %.3f %%\n", 100.0 * resolvedZero / N, 100.0 * above1 / N,
+                100.0 * above2 / N);
+    std::printf("log-average %.5f (RSX %.5f); one rounding (±half a step) bounds it to [%.5f, %.5f] (%.1f %% / +%.1f %%); "
+                "zero pixels at half a step: %.5f (+%.1f %%)\n",
+                std::exp(logSum / N), f->stats.sceneLuminance, std::exp(logLo / N), std::exp(logHi / N),
+                100.0 * (std::exp(logLo / N) / std::exp(logSum / N) - 1), 100.0 * (std::exp(logHi / N) / std::exp(logSum / N) - 1),
+                std::exp(logZeroHalf / N), 100.0 * (std::exp(logZeroHalf / N) / std::exp(logSum / N) - 1));
+    std::printf("light and sun fragments per pixel %.2f (each an additive 8-bit write, rounded)\n", static_cast<double>(lightFragments) / N);
 }
 
 }  // namespace
