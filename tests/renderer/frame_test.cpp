@@ -88,7 +88,11 @@ RenderOptions small() {
 
 TEST(Frame, GBufferHoldsTheKillzoneTerms) {
     const Scene s = testScene();
-    const Rendered r = render(s, small());
+    // The passes up to the tone map only (the exposure, grading and vignette passes after the
+    // resolve: exposure_test.cpp), so the count below is the G-buffer frame's.
+    RenderOptions o = small();
+    o.autoExposure = false, o.grading = false, o.vignette = false;
+    const Rendered r = render(s, o);
     const FrameStats& st = r.frame.stats;
     EXPECT_EQ(st.objectsVisible, 2u);
     ASSERT_EQ(st.passes.size(), 6u);
@@ -167,6 +171,9 @@ TEST(Frame, BitIdenticalForAnySpuCountJobSplitAndAllocator) {
 TEST(Frame, QuincunxResolveDiffersFromTheBoxOnlyAtEdges) {
     const Scene s = testScene();
     RenderOptions o = small();
+    // A fixed exposure: the automatic one follows the image's log-average, which the filter moves
+    // a little, and would change every pixel of the LDR image, not the edges only.
+    o.autoExposure = false;
     const Rendered q = render(s, o);
     o.quincunx = false;
     const Rendered b = render(s, o);
