@@ -96,7 +96,7 @@ TEST(Exposure, RsxLogAverageMatchesTheCpusFromFrameExr) {
         const FrameResult f = renderOne(o);
         const double cpu = cpuLogAverage(f.images);
         ASSERT_GT(cpu, 1e-3);
-        EXPECT_NEAR(f.stats.sceneLuminance / cpu, 1.0, 1e-3) << w << "x" << h << ": RSX " << f.stats.sceneLuminance << ", CPU " << cpu;
+        EXPECT_NEAR(f.stats.sceneLuminance / cpu, 1.0, 1e-4) << w << "x" << h << ": RSX " << f.stats.sceneLuminance << ", CPU " << cpu;
         // The first frame has no history: the adapted value is this frame's.
         EXPECT_NEAR(f.stats.adaptedLuminance / f.stats.sceneLuminance, 1.0, 1e-3);
     }
