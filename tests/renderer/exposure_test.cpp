@@ -142,14 +142,20 @@ TEST(Exposure, AdaptationConvergesAfterACameraCutInTheDocumentedFrames) {
         prev = adaptedAfter[n];
     }
     const int N = static_cast<int>(std::ceil(std::log(tol * B / std::fabs(A - B)) / std::log(1.0 - alpha)));
+    std::printf("cut: A %.4f, B %.4f, alpha %.4f: N = %d frames to within %.0f %%\n", A, B, alpha, N, tol * 100);
     ASSERT_GE(N, 2);
     ASSERT_LT(static_cast<size_t>(N), adaptedAfter.size());
     auto within = [&](int n) { return std::fabs(adaptedAfter[static_cast<size_t>(n - 1)] - scene[static_cast<size_t>(n - 1)]) <= tol * scene[static_cast<size_t>(n - 1)]; };
     EXPECT_TRUE(within(N)) << "frame " << N << " after the cut: " << adaptedAfter[static_cast<size_t>(N - 1)] << " vs " << scene[static_cast<size_t>(N - 1)];
-    // The maths puts frame N − 1 outside the tolerance unless it sits on the boundary.
-    if (std::fabs(A - B) * std::pow(1.0 - alpha, N - 1) > 1.1 * tol * B) {
-        EXPECT_FALSE(within(N - 1)) << "converged faster than documented: frame " << N - 1;
-    }
+    // Not sooner: every frame before N that the maths puts clearly (10 %) outside the tolerance
+    // is outside it (frame N − 1 may sit on the boundary).
+    int checkedEarly = 0;
+    for (int n = 1; n < N; ++n)
+        if (std::fabs(A - B) * std::pow(1.0 - alpha, n) > 1.1 * tol * B) {
+            EXPECT_FALSE(within(n)) << "converged faster than documented: frame " << n;
+            ++checkedEarly;
+        }
+    EXPECT_GE(checkedEarly, N - 2);
     EXPECT_TRUE(within(static_cast<int>(adaptedAfter.size())));
 }
 
