@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "common/check.h"
-#include "common/half.h"
 #include "renderer/color_lut.h"
 #include "display/labels.h"
 #include "display/runner.h"
