@@ -289,3 +289,11 @@ cellframe_test(renderer_lights_test
   DEPS cellframe::renderer
   LABELS "renderer;memory")
 target_include_directories(renderer_lights_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The forward pass's transparent objects: glTF BLEND blended back to front, the switch, the
+# uber-lights, determinism over SPUs and allocators, a golden image.
+cellframe_test(renderer_forward_test
+  SOURCES renderer/forward_test.cpp
+  DEPS cellframe::renderer cellframe_test_support
+  LABELS "renderer")
+target_include_directories(renderer_forward_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src ${CMAKE_CURRENT_SOURCE_DIR})

@@ -95,6 +95,8 @@ int main(int argc, char** argv) {
     renderCmd->add_flag("--no-light-queries", render.noLightQueries, "Lights without occlusion queries and conditional rendering");
     renderCmd->add_flag("--no-zcull", render.noZcull, "The RSX without ZCULL (coarse per-block rejection): more per-sample work, the same image");
     renderCmd->add_flag("--lightning", render.lightning, "Play the scene's lightning flashes (builtin:street has a sequence) over --frames");
+    renderCmd->add_flag("--no-transparent", render.noTransparent,
+                        "Leave the transparent objects (glTF BLEND materials, the street's glass) out: the forward pass draws none");
     renderCmd->add_flag("--no-sun", render.noSun, "No sunlight (the baked sun occlusion still darkens nothing)");
     renderCmd->add_option("--sun-cascades", render.sunCascades, "The sun's cascades, 1 … 4 (the furthest is unshadowed)");
     renderCmd->add_option("--sun-distance", render.sunDistance, "The view depth the cascades split up to (the last reaches on to infinity)");

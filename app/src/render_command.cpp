@@ -105,6 +105,7 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.lightQueries = !o.noLightQueries;
     ro.smallLightFraction = o.smallLightFraction;
     ro.sun = !o.noSun;
+    ro.transparent = !o.noTransparent;
     ro.lightning = o.lightning;
     if (o.lightning && scene->sun.flashes.empty())
         return fail(Error{"no lightning in the scene", "--lightning", scene->source + " has no flash sequence (builtin:street has one)",

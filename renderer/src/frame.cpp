@@ -169,6 +169,8 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     st.objectsVisible = work.visible.load();
     st.trianglesSubmitted = work.triangles.load();
     st.displayListJobs = jobs.size();
+    st.transparent.objects = work.transparent.objects;
+    st.transparent.uberLights = work.transparent.uberLights;
     st.lights.total = scene.lights.size();
     for (size_t i = 0; i < lightCount; ++i) {
         switch (work.modes[i]) {

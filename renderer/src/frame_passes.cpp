@@ -21,6 +21,7 @@ void FrameWork::reset(const FrameView& view, double time, double timePrev, Geome
     modes.assign(lights, LightMode::kCulled);
     shadowed.assign(lights, 0);
     sunCasters = {};
+    transparent = {};
 }
 
 namespace {
@@ -193,6 +194,21 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
                 [&ctx, &work, i](const FrameGraph&) { return sunCascadeJobs(ctx, work, i); });
         }
     }
+    // The forward pass (docs/RENDERER.md "Forward pass: transparency"): into RT0 per sample with
+    // the G-buffer's depth, before the resolve.
+    if (opt.transparent && hasTransparent(ctx.scene))
+        graph.addPass(
+            "transparent",
+            [&](PassBuilder& b) {
+                b.read(s.depth);
+                b.read(s.rt[0]);
+                b.write(s.rt[0]);
+            },
+            [&ctx, &work](const FrameGraph&) {
+                return std::vector<ListJob>{{"transparent", [&ctx, &work](alloc::SubListWriter& w, int) {
+                                                 return writeTransparent(w, ctx, work.fv, work.sun, work.t, work.transparent);
+                                             }}};
+            });
     graph.addPass(
         "resolve",
         [&](PassBuilder& b) {

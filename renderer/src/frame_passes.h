@@ -27,6 +27,7 @@ struct FrameWork {
     std::vector<uint8_t> shadowed;  // per light
     SunPlan sun;
     std::array<SunCasterCounts, kMaxSunCascades> sunCasters{};  // each written by its cascade's shadow job
+    TransparentCounts transparent;  // written by the transparent pass's job
 
     void reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights);
 };

@@ -55,6 +55,7 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
                     {"stencil", s.lights.stencil}, {"depth_bounds_only", s.lights.depthBoundsOnly}, {"inside", s.lights.inside},
                     {"full_screen", s.lights.fullScreen}, {"shadow_casting", shadowCasting}, {"shadowed", s.lights.shadowed},
                     {"shadow_casters", s.lights.shadowCasters}}},
+        {"transparent", {{"enabled", o.transparent}, {"objects", s.transparent.objects}, {"uber_lights", s.transparent.uberLights}}},
         {"reference", o.reference},
     };
     if (!s.sunCascades.empty()) {

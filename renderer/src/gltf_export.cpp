@@ -206,7 +206,9 @@ private:
                     m_usesEmissiveStrength = true;
                 }
             }
-            if (m.alphaMask) {
+            if (m.blend) {
+                out["alphaMode"] = "BLEND";
+            } else if (m.alphaMask) {
                 out["alphaMode"] = "MASK";
                 out["alphaCutoff"] = m.alphaCutoff;
             }

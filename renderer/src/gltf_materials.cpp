@@ -95,10 +95,8 @@ cf::Status SceneBuilder::convertMaterial(size_t mi, Material& m) {
         m.alphaMask = true;
         m.alphaCutoff = static_cast<float>(g.alphaCutoff);
     } else if (g.alphaMode == "BLEND") {
-        // The deferred G-buffer cannot blend: blended surfaces are cut out at half coverage.
-        m.alphaMask = true;
-        m.alphaCutoff = 0.5f;
-        note(path + ": alphaMode BLEND is drawn as MASK with cutoff 0.5");
+        // The deferred G-buffer cannot blend: blended surfaces go to the forward pass.
+        m.blend = true;
     } else {
         m.alpha = 1.0f;  // OPAQUE ignores alpha (spec 3.9.4)
     }

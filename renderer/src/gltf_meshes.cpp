@@ -48,6 +48,9 @@ cf::Status SceneBuilder::addMeshInstance(const tinygltf::Node& node, int nodeInd
         if (mesh.primitives.size() > 1) o.name += "#" + std::to_string(p);
         o.mesh = *sceneMesh;
         o.world = world;
+        // A transparent surface casts no shadow (neither in the bake nor in the shadow maps): its
+        // coverage is not all or nothing.
+        o.castsShadows = !m_scene.materials[static_cast<size_t>(m_scene.meshes[static_cast<size_t>(o.mesh)].material)].blend;
         m_scene.objects.push_back(std::move(o));
     }
     return {};

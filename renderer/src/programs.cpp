@@ -48,9 +48,9 @@ void vpGeometryStatic(const VertexIn& in, const float* c, VertexOut& out) {
     for (int i = 0; i < 4; ++i) out.varyings[5][i] = in.attr[kAttrBaked][i];
 }
 
-// Irradiance from the object's SH (Ramamoorthi & Hanrahan), evaluated at the world normal.
-void vpGeometryDynamic(const VertexIn& in, const float* c, VertexOut& out) {
-    geometryCommon(in, c, out);
+// Irradiance from the object's SH (Ramamoorthi & Hanrahan), evaluated at the world normal, into
+// out[0..2]; out[3] = the object's baked sun visibility.
+void shIrradiance(const VertexIn& in, const float* c, float out[4]) {
     float n[3];
     for (int i = 0; i < 3; ++i) n[i] = dot3(constant(c, kCNormalWorld + static_cast<uint32_t>(i)), in.attr[kAttrNormal]);
     const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
@@ -64,9 +64,33 @@ void vpGeometryDynamic(const VertexIn& in, const float* c, VertexOut& out) {
     for (int ch = 0; ch < 3; ++ch) {
         float e = 0.0f;
         for (uint32_t k = 0; k < 9; ++k) e += constant(c, kCSh + k)[ch] * basis[k];
-        out.varyings[5][ch] = std::max(e, 0.0f);
+        out[ch] = std::max(e, 0.0f);
     }
-    out.varyings[5][3] = constant(c, kCSunVisibility)[0];
+    out[3] = constant(c, kCSunVisibility)[0];
+}
+
+void vpGeometryDynamic(const VertexIn& in, const float* c, VertexOut& out) {
+    geometryCommon(in, c, out);
+    shIrradiance(in, c, out.varyings[5]);
+}
+
+// The transparent pass's vertex programs: clip position, and for the forward lighting
+//   v0 = uv   v1 = view normal   v2 = view position   v3 = indirect irradiance rgb, sun visibility
+template <bool kDynamic>
+void vpForward(const VertexIn& in, const float* c, VertexOut& out) {
+    const float p[4] = {in.attr[kAttrPosition][0], in.attr[kAttrPosition][1], in.attr[kAttrPosition][2], 1.0f};
+    for (int i = 0; i < 4; ++i) out.position[i] = dot4(constant(c, kCMvp + static_cast<uint32_t>(i)), p);
+    out.varyings[0][0] = in.attr[kAttrUv][0];
+    out.varyings[0][1] = in.attr[kAttrUv][1];
+    out.varyings[0][2] = out.varyings[0][3] = 0.0f;
+    for (int i = 0; i < 3; ++i) {
+        out.varyings[1][i] = dot3(constant(c, kCNormalView + static_cast<uint32_t>(i)), in.attr[kAttrNormal]);
+        out.varyings[2][i] = dot4(constant(c, kCModelView + static_cast<uint32_t>(i)), p);
+    }
+    out.varyings[1][3] = out.varyings[2][3] = 0.0f;
+    if constexpr (kDynamic) shIrradiance(in, c, out.varyings[3]);
+    else
+        for (int i = 0; i < 4; ++i) out.varyings[3][i] = in.attr[kAttrBaked][i];
 }
 
 void vpFullScreen(const VertexIn& in, const float*, VertexOut& out) {
@@ -216,6 +240,29 @@ void fpToneMap(FragmentQuad& q) {
     }
 }
 
+// The transparent object's coverage at each pixel (constants 0, 1; unit 0 = its albedo texture).
+inline void transparentAlbedo(FragmentQuad& q, float albedo[4][4]) {
+    const float* k = q.constants;
+    float tex[4][4];
+    const bool hasAlbedo = k[7] > 0.5f;
+    if (hasAlbedo) gpu::quadSample(q, 0, q.varyings[0][0], q.varyings[0][1], tex);
+    for (int p = 0; p < 4; ++p) {
+        for (int i = 0; i < 3; ++i) albedo[p][i] = k[i] * (hasAlbedo ? srgbToLinear(tex[p][i]) : 1.0f);
+        albedo[p][3] = saturate(k[3] * (hasAlbedo ? tex[p][3] : 1.0f));
+    }
+}
+
+// The cover draw: RT0 × (1 − coverage), under blend ZERO, ONE_MINUS_SRC_ALPHA on all four
+// channels (rgb and the luminance in a alike).
+void fpTransparentCover(FragmentQuad& q) {
+    float albedo[4][4];
+    transparentAlbedo(q, albedo);
+    for (int p = 0; p < 4; ++p) {
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = 0.0f;
+        q.color[0][3][p] = albedo[p][3];
+    }
+}
+
 void vpLightVolume(const VertexIn& in, const float* c, VertexOut& out) {
     const float p[4] = {in.attr[0][0], in.attr[0][1], in.attr[0][2], 1.0f};
     for (int i = 0; i < 4; ++i) out.position[i] = dot4(constant(c, static_cast<uint32_t>(i)), p);
@@ -239,6 +286,59 @@ inline float blinnPhong(const float N[3], const float L[3], const float P[3], fl
     if (ndoth <= 0.0f) return 0.0f;
     const float power = std::exp2(powerCode * kSpecPowerLog2Range);
     return intensity * (power + 8.0f) * (1.0f / 8.0f) * std::exp2(power * std::log2(ndoth));
+}
+
+// The lit draw, added to RT0 (blend ONE, ONE) after the cover: the object's light premultiplied by
+// its coverage — coverage × albedo × (indirect + ambient + the uber-lights' diffuse) + coverage ×
+// emissive — plus the uber-lights' specular, which is not thinned by the coverage (a reflection on
+// clear glass is as bright as on a mirror of the same spec terms). a = the added luminance, so
+// RT0's a stays the luminance of its rgb. Two-sided surfaces light their back faces with the
+// flipped normal. No shadows; the sun is scaled by the object's baked sun visibility.
+void fpTransparent(FragmentQuad& q) {
+    const float* k = q.constants;
+    float albedo[4][4];
+    transparentAlbedo(q, albedo);
+    const uint32_t lights = std::min(static_cast<uint32_t>(k[11]), kMaxUberLights);
+    for (int p = 0; p < 4; ++p) {
+        float N[3] = {q.varyings[1][0][p], q.varyings[1][1][p], q.varyings[1][2][p]};
+        const float len = std::sqrt(dot3(N, N));
+        if (len > 0) N[0] /= len, N[1] /= len, N[2] /= len;
+        if (!q.frontFacing) N[0] = -N[0], N[1] = -N[1], N[2] = -N[2];
+        const float P[3] = {q.varyings[2][0][p], q.varyings[2][1][p], q.varyings[2][2][p]};
+        const float sunVisibility = saturate(q.varyings[3][3][p]);
+        float diffuse[3], spec[3] = {0.0f, 0.0f, 0.0f};
+        for (int i = 0; i < 3; ++i) diffuse[i] = q.varyings[3][i][p] * (1.0f / 3.14159265f) + k[8 + i];
+        for (uint32_t l = 0; l < lights; ++l) {
+            const float* u = k + 16 + 12 * l;
+            const float range = u[3];
+            float L[3], atten = 1.0f;
+            if (range <= 0.0f) {  // the sun
+                for (int i = 0; i < 3; ++i) L[i] = u[i];
+                atten = sunVisibility;
+            } else {
+                for (int i = 0; i < 3; ++i) L[i] = u[i] - P[i];
+                const float dist = std::sqrt(dot3(L, L));
+                if (dist >= range || dist <= 0.0f) continue;
+                for (float& c : L) c /= dist;
+                const float f = 1.0f - (dist * dist) / (range * range);
+                const float cone = -(L[0] * u[8] + L[1] * u[9] + L[2] * u[10]);
+                atten = f * f * smoothstep(u[11], u[7], cone);
+            }
+            if (atten <= 0.0f) continue;
+            const float ndotl = dot3(N, L);
+            if (ndotl <= 0.0f) continue;
+            const float s = blinnPhong(N, L, P, k[12], k[13]);
+            for (int i = 0; i < 3; ++i) {
+                diffuse[i] += u[4 + i] * atten * ndotl;
+                spec[i] += u[4 + i] * atten * ndotl * s;
+            }
+        }
+        const float cover = albedo[p][3];
+        float c[3];
+        for (int i = 0; i < 3; ++i) c[i] = cover * (albedo[p][i] * diffuse[i] + k[4 + i]) + spec[i];
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = c[i] * (1.0f / kAccumScale);
+        q.color[0][3][p] = (0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]) * (1.0f / kAccumScale);
+    }
 }
 
 // The Poisson disk of the shadow filter (unit disk, sorted by angle: taken every n-th, each of n
@@ -564,6 +664,10 @@ void registerPrograms(gpu::ProgramRegistry& r) {
     r.addFragment(kFpSky, {"sky", fpSky, 0, false});
     r.addFragment(kFpResolve, {"resolve", fpResolve, 1, false});
     r.addFragment(kFpToneMap, {"tone map", fpToneMap, 1, false});
+    r.addVertex(kVpForwardStatic, {"forward (baked light)", vpForward<false>, 4});
+    r.addVertex(kVpForwardDynamic, {"forward (SH light)", vpForward<true>, 4});
+    r.addFragment(kFpTransparentCover, {"transparent (cover)", fpTransparentCover, 1, false});
+    r.addFragment(kFpTransparent, {"transparent (lit)", fpTransparent, 4, false});
     r.addVertex(kVpLightVolume, {"light volume", vpLightVolume, 0});
     r.addFragment(kFpLightPoint, {"point light", fpLight<kFpLightPoint, false>, 0, false});
     r.addFragment(kFpLightSpot, {"spot light", fpLight<kFpLightSpot, false>, 0, false});

@@ -14,6 +14,8 @@ inline constexpr uint32_t kVpGeometryDynamic = 1;  // per-object SH
 inline constexpr uint32_t kVpFullScreen = 2;       // attribute 0 = NDC xy
 inline constexpr uint32_t kVpLightVolume = 3;      // attribute 0 = position, constants 0–3 = MVP
 inline constexpr uint32_t kVpSunShadow = 4;        // attribute 0 = position; a cascade's map (below)
+inline constexpr uint32_t kVpForwardStatic = 10;   // the transparent pass: baked vertex light (attribute 4)
+inline constexpr uint32_t kVpForwardDynamic = 11;  // the transparent pass: per-object SH
 
 // Fragment program ids (the first word of a program descriptor).
 inline constexpr uint32_t kFpGBuffer = 1;
@@ -31,6 +33,10 @@ inline constexpr uint32_t kFpLightSpotShadowed = 23;
 inline constexpr uint32_t kFpSunMask = 24;     // kills pixels whose samples all have sun occlusion 0
 inline constexpr uint32_t kFpSun = 25;         // one sun cascade, every sample lit
 inline constexpr uint32_t kFpSunReduced = 26;  // one lighting equation per pixel (the closest sample)
+// The transparent pass (docs/RENDERER.md "Forward pass: transparency"), two draws per object: the
+// cover multiplies RT0 by 1 − coverage, the lit draw adds the object's light (premultiplied).
+inline constexpr uint32_t kFpTransparentCover = 30;
+inline constexpr uint32_t kFpTransparent = 31;
 inline constexpr uint32_t kShadowMapSize = 512;  // D24S8, one per shadow-casting spot / Frankenstein light
 
 // Fragment constants of the light programs (vec4 each). Units 0–3: depth (DEPTH24_D8, raw),
@@ -60,6 +66,23 @@ inline constexpr uint32_t kSunFpConstants = 14;
 // texel, 2 / map size, 1 / depth range, 0. Window x = (right · p − origin.x) / texel, computed in
 // that order so whole-texel moves of the origin are exact (sun_cascades.h).
 inline constexpr uint32_t kSunShadowConstants = 7;
+
+// Transform constants of a transparent draw (vec4 slots): the geometry's layout (kCMvp …
+// kCSunVisibility; the SH and world-normal rows only for dynamic objects, the previous MVP unused)
+// and 3 rows object → view for positions.
+inline constexpr uint32_t kCModelView = 24;
+inline constexpr uint32_t kForwardConstants = 27;
+// Fragment constants of the transparent programs (vec4 each); the cover program reads 0 and 1.
+//   0: albedo rgb, alpha (coverage = alpha × texture alpha)
+//   1: emissive rgb, has albedo texture (unit 0)
+//   2: ambient rgb, uber-light count (0 … 4)
+//   3: log2(spec power) / 11, spec intensity, 0, 0
+//   4 + 3i: uber-light i: position (view space) xyz, range; the sun: direction towards it, range 0
+//   5 + 3i: radiance rgb, cos inner           6 + 3i: cone axis (view space) xyz, cos outer
+//           (a point light: cos inner −1, cos outer −2: no cone)
+// The sun is scaled by the object's baked sun visibility (the vertex light's, or the probes').
+inline constexpr uint32_t kMaxUberLights = 4;
+inline constexpr uint32_t kTransparentFpConstants = 4 + 3 * kMaxUberLights;
 
 // Vertex attributes of the geometry pass.
 inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrUv = 2, kAttrTangent = 3, kAttrBaked = 4;

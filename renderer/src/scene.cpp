@@ -114,6 +114,12 @@ SH9 ProbeGrid::sample(const glm::vec3& p, float* sun) const {
     return out;
 }
 
+bool Scene::transparent(size_t i) const {
+    if (i >= objects.size() || objects[i].mesh < 0 || static_cast<size_t>(objects[i].mesh) >= meshes.size()) return false;
+    const int m = meshes[static_cast<size_t>(objects[i].mesh)].material;
+    return m >= 0 && static_cast<size_t>(m) < materials.size() && materials[static_cast<size_t>(m)].blend;
+}
+
 Camera framingCamera(const Scene& scene) {
     Camera c;
     c.name = "framing";

@@ -68,6 +68,14 @@ void StreetGenerator::materials() {
     Material rubble = make("rubble", t.concrete, t.plasterNormal, 12, 0.1f);
     rubble.albedo = {0.85f, 0.8f, 0.74f};
     m_mat.rubble = addMaterial(rubble);
+    // The shop windows' panes: thin, slightly green glass, drawn in the forward pass over the dark
+    // shop behind it; its highlights come from its uber-lights.
+    Material shop = make("shop_glass", -1, -1, 256, 0.6f);
+    shop.albedo = {0.55f, 0.66f, 0.62f};
+    shop.alpha = 0.3f;
+    shop.blend = true;
+    shop.doubleSided = true;
+    m_mat.shopGlass = addMaterial(shop);
 }
 
 void StreetGenerator::environment() {

@@ -104,7 +104,7 @@ void StreetGenerator::building(const Building& b, Rng& rng) {
                 o = {mid - w, mid + w, base(f) + 0.9f, base(f) + 2.6f, 0.25f, fill, true};
             }
             wallCell(b, s0, s1, base(f), top(f), 0.0f, &o);
-            opening(b, o, 0.0f);
+            opening(b, o, 0.0f, f == 0 && o.fill == Fill::kGlass);
         }
     }
 
@@ -162,7 +162,7 @@ void StreetGenerator::wallCell(const Building& b, float s0, float s1, float t0, 
     rect(o->s0, o->s1, o->t1, t1);
 }
 
-void StreetGenerator::opening(const Building& b, const Opening& o, float d) {
+void StreetGenerator::opening(const Building& b, const Opening& o, float d, bool shop) {
     using Fill = Opening::Fill;
     const float z = b.world(b.length * 0.5f, 0, 0).z;
     const float w = o.s1 - o.s0, h = o.t1 - o.t0, back = d - o.depth;
@@ -173,10 +173,10 @@ void StreetGenerator::opening(const Building& b, const Opening& o, float d) {
     wall.grid({o.s1, o.t1, back}, {0, 0, o.depth}, {0, -h, 0}, {-1, 0, 0}, 1, cells(h, c), {0, 0}, {o.depth * k, 0}, {0, h * k});
     wall.grid({o.s0, o.t0, d}, {w, 0, 0}, {0, 0, -o.depth}, {0, 1, 0}, cells(w, c), 1, {0, 0}, {w * k, 0}, {0, o.depth * k});
     wall.grid({o.s0, o.t1, back}, {w, 0, 0}, {0, 0, o.depth}, {0, -1, 0}, cells(w, c), 1, {0, 0}, {w * k, 0}, {0, o.depth * k});
-    const int fillMaterial = o.fill == Fill::kLit    ? m_mat.windowLit
-                             : o.fill == Fill::kDoor ? m_mat.wood
-                             : o.fill == Fill::kDark ? m_mat.interior
-                                                     : m_mat.glass;
+    const int fillMaterial = o.fill == Fill::kLit            ? m_mat.windowLit
+                             : o.fill == Fill::kDoor         ? m_mat.wood
+                             : o.fill == Fill::kDark || shop ? m_mat.interior
+                                                             : m_mat.glass;
     chunk(fillMaterial, b.side, z, b.frame)
         .grid({o.s0, o.t1, back}, {w, 0, 0}, {0, -h, 0}, {0, 0, 1}, cells(w, c), cells(h, c), {0, 0}, {1, 0}, {0, 1});
     if (o.fill == Fill::kLit) m_litWindows.push_back(b.world((o.s0 + o.s1) * 0.5f, (o.t0 + o.t1) * 0.5f, d + 0.7f));
@@ -190,6 +190,13 @@ void StreetGenerator::opening(const Building& b, const Opening& o, float d) {
         frame.box({o.s0 + ft, o.t1 - ft, dA}, {o.s1 - ft, o.t1, dB}, 1.0f, 10.0f);
         frame.box({sm - ft * 0.5f, o.t0 + ft, dA}, {sm + ft * 0.5f, o.t1 - ft, dB}, 1.0f, 10.0f);
         frame.box({o.s0 + ft, tt - ft * 0.5f, dA}, {o.s1 - ft, tt + ft * 0.5f, dB}, 1.0f, 10.0f);
+    }
+    if (shop) {
+        // The pane, between the frame's front and back faces (the frame's bars cut through it).
+        MeshBuilder pane("shop_glass." + std::to_string(m_panes.size()), m_mat.shopGlass);
+        pane.setTransform(b.frame);
+        pane.grid({o.s0, o.t1, back + 0.04f}, {w, 0, 0}, {0, -h, 0}, {0, 0, 1}, 1, 1, {0, 0}, {1, 0}, {0, 1});
+        m_panes.push_back(std::move(pane));
     }
     if (o.sill)
         chunk(m_mat.concrete, b.side, z, b.frame).box({o.s0 - 0.07f, o.t0 - 0.07f, d}, {o.s1 + 0.07f, o.t0, d + 0.08f}, 1.0f, 10.0f);
@@ -247,7 +254,7 @@ void StreetGenerator::arcade(const Building& b, Rng& rng) {
         const Opening o{s0 + 0.4f, s1 - 0.4f, 0.6f, 2.7f, 0.2f, rng.chance(0.4f) ? Opening::Fill::kLit : Opening::Fill::kGlass,
                         true};
         wallCell(b, s0, s1, kKerb, ceiling, -depth, &o);
-        opening(b, o, -depth);
+        opening(b, o, -depth, o.fill == Opening::Fill::kGlass);
         if (i & 1) m_arcadeBulbs.push_back(b.world((s0 + s1) * 0.5f, ceiling - 0.4f, -depth * 0.5f));
     }
 }

@@ -43,7 +43,7 @@ constexpr float kFacadeCell = 0.5f;  // grid spacing of walls at detail 1 (the b
 
 struct Materials {
     int asphalt, pavement, concrete, brick, plaster, rust, paint, wood, cloth, glass, windowLit, interior, lampGlow,
-        fireGlow, fence, banner, rubble;
+        fireGlow, fence, banner, rubble, shopGlass;
 };
 
 struct Crater {
@@ -116,7 +116,8 @@ private:
     void buildings();
     void building(const Building& b, Rng& rng);
     void wallCell(const Building& b, float s0, float s1, float t0, float t1, float d, const Opening* o);
-    void opening(const Building& b, const Opening& o, float d);
+    // `shop`: a ground-floor shop window: a dark shop behind a transparent pane (its own object).
+    void opening(const Building& b, const Opening& o, float d, bool shop = false);
     void arcade(const Building& b, Rng& rng);
     void balcony(const Building& b, float centre, float base);
     void brokenWall(MeshBuilder& m, float s0, float s1, float base, float d, float thickness, uint64_t seed, float maxHeight,
@@ -154,6 +155,14 @@ private:
             o.sunBaked = std::get<2>(key) >= kSunBakedChunk;
         }
         m_chunks.clear();
+        // The shop windows' panes, one object each (the forward pass sorts and lights them one
+        // by one), after the static chunks so the chunks keep their object order.
+        for (MeshBuilder& pane : m_panes) {
+            const int mesh = addMesh(pane.finish());
+            Object& o = addObject(m_scene.meshes[static_cast<size_t>(mesh)].name, mesh, glm::mat4(1.0f));
+            o.castsShadows = false;  // transparent: neither in the bake's occluders nor in the shadow maps
+        }
+        m_panes.clear();
     }
     int addMesh(Mesh m) {
         m_scene.meshes.push_back(std::move(m));
@@ -190,6 +199,7 @@ private:
     Scene m_scene;
     Materials m_mat{};
     std::map<std::tuple<int, int, int>, MeshBuilder> m_chunks;  // ordered: deterministic mesh order
+    std::vector<MeshBuilder> m_panes;                             // the shop windows' glass, in build order
     std::vector<Crater> m_craters;
     std::vector<glm::vec3> m_litWindows;  // world points just outside lit windows
     std::vector<glm::vec3> m_arcadeBulbs;

@@ -73,3 +73,16 @@ TEST(PassCounters, TheStatsJsonHasEveryPassCounterUnderItsKey) {
     EXPECT_EQ(e["est_rsx_ms"], 0.25);
     EXPECT_EQ(e.size(), counters + 3) << e.dump();  // name, host_ms, est_rsx_ms and the counters, nothing else
 }
+
+TEST(StatsJson, TheTransparentPassHasItsObjectsAndUberLights) {
+    FrameStats s;
+    s.transparent.objects = 7;
+    s.transparent.uberLights = 19;
+    RenderOptions o;
+    o.transparent = false;
+    const nlohmann::json j = nlohmann::json::parse(frameStatsJson(s, Scene{}, o));
+    ASSERT_TRUE(j.contains("transparent")) << j.dump();
+    EXPECT_EQ(j["transparent"]["objects"].get<uint64_t>(), 7u);
+    EXPECT_EQ(j["transparent"]["uber_lights"].get<uint64_t>(), 19u);
+    EXPECT_EQ(j["transparent"]["enabled"].get<bool>(), false);
+}

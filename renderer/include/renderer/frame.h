@@ -67,6 +67,10 @@ struct RenderOptions {
     // baked occlusion) to a second target, read back as the G-buffer channel sun.shadow.
     bool sunShadowLayer = false;
     bool lightning = false;            // play the scene's lightning flashes (Sun::flashes) over the frames
+    // The forward pass (docs/RENDERER.md "Forward pass: transparency"): the transparent objects
+    // (Material::blend) sorted back to front on the SPU and blended into RT0, each lit by its
+    // uber-lights. Off: they are not drawn at all.
+    bool transparent = true;
     // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
     // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes
     // render() fail with kCheckFailed. `inject` plants one of the allocator's deliberate bugs
@@ -103,8 +107,15 @@ struct LightStats {
     uint64_t shadowCasters = 0;    // objects drawn into shadow maps (after caster culling)
 };
 
+// The forward pass's transparent objects.
+struct TransparentStats {
+    uint64_t objects = 0;      // visible transparent objects drawn
+    uint64_t uberLights = 0;   // the lights chosen for them, summed over the objects (the sun counts)
+};
+
 struct FrameStats {
     LightStats lights;
+    TransparentStats transparent;
     uint64_t frame = 0;
     std::vector<PassStats> passes;
     double hostMs = 0;          // kick to RSX idle

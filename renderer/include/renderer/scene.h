@@ -47,7 +47,7 @@ struct Texture {
 struct Material {
     std::string name;
     glm::vec3 albedo{1.0f};      // linear base colour factor (times the albedo texture)
-    float alpha = 1.0f;          // with alphaMask: coverage = alpha × texture alpha
+    float alpha = 1.0f;          // with alphaMask or blend: coverage = alpha × texture alpha
     int albedoTexture = -1;      // index into Scene::textures, -1 = none
     int normalTexture = -1;      // tangent-space normal map, -1 = none (needs Mesh::tangents)
     float normalScale = 1.0f;
@@ -57,6 +57,10 @@ struct Material {
     bool alphaMask = false;
     float alphaCutoff = 0.5f;
     bool doubleSided = false;
+    // Transparent (glTF alphaMode BLEND): not in the G-buffer; drawn after the lights in the
+    // forward pass's transparent pass, sorted back to front and blended over RT0 with its
+    // coverage (docs/RENDERER.md "Forward pass: transparency").
+    bool blend = false;
 };
 
 // One draw's worth of geometry: an indexed triangle list with one material.
@@ -202,6 +206,8 @@ struct Scene {
     // `sh` and `sunVisibility`.
     SH9 probeLight(size_t i, const glm::mat4& world, float* sunVisibility = nullptr) const;
     size_t triangleCount() const;
+    // Object `i` is drawn in the forward pass (its mesh's material blends), not the G-buffer.
+    bool transparent(size_t i) const;
 };
 
 // Irradiance from SH radiance in direction n (Ramamoorthi & Hanrahan's cosine convolution).

@@ -22,6 +22,7 @@ GeometrySplit splitGeometry(const PassContext& ctx, const FrameView& fv, double 
     for (uint32_t i = 0; i < scene.objects.size(); ++i) {
         const Object& o = scene.objects[i];
         if (o.mesh < 0 || static_cast<size_t>(o.mesh) >= scene.meshes.size()) continue;
+        if (scene.transparent(i)) continue;  // the forward pass's (passes/transparent.cpp)
         const Bounds b = scene.meshes[static_cast<size_t>(o.mesh)].bounds.transformed(scene.objectWorld(i, t));
         distance[i] = glm::length(glm::clamp(eye, b.min, b.max) - eye);
         order.push_back(i);

@@ -125,6 +125,23 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
 // The sun.shadow layer (RenderOptions::sunShadowLayer) cleared to 0: no sun where no cascade writes.
 Status writeSunShadowClear(alloc::SubListWriter& w, const PassContext& ctx);
 
+// transparent.cpp: the forward pass's transparent objects (Scene::transparent), drawn by one job.
+bool hasTransparent(const Scene& scene);
+// An uber-light: a light's index, or kSun; its score (its radiance at the object's bounds).
+struct UberLight {
+    static constexpr uint32_t kSun = 0xFFFFFFFFu;
+    float score = 0;
+    uint32_t index = 0;
+};
+// The (up to kMaxUberLights) most influential lights on an object with world bounds `b`: the
+// point, spot and Frankenstein lights in range of the bounds and the sun, strongest first.
+std::vector<UberLight> chooseUberLights(const PassContext& ctx, const Bounds& b, const SunPlan& sun);
+struct TransparentCounts {
+    uint64_t objects = 0, uberLights = 0;  // written by the pass's job
+};
+Status writeTransparent(alloc::SubListWriter& w, const PassContext& ctx, const FrameView& fv, const SunPlan& sun, double t,
+                        TransparentCounts& counts);
+
 // resolve.cpp, tone_map.cpp: the post chain (provisional).
 Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx);
 Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx);
