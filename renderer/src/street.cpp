@@ -69,9 +69,10 @@ void StreetGenerator::materials() {
     rubble.albedo = {0.85f, 0.8f, 0.74f};
     m_mat.rubble = addMaterial(rubble);
     // The shop windows' panes: thin, slightly green glass, drawn in the forward pass over the dark
-    // shop behind it; its highlights come from its uber-lights.
-    Material shop = make("shop_glass", -1, -1, 256, 0.6f);
-    shop.albedo = {0.55f, 0.66f, 0.62f};
+    // shop behind it; its highlights come from its uber-lights. Glass hardly scatters light: its
+    // diffuse albedo is low (it tints what it covers a little), its specular carries it.
+    Material shop = make("shop_glass", -1, -1, 128, 0.5f);
+    shop.albedo = {0.10f, 0.14f, 0.12f};
     shop.alpha = 0.3f;
     shop.blend = true;
     shop.doubleSided = true;
