@@ -202,6 +202,9 @@ add_test(NAME cli.render_camera_move
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_camera_move.cmake)
 set_tests_properties(cli.render_camera_move PROPERTIES LABELS "app;cli;renderer" TIMEOUT 600)
+# --no-transparent: the street's glass left out, said so in the stats.
+cellframe_cli_test(render_no_transparent ARGS "render;--detail;0.1;--size;96x64;--no-transparent;--json;--quiet;--out;render_no_transparent"
+                   EXIT 0 MATCH "\"transparent\": {[^}]*\"enabled\": false,[^}]*\"objects\": 0")
 cellframe_cli_test(render_bad_camera_move ARGS "render;--camera-move;1,2;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--camera-move")
 # A glTF directional light is the sun, with its cascades' shadows.
 add_test(NAME cli.render_gltf_directional_light_casts_sun_shadows
