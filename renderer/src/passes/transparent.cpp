@@ -191,8 +191,11 @@ Status writeTransparent(alloc::SubListWriter& w, const PassContext& ctx, const F
         // Cover, then light, each over the whole object: where the object overlaps itself (a
         // two-sided or concave mesh) both layers are covered before either adds its light, which
         // differs from blending them one over the other by the nearer layer's coverage × light.
+        // The lit draw reuses the cover's constants, arrays, texture and culling: only the blend
+        // and the program change.
         if (Status s = drawIndexedWithProgram(w, coverDesc, gm.indexCount, static_cast<uint32_t>(stateWords), writeState(cover)); !s) return s;
-        if (Status s = drawIndexedWithProgram(w, desc, gm.indexCount, static_cast<uint32_t>(stateWords), writeState(add)); !s) return s;
+        const auto blendOnly = [&](cmdbuf::CommandWriter& c) { return gcm::setBlend(c, add); };
+        if (Status s = drawIndexedWithProgram(w, desc, gm.indexCount, static_cast<uint32_t>(gcm::kSetBlendWords), blendOnly); !s) return s;
         ++drawn;
         uberLights += chosen.size();
     }
