@@ -254,6 +254,19 @@ TEST(Transparent, UberLightsAreTheMostInfluentialInRange) {
     EXPECT_EQ(chosen[2].index, 5u);
     EXPECT_EQ(chosen[3].index, 2u);
     for (size_t i = 1; i < chosen.size(); ++i) EXPECT_GE(chosen[i - 1].score, chosen[i].score);
+    // A spot aimed away from the object is left out, one aimed at it is scored like a point light.
+    Light away;
+    away.type = LightType::kSpot;
+    away.position = glm::vec3(2.5f, 0, 0);  // outside the bounds' sphere (radius √3)
+    away.direction = glm::vec3(1, 0, 0);
+    away.intensity = 50.0f;
+    away.range = 10.0f;
+    away.outerCone = 0.5f;
+    s.lights.push_back(away);
+    EXPECT_EQ(chooseUberLights(ctx, b, sun)[0].index, 1u) << "the spot aimed away takes no slot";
+    s.lights.back().direction = glm::vec3(-1, 0, 0);
+    EXPECT_EQ(chooseUberLights(ctx, b, sun)[0].index, 6u) << "the spot aimed at the object is the strongest";
+    s.lights.pop_back();
     // Brighter sun: it takes a slot; lights off: the sun alone.
     sun.radiance = glm::vec3(5.0f);
     const std::vector<UberLight> withSun = chooseUberLights(ctx, b, sun);

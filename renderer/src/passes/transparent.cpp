@@ -21,9 +21,11 @@ std::vector<UberLight> chooseUberLights(const PassContext& ctx, const Bounds& b,
     const Scene& scene = ctx.scene;
     std::vector<UberLight> all;
     // A light's influence on the object: its radiance at the nearest point of the object's bounds,
-    // with the lights' own falloff (passes/lights.cpp: (1 − d²/r²)², 0 beyond the range). Spot
-    // cones are not scored: a spot whose cone misses the object wastes a slot, never drops light
-    // it gives. The sun: its radiance, everywhere.
+    // with the lights' own falloff (passes/lights.cpp: (1 − d²/r²)², 0 beyond the range). A spot
+    // whose cone misses the bounds' sphere entirely is left out; the cone's profile is not scored
+    // otherwise. The sun: its radiance, everywhere.
+    const glm::vec3 centre = b.center();
+    const float radius = b.radius();
     if (ctx.opt.lights)
         for (uint32_t i = 0; i < scene.lights.size(); ++i) {
             const Light& l = scene.lights[i];
@@ -32,6 +34,14 @@ std::vector<UberLight> chooseUberLights(const PassContext& ctx, const Bounds& b,
             const glm::vec3 d = q - l.position;
             const float d2 = glm::dot(d, d);
             if (d2 >= range * range) continue;
+            if (l.type == LightType::kSpot) {
+                const glm::vec3 toCentre = centre - l.position;
+                const float dc = glm::length(toCentre);
+                if (dc > radius && glm::length(l.direction) > 0.0f) {
+                    const float angle = std::acos(std::clamp(glm::dot(toCentre / dc, glm::normalize(l.direction)), -1.0f, 1.0f));
+                    if (angle - std::asin(radius / dc) > std::min(l.outerCone, 1.45f)) continue;  // the cone misses the sphere
+                }
+            }
             const float f = 1.0f - d2 / (range * range);
             const float score = l.intensity * glm::dot(l.color, glm::vec3(0.2126f, 0.7152f, 0.0722f)) * f * f;
             if (score > 0.0f) all.push_back({score, i});
