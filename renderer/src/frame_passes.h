@@ -46,8 +46,8 @@ struct FrameSurfaces {
 };
 
 // Declares the passes — setup, geometry, sky, lights (with the shadow maps between each spot's
-// query and its shading), resolve, tone map — into `graph` (not compiled). `ctx` and `work` must
-// outlive the graph's records.
+// query and its shading), the sun's, transparent, resolve, tone map — into `graph` (not
+// compiled). `ctx` and `work` must outlive the graph's records.
 FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, FrameWork& work);
 
 // The surface layout the passes address, from the compiled graph.
