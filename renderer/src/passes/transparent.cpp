@@ -88,7 +88,7 @@ Status writeTransparent(alloc::SubListWriter& w, const PassContext& ctx, const F
     // RT0 alone with the G-buffer's depth and stencil (the same MSAA surface: every sample tested
     // against its own depth and blended on its own), depth test LEQUAL without writes. Every
     // state the draws rely on is set: the lights and the sun leave stencil, depth bounds, cull
-    // face and blend as they needed them.
+    // face, blend and conditional rendering as they needed them.
     cmdbuf::CommandWriter& cw = w.writer();
     gcm::SurfaceDesc target = gbufferSurface(opt, res.layout);
     target.target = gcm::SurfaceTarget::TARGET_0;
@@ -97,6 +97,7 @@ Status writeTransparent(alloc::SubListWriter& w, const PassContext& ctx, const F
                     cw.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) && cw.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
                     cw.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
                     cw.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) &&
+                    cw.put(a::NV4097_SET_RENDER_ENABLE{.mode = gcm::RenderEnableMode::always, .report = 0}) &&
                     cw.put(a::NV4097_SET_CULL_FACE{.face = gcm::CullFace::BACK});
     if (!ok) return w.result(false);
 
