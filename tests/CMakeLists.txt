@@ -209,6 +209,9 @@ add_test(NAME cli.render_camera_move
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cellframe> -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/app/render_camera_move.cmake)
 set_tests_properties(cli.render_camera_move PROPERTIES LABELS "app;cli;renderer" TIMEOUT 600)
+# --no-transparent: the street's glass left out, said so in the stats.
+cellframe_cli_test(render_no_transparent ARGS "render;--detail;0.1;--size;96x64;--no-transparent;--json;--quiet;--out;render_no_transparent"
+                   EXIT 0 MATCH "\"transparent\": {[^}]*\"enabled\": false,[^}]*\"objects\": 0")
 cellframe_cli_test(render_bad_camera_move ARGS "render;--camera-move;1,2;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--camera-move")
 # A glTF directional light is the sun, with its cascades' shadows.
 add_test(NAME cli.render_gltf_directional_light_casts_sun_shadows
@@ -311,3 +314,10 @@ cellframe_cli_test(render_bad_white_point ARGS "render;--white-point;0;--size;64
 cellframe_cli_test(render_bad_exposure_key ARGS "render;--exposure-key;-1;--size;64x48;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--exposure-key")
 cellframe_cli_test(render_bad_adaptation ARGS "render;--adaptation-rate;nan;--size;64x48;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--adaptation-rate")
 cellframe_cli_test(render_bad_vignette ARGS "render;--vignette-strength;1.5;--size;64x48;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--vignette-strength")
+# The forward pass's transparent objects: glTF BLEND blended back to front, the switch, the
+# uber-lights, determinism over SPUs and allocators, a golden image.
+cellframe_test(renderer_forward_test
+  SOURCES renderer/forward_test.cpp
+  DEPS cellframe::renderer cellframe_test_support
+  LABELS "renderer")
+target_include_directories(renderer_forward_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src ${CMAKE_CURRENT_SOURCE_DIR})

@@ -31,6 +31,7 @@ struct FrameWork {
     float adaptation = 1.0f;
     bool adaptationHistory = false;
     std::array<SunCasterCounts, kMaxSunCascades> sunCasters{};  // each written by its cascade's shadow job
+    TransparentCounts transparent;  // written by the transparent pass's job
 
     void reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights);
 };
@@ -52,8 +53,8 @@ struct FrameSurfaces {
 };
 
 // Declares the passes — setup, geometry, sky, lights (with the shadow maps between each spot's
-// query and its shading), resolve, exposure, tone map, grading, vignette — into `graph` (not compiled). `ctx` and `work` must
-// outlive the graph's records.
+// query and its shading), the sun's, transparent, resolve, exposure, tone map, grading,
+// vignette — into `graph` (not compiled). `ctx` and `work` must outlive the graph's records.
 FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, FrameWork& work);
 
 // The surface layout the passes address, from the compiled graph.

@@ -15,6 +15,7 @@
 #include "renderer/color_lut.h"
 #include "renderer/frame.h"
 #include "renderer/scene_spec.h"
+#include "support/effects.h"
 #include "support/png.h"
 #include "support/reduced_street.h"
 
@@ -25,13 +26,7 @@ using testing::reducedStreet;
 using testing::smallFrame;
 
 // Every post pass but the ones a test looks at off, so each test sees its own effect only.
-RenderOptions postOff() {
-    RenderOptions o = smallFrame();
-    o.autoExposure = false;
-    o.grading = false;
-    o.vignette = false;
-    return o;
-}
+RenderOptions postOff() { return testing::withoutEffects(smallFrame()); }
 
 FrameResult renderOne(const RenderOptions& o, uint64_t frame = 2, const Camera* camera = nullptr) {
     auto r = FrameRenderer::create(reducedStreet(), o);
