@@ -277,6 +277,13 @@ cellframe_test(renderer_sun_test
   DEPS cellframe::renderer
   LABELS "renderer")
 target_include_directories(renderer_sun_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src ${CMAKE_CURRENT_SOURCE_DIR})
+# The forward pass's particles and coronas: determinism, where they change the image, the coronas'
+# conditional rendering and fade, golden images.
+cellframe_test(renderer_particles_test
+  SOURCES renderer/particles_test.cpp
+  DEPS cellframe::renderer cellframe_test_support
+  LABELS "renderer")
+target_include_directories(renderer_particles_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src ${CMAKE_CURRENT_SOURCE_DIR})
 # The frame's state across frames: camera motion in RT2, per-frame probe light of dynamic objects.
 cellframe_test(renderer_frame_history_test
   SOURCES renderer/frame_history_test.cpp

@@ -113,6 +113,8 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.sunDistance = o.sunDistance;
     ro.sunStable = !o.noStableCsm;
     ro.sunMask = !o.noSunMask;
+    ro.particles = !o.noParticles;
+    ro.coronas = !o.noCoronas;
     ro.sunDepthBounds = !o.noCascadeDepthBounds;
     ro.sunCasterCulling = !o.noCasterCulling;
     ro.sunMsaa = o.sunMsaa == "full" ? render::RenderOptions::SunMsaa::kFull

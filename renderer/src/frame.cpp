@@ -1,5 +1,6 @@
 #include "renderer/frame.h"
 
+#include <algorithm>
 #include <atomic>
 #include <memory>
 #include <optional>
@@ -78,6 +79,17 @@ Status FrameRenderer::Impl::init() {
     if (scene.lights.size() > kMaxLights)
         return Error{"too many lights", scene.source, std::to_string(scene.lights.size()) + " lights (at most " + std::to_string(kMaxLights) + ")"};
 
+    if (opt.coronas) {
+        for (uint32_t i = 0; i < scene.lights.size(); ++i)
+            if (scene.lights[i].corona) work.coronas.lights.push_back(i);
+        if (work.coronas.lights.size() > kMaxCoronas)
+            return Error{"too many coronas", scene.source,
+                         std::to_string(work.coronas.lights.size()) + " lights with a corona (at most " + std::to_string(kMaxCoronas) + ")"};
+        work.coronas.fade.assign(work.coronas.lights.size(), 0.0f);
+        work.coronas.visible.assign(work.coronas.lights.size(), 0.0f);
+        work.coronas.samples.assign(work.coronas.lights.size(), 0u);
+    }
+
     // Local memory: the graph's surfaces from offset 0 (the G-buffer super-sampled, the shadow
     // maps, the post targets), then the scene.
     if (sunEnabled(scene, opt)) sunBounds = sunSceneBounds(scene);
@@ -129,6 +141,11 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     work.reset(fv, t, tPrev, splitGeometry(ctx, fv, t), lightCount);
     work.sun = planSun(ctx, camera, fv, t, sunBounds);
+    work.emitters = particleEmitterOrder(ctx, fv);
+    // The coronas' fades move towards what the previous frame's queries measured (read after that
+    // frame): a function of the frames rendered before only.
+    for (size_t j = 0; j < work.coronas.fade.size(); ++j)
+        work.coronas.fade[j] += kCoronaFade * (work.coronas.visible[j] - work.coronas.fade[j]);
     const std::vector<ListJob> jobs = graph.jobs();
 
     observer.begin(graph.passNames());
@@ -185,6 +202,19 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
             ++st.lights.skippedByQuery;
     }
     if (!opt.lights) st.lights.culled = st.lights.total;
+    // The coronas' queries, read once the frame is done (by the next frame's fade).
+    for (size_t j = 0; j < work.coronas.lights.size(); ++j) {
+        const uint32_t n = work.coronas.samples[j];
+        const uint32_t passed =
+            n > 0 ? runner->rsx().memory().readReport((kFirstCoronaReport + static_cast<uint32_t>(j)) * gpu::kReportStride).value : 0;
+        work.coronas.visible[j] = n > 0 ? std::min(1.0f, static_cast<float>(passed) / static_cast<float>(n)) : 0.0f;
+        st.coronas.push_back({work.coronas.lights[j], work.coronas.fade[j], work.coronas.visible[j], n});
+    }
+    st.particles.emitters = opt.particles ? scene.emitters.size() : 0;
+    st.particles.emittersInView = work.emitters.size();
+    st.particles.simulated = work.particles.simulated.load();
+    st.particles.drawn = work.particles.drawn.load();
+    st.particles.vertexBytes = work.particles.vertexBytes.load();
     for (uint8_t v : work.shadowed) st.lights.shadowed += v;
     st.lights.shadowCasters = work.casters.load();
     st.sunIntensity = work.sun.intensity;

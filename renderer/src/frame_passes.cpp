@@ -21,6 +21,11 @@ void FrameWork::reset(const FrameView& view, double time, double timePrev, Geome
     modes.assign(lights, LightMode::kCulled);
     shadowed.assign(lights, 0);
     sunCasters = {};
+    emitters.clear();
+    particles.simulated.store(0, std::memory_order_relaxed);
+    particles.drawn.store(0, std::memory_order_relaxed);
+    particles.vertexBytes.store(0, std::memory_order_relaxed);
+    std::fill(coronas.samples.begin(), coronas.samples.end(), 0u);
 }
 
 namespace {
@@ -99,6 +104,16 @@ std::vector<ListJob> sunCascadeJobs(const PassContext& ctx, FrameWork& work, uin
     jobs.push_back({"sun cascade " + std::to_string(i), [&ctx, &work, i, map](alloc::SubListWriter& w, int) {
                         return writeSunCascade(w, ctx, work.sun, i, map, work.fv);
                     }});
+    return jobs;
+}
+
+// The particles: one job per emitter in view, furthest first (FrameWork::emitters).
+std::vector<ListJob> particleJobs(const PassContext& ctx, FrameWork& work) {
+    std::vector<ListJob> jobs;
+    for (uint32_t e : work.emitters)
+        jobs.push_back({"particles " + ctx.scene.emitters[e].name, [&ctx, &work, e](alloc::SubListWriter& w, int) {
+                            return writeParticles(w, ctx, e, work.fv, work.t, work.particles);
+                        }});
     return jobs;
 }
 
@@ -193,6 +208,24 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
                 [&ctx, &work, i](const FrameGraph&) { return sunCascadeJobs(ctx, work, i); });
         }
     }
+    // The forward pass (docs/RENDERER.md "Forward pass: particles and coronas"): blended into RT0's
+    // samples over the G-buffer's depth (test on, write off).
+    if (opt.particles && !ctx.scene.emitters.empty())
+        graph.addPass(
+            "particles",
+            [&](PassBuilder& b) {
+                b.read(s.depth);
+                b.write(s.rt[0]);
+            },
+            [&ctx, &work](const FrameGraph&) { return particleJobs(ctx, work); });
+    if (opt.coronas && !work.coronas.lights.empty())
+        graph.addPass(
+            "coronas",
+            [&](PassBuilder& b) {
+                b.read(s.depth);
+                b.write(s.rt[0]);
+            },
+            oneJob("coronas", [&ctx, &work](alloc::SubListWriter& w) { return writeCoronas(w, ctx, work.fv, work.coronas); }));
     graph.addPass(
         "resolve",
         [&](PassBuilder& b) {

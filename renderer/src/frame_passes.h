@@ -27,6 +27,11 @@ struct FrameWork {
     std::vector<uint8_t> shadowed;  // per light
     SunPlan sun;
     std::array<SunCasterCounts, kMaxSunCascades> sunCasters{};  // each written by its cascade's shadow job
+    std::vector<uint32_t> emitters;  // the emitters in view, furthest first: one particle job each
+    ParticleCounts particles;
+    // The coronas: set up once per renderer, their fades carried from frame to frame (reset()
+    // keeps them; the renderer moves them on before each frame).
+    CoronaWork coronas;
 
     void reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights);
 };

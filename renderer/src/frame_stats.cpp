@@ -85,6 +85,18 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
         j["sun"] = {{"cascades", cascades}, {"intensity", s.sunIntensity}, {"baked_objects", s.sunBakedObjects}, {"lightning", o.lightning}, {"split_lambda", o.sunLambda}, {"distance", o.sunDistance}, {"stable", o.sunStable},
                     {"mask", o.sunMask}, {"depth_bounds", o.sunDepthBounds}, {"caster_culling", o.sunCasterCulling}};
     }
+    {
+        json coronas = json::array();
+        uint64_t queried = 0, drawn = 0;
+        for (const FrameStats::Corona& c : s.coronas) {
+            queried += c.querySamples > 0;
+            drawn += c.querySamples > 0 && c.visible > 0 && c.fade >= 1.0f / 1024.0f;
+            coronas.push_back({{"light", scene.lights[c.light].name}, {"fade", c.fade}, {"visible", c.visible}, {"query_samples", c.querySamples}});
+        }
+        j["particles"] = {{"enabled", o.particles}, {"emitters", s.particles.emitters}, {"emitters_in_view", s.particles.emittersInView},
+                          {"simulated", s.particles.simulated}, {"drawn", s.particles.drawn}, {"vertex_bytes", s.particles.vertexBytes}};
+        j["coronas"] = {{"enabled", o.coronas}, {"count", s.coronas.size()}, {"queried", queried}, {"drawn", drawn}, {"lights", coronas}};
+    }
     if (s.reuseChecked)
         j["reuse_check"] = {{"blocks_checked", s.reuseClaimsChecked}, {"reads_checked", s.reuseReadsChecked},
                             {"violations", s.reuseViolations},

@@ -553,9 +553,54 @@ void fpSun(FragmentQuad& q) {
     }
 }
 
+// The forward pass's quads: the corner as the SPU placed it, through constants 0–3.
+void vpParticle(const VertexIn& in, const float* c, VertexOut& out) {
+    const float p[4] = {in.attr[0][0], in.attr[0][1], in.attr[0][2], 1.0f};
+    for (int i = 0; i < 4; ++i) out.position[i] = dot4(constant(c, static_cast<uint32_t>(i)), p);
+    for (int i = 0; i < 4; ++i) out.varyings[0][i] = in.attr[1][i];
+    out.varyings[1][0] = in.attr[2][0], out.varyings[1][1] = in.attr[2][1];
+    out.varyings[1][2] = out.varyings[1][3] = 0.0f;
+}
+
+// A soft disc: 1 at the centre, falling smoothly to 0 at the quad's inscribed circle.
+inline float discWeight(float u, float v) {
+    const float w = saturate(1.0f - (u * u + v * v));
+    return w * w;
+}
+
+template <bool kAdditive>
+void fpParticle(FragmentQuad& q) {
+    for (int p = 0; p < 4; ++p) {
+        const float w = discWeight(q.varyings[1][0][p], q.varyings[1][1][p]);
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = q.varyings[0][i][p] * w;
+        if constexpr (kAdditive)
+            q.color[0][3][p] = 0.2126f * q.color[0][0][p] + 0.7152f * q.color[0][1][p] + 0.0722f * q.color[0][2][p];
+        else
+            q.color[0][3][p] = q.varyings[0][3][p] * w;  // the coverage the blend scales what is behind by
+    }
+}
+
+// A corona: a glow falling to 0 at the quad's inscribed circle and a thin horizontal streak.
+void fpCorona(FragmentQuad& q) {
+    constexpr float kFall = 6.0f;
+    const float edge = std::exp(-kFall);
+    for (int p = 0; p < 4; ++p) {
+        const float u = q.varyings[1][0][p], v = q.varyings[1][1][p];
+        const float d = u * u + v * v;
+        float w = 0.0f;
+        if (d < 1.0f) w = (std::exp(-kFall * d) - edge) / (1.0f - edge) + 0.35f * std::exp(-300.0f * v * v) * (1.0f - std::abs(u));
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = q.varyings[0][i][p] * w;
+        q.color[0][3][p] = 0.2126f * q.color[0][0][p] + 0.7152f * q.color[0][1][p] + 0.0722f * q.color[0][2][p];
+    }
+}
+
 }  // namespace
 
 void registerPrograms(gpu::ProgramRegistry& r) {
+    r.addVertex(kVpParticle, {"particle quad", vpParticle, 2});
+    r.addFragment(kFpParticle, {"particle (premultiplied)", fpParticle<false>, 2, false});
+    r.addFragment(kFpParticleAdditive, {"particle (additive)", fpParticle<true>, 2, false});
+    r.addFragment(kFpCorona, {"corona", fpCorona, 2, false});
     r.addVertex(kVpGeometryStatic, {"geometry (baked light)", vpGeometryStatic, 6});
     r.addVertex(kVpGeometryDynamic, {"geometry (SH light)", vpGeometryDynamic, 6});
     r.addVertex(kVpFullScreen, {"full screen", vpFullScreen, 1});

@@ -14,6 +14,13 @@ inline constexpr uint32_t kVpGeometryDynamic = 1;  // per-object SH
 inline constexpr uint32_t kVpFullScreen = 2;       // attribute 0 = NDC xy
 inline constexpr uint32_t kVpLightVolume = 3;      // attribute 0 = position, constants 0–3 = MVP
 inline constexpr uint32_t kVpSunShadow = 4;        // attribute 0 = position; a cascade's map (below)
+// The forward pass's camera-facing quads (particles, coronas), their corners expanded on the SPU:
+// attribute 0 = position xyz, 1 = colour rgba (premultiplied, RT0's scale), 2 = corner uv in
+// [−1, 1]; transform constants 0–3 = the rows of the matrix to clip space (the view-projection,
+// or the identity for positions already in clip space). Varyings: 0 = colour, 1 = uv.
+inline constexpr uint32_t kVpParticle = 12;
+inline constexpr uint32_t kParticleVertexFloats = 9;  // position 3f, colour 4f, uv 2f
+inline constexpr uint32_t kParticleVertexStride = kParticleVertexFloats * 4;
 
 // Fragment program ids (the first word of a program descriptor).
 inline constexpr uint32_t kFpGBuffer = 1;
@@ -31,6 +38,14 @@ inline constexpr uint32_t kFpLightSpotShadowed = 23;
 inline constexpr uint32_t kFpSunMask = 24;     // kills pixels whose samples all have sun occlusion 0
 inline constexpr uint32_t kFpSun = 25;         // one sun cascade, every sample lit
 inline constexpr uint32_t kFpSunReduced = 26;  // one lighting equation per pixel (the closest sample)
+// The forward pass (docs/RENDERER.md "Forward pass: particles and coronas"), no constants: each
+// shapes its quad's colour by the distance from the centre (uv).
+//   particle: a soft disc, premultiplied (blend ONE, ONE_MINUS_SRC_ALPHA): rgb and a scaled alike
+//   particle (additive): a soft disc, added (ONE, ONE); a = the added luminance / kAccumScale
+//   corona: a flare (a glow and a horizontal streak) added, a = its luminance / kAccumScale
+inline constexpr uint32_t kFpParticle = 70;
+inline constexpr uint32_t kFpParticleAdditive = 71;
+inline constexpr uint32_t kFpCorona = 72;
 inline constexpr uint32_t kShadowMapSize = 512;  // D24S8, one per shadow-casting spot / Frankenstein light
 
 // Fragment constants of the light programs (vec4 each). Units 0–3: depth (DEPTH24_D8, raw),

@@ -31,6 +31,15 @@ const char* lightTypeName(LightType t) {
     return "?";
 }
 
+const char* emitterKindName(EmitterKind k) {
+    switch (k) {
+        case EmitterKind::kSmoke: return "smoke";
+        case EmitterKind::kSparks: return "sparks";
+        case EmitterKind::kDust: return "dust";
+    }
+    return "?";
+}
+
 Bounds Scene::worldBounds() const {
     Bounds b;
     for (size_t i = 0; i < objects.size(); ++i) {

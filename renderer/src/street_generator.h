@@ -95,6 +95,7 @@ public:
         dynamics();
         flushChunks();
         lights();
+        emitters();
         cameras();
         return std::move(m_scene);
     }
@@ -127,6 +128,7 @@ private:
     void props();
     void dynamics();
     void lights();
+    void emitters();
     void cameras();
 
     // The static mesh for `material` on `side` in the stretch of street around z, with its

@@ -21,9 +21,11 @@ void StreetGenerator::lights() {
             l.innerCone = 0.55f, l.outerCone = 0.8f;
             l.castsShadows = (lamp % 2) == 0;
             l.minShadowSize = 0.06f;
+            l.corona = true;
         } else {
             Light& l = addLight("lamp" + std::to_string(lamp), LightType::kPoint, head, sodium, 4.0f, rng.range(10.0f, 13.0f));
             l.minShadowSize = 0.08f;
+            l.corona = true;
         }
         ++lamp;
     }
@@ -84,6 +86,54 @@ void StreetGenerator::lights() {
         l.minShadowSize = 0.01f;
         l.casterBias = 0.5f;  // include small casters: the flash is right next to them
     }
+}
+
+// The particle emitters (docs/RENDERER.md "Forward pass: particles and coronas"): smoke over the
+// first fires (the burning barrels and rubble), sparks showering from a broken street lamp and
+// from the first broken cable, dust drifting in the air down the street. Each its own seed.
+void StreetGenerator::emitters() {
+    Rng rng = stream(6);
+    auto add = [&](std::string name, EmitterKind kind, const glm::vec3& p) -> Emitter& {
+        Emitter& e = m_scene.emitters.emplace_back();
+        e.name = std::move(name);
+        e.kind = kind;
+        e.position = p;
+        e.seed = rng.next();
+        return e;
+    };
+    for (size_t i = 0; i < m_fires.size() && i < 4; ++i) {
+        Emitter& e = add("smoke" + std::to_string(i), EmitterKind::kSmoke, m_fires[i] + glm::vec3(0.0f, 0.2f, 0.0f));
+        e.extent = glm::vec3(0.2f, 0.1f, 0.2f);
+        e.velocity = glm::vec3(0.35f, 0.9f, -0.1f);  // rising, drifting in a light wind
+        e.spread = 0.25f;
+        e.rate = 12.0f;
+        e.lifetime = 4.0f;
+        e.size = 0.25f;
+        e.growth = 0.35f;
+        e.color = glm::vec3(0.09f, 0.085f, 0.08f);  // soot
+        e.opacity = 0.9f;
+    }
+    auto sparks = [&](std::string name, const glm::vec3& p) {
+        Emitter& e = add(std::move(name), EmitterKind::kSparks, p);
+        e.extent = glm::vec3(0.05f);
+        e.velocity = glm::vec3(0.0f, 0.6f, 0.0f);
+        e.spread = 1.6f;
+        e.rate = 40.0f;
+        e.lifetime = 0.7f;
+        e.size = 0.035f;
+        e.color = glm::vec3(3.2f, 2.4f, 1.4f);  // hot metal
+    };
+    if (m_lamps.size() > 1) sparks("sparks_lamp1", glm::vec3(m_lamps[1] * glm::vec4(1.3f, 5.1f, 0.0f, 1.0f)));
+    if (!m_sparks.empty()) sparks("sparks_cable0", m_sparks[0]);
+    Emitter& dust = add("dust", EmitterKind::kDust, glm::vec3(0.0f, 2.5f, -14.0f));
+    dust.extent = glm::vec3(6.0f, 2.0f, 14.0f);
+    dust.velocity = glm::vec3(0.15f, 0.02f, 0.0f);
+    dust.spread = 0.05f;
+    dust.rate = 40.0f;
+    dust.lifetime = 5.0f;
+    dust.size = 0.025f;
+    dust.color = glm::vec3(0.6f, 0.55f, 0.5f);
+    dust.opacity = 0.6f;
 }
 
 }  // namespace cf::render::street

@@ -67,6 +67,10 @@ struct RenderOptions {
     // baked occlusion) to a second target, read back as the G-buffer channel sun.shadow.
     bool sunShadowLayer = false;
     bool lightning = false;            // play the scene's lightning flashes (Sun::flashes) over the frames
+    // The forward pass (docs/RENDERER.md "Forward pass: particles and coronas"): the scene's
+    // particle emitters, and the coronas of the lights that have one.
+    bool particles = true;
+    bool coronas = true;
     // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
     // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes
     // render() fail with kCheckFailed. `inject` plants one of the allocator's deliberate bugs
@@ -138,6 +142,21 @@ struct FrameStats {
     std::vector<SunCascade> sunCascades;
     float sunIntensity = 0;  // this frame's, lightning included
     uint64_t sunBakedObjects = 0;  // objects with the sun in their light map (Object::sunBaked)
+    // The particles: emitters in view (their jobs), particles simulated and drawn (in the view
+    // frustum), the bytes of vertices embedded in the frame's command memory.
+    struct Particles {
+        uint64_t emitters = 0, emittersInView = 0, simulated = 0, drawn = 0, vertexBytes = 0;
+    } particles;
+    // Per corona (RenderOptions::coronas): its light, the intensity it was drawn with (its fade),
+    // and what its query measured this frame — the samples of its quad when nothing hides it
+    // (0: not queried, out of view) and the fraction of them that passed (the next frame's fade
+    // moves towards it).
+    struct Corona {
+        uint32_t light = 0;
+        float fade = 0, visible = 0;
+        uint32_t querySamples = 0;
+    };
+    std::vector<Corona> coronas;
     uint64_t imageHash = 0;     // the final LDR image
     uint64_t gbufferHash = 0;   // every G-buffer surface, all samples
 };

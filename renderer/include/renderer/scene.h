@@ -132,6 +132,33 @@ struct Light {
     float minShadowSize = 0.05f;
     float casterBias = 1.0f;   // scales the casters' thresholds (< 1 includes more casters)
     float depthBias = 0.002f;  // shadow-map compare bias (window depth)
+    // A corona (flare) at the light (docs/RENDERER.md "Forward pass: particles and coronas"):
+    // drawn where an occlusion query over a small quad at the light passes, its radius in metres.
+    bool corona = false;
+    float coronaSize = 0.8f;
+};
+
+// A particle emitter (docs/RENDERER.md "Forward pass: particles and coronas"). Its particles are
+// a closed-form function of (seed, scene time): particle k is born at k / rate and lives
+// `lifetime` seconds, its random terms hashed from (seed, k) — the emitter has always been
+// running, so a frame at time t shows the same particles however it was reached.
+enum class EmitterKind : uint8_t { kSmoke, kSparks, kDust };
+const char* emitterKindName(EmitterKind k);
+
+struct Emitter {
+    std::string name;
+    EmitterKind kind = EmitterKind::kSmoke;
+    glm::vec3 position{0.0f};   // the source (smoke, sparks) or the centre of the volume (dust)
+    glm::vec3 extent{0.2f};     // half size of the box particles are born in
+    glm::vec3 velocity{0.0f, 1.0f, 0.0f};  // mean velocity at birth (m/s)
+    float spread = 0.3f;        // random velocity at birth, each axis in ±spread (m/s)
+    float rate = 20.0f;         // particles born per second
+    float lifetime = 3.0f;      // seconds
+    float size = 0.3f;          // radius at birth (m)
+    float growth = 0.0f;        // radius growth (m/s)
+    glm::vec3 color{0.5f};      // smoke, dust: albedo (lit); sparks: emitted radiance
+    float opacity = 0.5f;       // peak coverage of one particle (smoke, dust)
+    uint64_t seed = 1;
 };
 
 struct Camera {
@@ -186,6 +213,7 @@ struct Scene {
     std::vector<Mesh> meshes;
     std::vector<Object> objects;
     std::vector<Light> lights;
+    std::vector<Emitter> emitters;
     std::vector<Camera> cameras;
     Sun sun;
     glm::vec3 skyColor{0.35f, 0.42f, 0.55f};     // sky radiance for the bake

@@ -31,8 +31,12 @@ namespace cf::render {
 inline constexpr uint32_t kPassLabel = display::labels::kPassEnd;
 
 // Light i's occlusion query lands in report entry kFirstLightReport + i (local report area).
+// The report area's top quarter belongs to the coronas (corona j's query in kFirstCoronaReport +
+// j), so the lights stop below it: at most 1520 lights, 512 coronas.
 inline constexpr uint32_t kFirstLightReport = 16;
-inline constexpr uint32_t kMaxLights = gpu::kReportCount - kFirstLightReport;
+inline constexpr uint32_t kFirstCoronaReport = 1536;
+inline constexpr uint32_t kMaxLights = kFirstCoronaReport - kFirstLightReport;
+inline constexpr uint32_t kMaxCoronas = gpu::kReportCount - kFirstCoronaReport;
 
 struct PassContext {
     const Scene& scene;
@@ -124,6 +128,36 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
                        const FrameView& fv);
 // The sun.shadow layer (RenderOptions::sunShadowLayer) cleared to 0: no sun where no cascade writes.
 Status writeSunShadowClear(alloc::SubListWriter& w, const PassContext& ctx);
+
+// particles.cpp: the forward pass's particles (docs/RENDERER.md "Forward pass: particles and
+// coronas"). The emitters in view, furthest first (the PPU's order of their jobs).
+std::vector<uint32_t> particleEmitterOrder(const PassContext& ctx, const FrameView& fv);
+struct ParticleCounts {
+    std::atomic<uint64_t> simulated{0}, drawn{0}, vertexBytes{0};
+};
+// Emitter `index`'s job: simulates its particles at `t`, lights them per vertex (ambient from the
+// probe grid, the sun, its nearest lights), sorts them back to front and draws them as quads
+// whose vertices are embedded in the chunk of the draw that reads them.
+Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, double t,
+                      ParticleCounts& counts);
+
+// coronas.cpp: the coronas. Corona j is light `lights[j]` (the lights with Light::corona).
+// Per frame, each corona's visibility fades towards the visible fraction its query measured in
+// the previous frame: fade += kCoronaFade · (visible − fade), so a step from hidden to fully
+// visible (or back) is within 5 % of its end after kCoronaFadeFrames frames
+// ((1 − 0.35)^7 = 0.049).
+inline constexpr float kCoronaFade = 0.35f;
+inline constexpr uint32_t kCoronaFadeFrames = 7;
+struct CoronaWork {
+    std::vector<uint32_t> lights;   // per corona, its light
+    std::vector<float> fade;        // per corona: this frame's intensity (from the frames before)
+    std::vector<float> visible;     // per corona: the previous frame's visible fraction
+    std::vector<uint32_t> samples;  // per corona, written by its job: the query quad's samples (0 = no query)
+};
+// The coronas' job: per corona in view, an occlusion query over a small window-aligned quad at
+// the light (depth test, no colour: the null program) into its report, then its flare added into
+// RT0 under conditional rendering on that query, at `fade`'s intensity.
+Status writeCoronas(alloc::SubListWriter& w, const PassContext& ctx, const FrameView& fv, CoronaWork& work);
 
 // resolve.cpp, tone_map.cpp: the post chain (provisional).
 Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx);
