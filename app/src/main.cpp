@@ -105,6 +105,8 @@ int main(int argc, char** argv) {
     renderCmd->add_flag("--no-caster-culling", render.noCasterCulling, "Every shadow caster into every sun cascade");
     renderCmd->add_option("--sun-msaa", render.sunMsaa, "The sun's MSAA mode: per-cascade (default), full or reduced");
     renderCmd->add_flag("--no-particles", render.noParticles, "Leave out the forward pass's particles (smoke, sparks, dust)");
+    renderCmd->add_flag("--particles-half-res", render.particlesHalfRes,
+                        "The particles at half resolution (over a half-size depth), upsampled into the frame by depth");
     renderCmd->add_flag("--no-coronas", render.noCoronas, "Leave out the lights' coronas (occlusion-queried flares)");
     renderCmd->add_option("--small-light", render.smallLightFraction, "Lights smaller than this fraction of the diagonal FOV skip the stencil pass");
     renderCmd->add_option("--frames", render.frames, "Frames to render (scene time advances 1/30 s a frame); images of the last");

@@ -115,6 +115,7 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.sunMask = !o.noSunMask;
     ro.particles = !o.noParticles;
     ro.coronas = !o.noCoronas;
+    ro.particlesHalfRes = o.particlesHalfRes;
     ro.sunDepthBounds = !o.noCascadeDepthBounds;
     ro.sunCasterCulling = !o.noCasterCulling;
     ro.sunMsaa = o.sunMsaa == "full" ? render::RenderOptions::SunMsaa::kFull

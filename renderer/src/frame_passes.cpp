@@ -110,6 +110,8 @@ std::vector<ListJob> sunCascadeJobs(const PassContext& ctx, FrameWork& work, uin
 // The particles: one job per emitter in view, furthest first (FrameWork::emitters).
 std::vector<ListJob> particleJobs(const PassContext& ctx, FrameWork& work) {
     std::vector<ListJob> jobs;
+    if (ctx.opt.particlesHalfRes)
+        jobs.push_back({"particles clear", [&ctx](alloc::SubListWriter& w, int) { return writeParticleClear(w, ctx); }});
     for (uint32_t e : work.emitters)
         jobs.push_back({"particles " + ctx.scene.emitters[e].name, [&ctx, &work, e](alloc::SubListWriter& w, int) {
                             return writeParticles(w, ctx, e, work.fv, work.t, work.particles);
@@ -210,14 +212,40 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
     }
     // The forward pass (docs/RENDERER.md "Forward pass: particles and coronas"): blended into RT0's
     // samples over the G-buffer's depth (test on, write off).
-    if (opt.particles && !ctx.scene.emitters.empty())
+    // Half resolution: the half-size depth, the particles into a half-size target, the upsample.
+    const bool particles = opt.particles && !ctx.scene.emitters.empty();
+    const uint32_t Wh = halfSize(opt.width), Hh = halfSize(opt.height);
+    if (particles && opt.particlesHalfRes)
+        graph.addPass(
+            "particles depth",
+            [&](PassBuilder& b) {
+                b.read(s.depth);
+                s.particlesDepth = b.create({"particles' half-size depth", Wh, Hh, 1, SurfaceFormat::kRGBA16F});
+            },
+            oneJob("particles depth", [&ctx, &work](alloc::SubListWriter& w) { return writeParticleDepth(w, ctx, work.fv); }));
+    if (particles)
         graph.addPass(
             "particles",
             [&](PassBuilder& b) {
-                b.read(s.depth);
-                b.write(s.rt[0]);
+                if (opt.particlesHalfRes) {
+                    b.read(*s.particlesDepth);
+                    s.particlesHalf = b.create({"particles, half size", Wh, Hh, 1, SurfaceFormat::kRGBA16F});
+                } else {
+                    b.read(s.depth);
+                    b.write(s.rt[0]);
+                }
             },
             [&ctx, &work](const FrameGraph&) { return particleJobs(ctx, work); });
+    if (particles && opt.particlesHalfRes)
+        graph.addPass(
+            "particles composite",
+            [&](PassBuilder& b) {
+                b.read(s.depth);
+                b.read(*s.particlesDepth);
+                b.read(*s.particlesHalf);
+                b.write(s.rt[0]);
+            },
+            oneJob("particles composite", [&ctx, &work](alloc::SubListWriter& w) { return writeParticleComposite(w, ctx, work.fv); }));
     if (opt.coronas && !work.coronas.lights.empty())
         graph.addPass(
             "coronas",
@@ -262,6 +290,8 @@ Layout layoutFromGraph(const FrameGraph& graph, const FrameSurfaces& s, const Re
     L.hdr = graph.offset(s.hdr);
     L.ldr = graph.offset(s.ldr);
     if (s.sunShadow) L.sunShadow = graph.offset(*s.sunShadow);
+    if (s.particlesHalf) L.particlesHalf = graph.offset(*s.particlesHalf);
+    if (s.particlesDepth) L.particlesDepth = graph.offset(*s.particlesDepth);
     L.end = graph.end();
     return L;
 }

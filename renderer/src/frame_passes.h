@@ -47,6 +47,7 @@ struct FrameSurfaces {
     std::vector<SurfaceId> shadowMaps;  // per shadow candidate light, in light order
     std::vector<SurfaceId> sunMaps;     // per shadowed sun cascade, nearest first
     std::optional<SurfaceId> sunShadow;  // RenderOptions::sunShadowLayer
+    std::optional<SurfaceId> particlesHalf, particlesDepth;  // RenderOptions::particlesHalfRes
 };
 
 // Declares the passes — setup, geometry, sky, lights (with the shadow maps between each spot's

@@ -20,6 +20,9 @@ struct Layout {
     uint32_t rt[4] = {}, zeta = 0, ldr = 0;
     uint32_t hdr = 0;         // the resolved frame, RGBA16F linear radiance, W × H, pitch W · 8
     uint32_t sunShadow = 0;   // RenderOptions::sunShadowLayer's target (same layout as RT0); 0 = none
+    // RenderOptions::particlesHalfRes: the half-size particles and view depth (RGBA16F,
+    // ceil(W / 2) × ceil(H / 2), pitch · 8); 0 = none.
+    uint32_t particlesHalf = 0, particlesDepth = 0;
     uint32_t end = 0;         // the first byte after the surfaces (4 KiB aligned)
 };
 

@@ -558,8 +558,8 @@ void vpParticle(const VertexIn& in, const float* c, VertexOut& out) {
     const float p[4] = {in.attr[0][0], in.attr[0][1], in.attr[0][2], 1.0f};
     for (int i = 0; i < 4; ++i) out.position[i] = dot4(constant(c, static_cast<uint32_t>(i)), p);
     for (int i = 0; i < 4; ++i) out.varyings[0][i] = in.attr[1][i];
-    out.varyings[1][0] = in.attr[2][0], out.varyings[1][1] = in.attr[2][1];
-    out.varyings[1][2] = out.varyings[1][3] = 0.0f;
+    out.varyings[1][0] = in.attr[2][0], out.varyings[1][1] = in.attr[2][1], out.varyings[1][2] = in.attr[2][2];
+    out.varyings[1][3] = 0.0f;
 }
 
 // A soft disc: 1 at the centre, falling smoothly to 0 at the quad's inscribed circle.
@@ -578,6 +578,86 @@ void fpParticle(FragmentQuad& q) {
         else
             q.color[0][3][p] = q.varyings[0][3][p] * w;  // the coverage the blend scales what is behind by
     }
+}
+
+// A stored window depth as view depth (m): constants {proj[2][2], proj[3][2], orthographic}.
+inline float viewDepthOf(float d, const float* p) {
+    if (d >= 1.0f) return kFarViewDepth;
+    const float ndc = 2.0f * d - 1.0f;
+    if (p[2] > 0.5f) return std::min(kFarViewDepth, -(ndc - p[1]) / p[0]);
+    const float den = ndc + p[0];
+    return den > 0.0f ? std::min(kFarViewDepth, p[1] / den) : kFarViewDepth;
+}
+
+// Half resolution: the soft disc, where the particle is in front of the half-size depth.
+template <bool kAdditive>
+void fpParticleHalf(FragmentQuad& q) {
+    const float* k = q.constants;
+    float u[4], v[4], depth[4][4];
+    for (int p = 0; p < 4; ++p) u[p] = q.x[p] * k[0], v[p] = q.y[p] * k[1];
+    gpu::quadSample(q, 0, u, v, depth);
+    for (int p = 0; p < 4; ++p) {
+        const float w = q.varyings[1][2][p] <= depth[p][0] ? discWeight(q.varyings[1][0][p], q.varyings[1][1][p]) : 0.0f;
+        for (int i = 0; i < 3; ++i) q.color[0][i][p] = q.varyings[0][i][p] * w;
+        q.color[0][3][p] = kAdditive ? 0.0f : q.varyings[0][3][p] * w;
+    }
+}
+
+// The half-size depth: the nearest of the 2 × 2 pixels' samples.
+void fpParticleDepth(FragmentQuad& q) {
+    const float* k = q.constants;
+    const uint32_t sx = static_cast<uint32_t>(k[0]), sy = static_cast<uint32_t>(k[1]);
+    const float W = k[2], H = k[3];
+    const float texW = W * static_cast<float>(sx), texH = H * static_cast<float>(sy);
+    float nearest[4] = {2.0f, 2.0f, 2.0f, 2.0f};
+    for (uint32_t j = 0; j < 2 * sy; ++j)
+        for (uint32_t i = 0; i < 2 * sx; ++i) {
+            float u[4], v[4], d[4][4];
+            for (int p = 0; p < 4; ++p) {
+                const float tx = std::min(std::floor(q.x[p]) * 2.0f * static_cast<float>(sx) + static_cast<float>(i), texW - 1.0f);
+                const float ty = std::min(std::floor(q.y[p]) * 2.0f * static_cast<float>(sy) + static_cast<float>(j), texH - 1.0f);
+                u[p] = (tx + 0.5f) / texW, v[p] = (ty + 0.5f) / texH;
+            }
+            gpu::quadSample(q, 0, u, v, d);
+            for (int p = 0; p < 4; ++p) nearest[p] = std::min(nearest[p], d[p][0]);
+        }
+    for (int p = 0; p < 4; ++p) {
+        const float z = viewDepthOf(nearest[p], k + 4);
+        for (int i = 0; i < 4; ++i) q.color[0][i][p] = z;
+    }
+}
+
+// The depth-aware upsample: of the 4 half-size texels around the pixel, the one whose depth is
+// nearest the pixel's (ties: the first in row order).
+void fpParticleComposite(FragmentQuad& q) {
+    const float* k = q.constants;
+    const uint32_t sx = static_cast<uint32_t>(k[0]), sy = static_cast<uint32_t>(k[1]);
+    const float W = k[2], H = k[3], Wh = k[8], Hh = k[9];
+    const float texW = W * static_cast<float>(sx), texH = H * static_cast<float>(sy);
+    float u[4], v[4], full[4][4];
+    for (int p = 0; p < 4; ++p) {
+        u[p] = (std::floor(q.x[p]) * static_cast<float>(sx) + 0.5f) / texW;
+        v[p] = (std::floor(q.y[p]) * static_cast<float>(sy) + 0.5f) / texH;
+    }
+    gpu::quadSample(q, 0, u, v, full);
+    float best[4], bu[4], bv[4];
+    for (int c = 0; c < 4; ++c) {
+        float cu[4], cv[4], d[4][4];
+        for (int p = 0; p < 4; ++p) {
+            const float hx = std::clamp(std::floor(q.x[p] * 0.5f - 0.5f) + static_cast<float>(c & 1), 0.0f, Wh - 1.0f);
+            const float hy = std::clamp(std::floor(q.y[p] * 0.5f - 0.5f) + static_cast<float>(c >> 1), 0.0f, Hh - 1.0f);
+            cu[p] = (hx + 0.5f) / Wh, cv[p] = (hy + 0.5f) / Hh;
+        }
+        gpu::quadSample(q, 1, cu, cv, d);
+        for (int p = 0; p < 4; ++p) {
+            const float diff = std::abs(d[p][0] - viewDepthOf(full[p][0], k + 4));
+            if (c == 0 || diff < best[p]) best[p] = diff, bu[p] = cu[p], bv[p] = cv[p];
+        }
+    }
+    float col[4][4];
+    gpu::quadSample(q, 2, bu, bv, col);
+    for (int p = 0; p < 4; ++p)
+        for (int i = 0; i < 4; ++i) q.color[0][i][p] = col[p][i];
 }
 
 // A corona: a glow falling to 0 at the quad's inscribed circle and a thin horizontal streak.
@@ -601,6 +681,10 @@ void registerPrograms(gpu::ProgramRegistry& r) {
     r.addFragment(kFpParticle, {"particle (premultiplied)", fpParticle<false>, 2, false});
     r.addFragment(kFpParticleAdditive, {"particle (additive)", fpParticle<true>, 2, false});
     r.addFragment(kFpCorona, {"corona", fpCorona, 2, false});
+    r.addFragment(kFpParticleHalf, {"particle (premultiplied, half resolution)", fpParticleHalf<false>, 2, false});
+    r.addFragment(kFpParticleHalfAdditive, {"particle (additive, half resolution)", fpParticleHalf<true>, 2, false});
+    r.addFragment(kFpParticleDepth, {"particles' half-size depth", fpParticleDepth, 0, false});
+    r.addFragment(kFpParticleComposite, {"particles' depth-aware upsample", fpParticleComposite, 0, false});
     r.addVertex(kVpGeometryStatic, {"geometry (baked light)", vpGeometryStatic, 6});
     r.addVertex(kVpGeometryDynamic, {"geometry (SH light)", vpGeometryDynamic, 6});
     r.addVertex(kVpFullScreen, {"full screen", vpFullScreen, 1});

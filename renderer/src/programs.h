@@ -16,10 +16,11 @@ inline constexpr uint32_t kVpLightVolume = 3;      // attribute 0 = position, co
 inline constexpr uint32_t kVpSunShadow = 4;        // attribute 0 = position; a cascade's map (below)
 // The forward pass's camera-facing quads (particles, coronas), their corners expanded on the SPU:
 // attribute 0 = position xyz, 1 = colour rgba (premultiplied, RT0's scale), 2 = corner uv in
-// [−1, 1]; transform constants 0–3 = the rows of the matrix to clip space (the view-projection,
-// or the identity for positions already in clip space). Varyings: 0 = colour, 1 = uv.
+// [−1, 1] and the view depth (m); transform constants 0–3 = the rows of the matrix to clip space
+// (the view-projection, or the identity for positions already in clip space). Varyings: 0 =
+// colour, 1 = uv, view depth.
 inline constexpr uint32_t kVpParticle = 12;
-inline constexpr uint32_t kParticleVertexFloats = 9;  // position 3f, colour 4f, uv 2f
+inline constexpr uint32_t kParticleVertexFloats = 10;  // position 3f, colour 4f, uv 2f, view depth 1f
 inline constexpr uint32_t kParticleVertexStride = kParticleVertexFloats * 4;
 
 // Fragment program ids (the first word of a program descriptor).
@@ -46,6 +47,23 @@ inline constexpr uint32_t kFpSunReduced = 26;  // one lighting equation per pixe
 inline constexpr uint32_t kFpParticle = 70;
 inline constexpr uint32_t kFpParticleAdditive = 71;
 inline constexpr uint32_t kFpCorona = 72;
+// Half resolution (RenderOptions::particlesHalfRes): the particles into a half-size RGBA16F target
+// (premultiplied: rgb, and a = the coverage, composited over RT0), tested against the half-size
+// view depth on unit 0 by the program (a fragment behind it adds nothing). Constant 0: 1 / half
+// width, 1 / half height.
+inline constexpr uint32_t kFpParticleHalf = 73;
+inline constexpr uint32_t kFpParticleHalfAdditive = 74;
+// The half-size depth: per half-size pixel the nearest view depth (m, at most kFarViewDepth) of
+// its 2 × 2 pixels' samples, in r (RGBA16F). Unit 0 = the G-buffer's depth (raw, super-sampled).
+//   0: samples across, down, full width, full height
+//   1: the projection's [2][2], [3][2], 1 = orthographic, 0
+inline constexpr uint32_t kFpParticleDepth = 75;
+// The depth-aware upsample into RT0: per pixel, of the 4 nearest half-size texels the one whose
+// depth is nearest the pixel's (sample 0's), its colour over RT0 (ONE, ONE_MINUS_SRC_ALPHA).
+// Units 0 = G-buffer depth, 1 = half-size depth, 2 = the half-size particles. Constants 0–1 as
+// kFpParticleDepth's; 2: half width, half height, 0, 0.
+inline constexpr uint32_t kFpParticleComposite = 76;
+inline constexpr float kFarViewDepth = 60000.0f;  // the sky's view depth in the FP16 depth
 inline constexpr uint32_t kShadowMapSize = 512;  // D24S8, one per shadow-casting spot / Frankenstein light
 
 // Fragment constants of the light programs (vec4 each). Units 0–3: depth (DEPTH24_D8, raw),

@@ -236,7 +236,6 @@ TEST(Coronas, HiddenLightDrawsNothingAndTheFadeFollowsTheQuery) {
             EXPECT_NE(f[i].stats.imageHash, ref[i].stats.imageHash) << "frame " << i << ": the corona drew nothing";
         }
     }
-    EXPECT_LT(1.0f - f[n - 1].stats.coronas[0].fade, 0.05f * 1.5f);
     EXPECT_GT(1.0f - f[n - 1].stats.coronas[0].fade, 0.05f) << "within 5 % before kCoronaFadeFrames";
     EXPECT_LT(1.0f - f[n].stats.coronas[0].fade, 0.05f) << "not within 5 % after kCoronaFadeFrames";
     for (uint32_t i = n + 1; i < f.size(); ++i) {

@@ -30,7 +30,7 @@ struct RenderCommandOptions {
     float smallLightFraction = 0.2f;
     // The sun (RenderOptions' sun switches).
     bool lightning = false;
-    bool noParticles = false, noCoronas = false;
+    bool noParticles = false, noCoronas = false, particlesHalfRes = false;
     bool noSun = false, noStableCsm = false, noSunMask = false, noCascadeDepthBounds = false, noCasterCulling = false;
     uint32_t sunCascades = 4;
     float sunDistance = 60.0f;

@@ -71,6 +71,9 @@ struct RenderOptions {
     // particle emitters, and the coronas of the lights that have one.
     bool particles = true;
     bool coronas = true;
+    // The particles into a half-size target over a half-size depth (the nearest of each 2 × 2
+    // pixels' samples), composited into RT0 with a depth-aware upsample.
+    bool particlesHalfRes = false;
     // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
     // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes
     // render() fail with kCheckFailed. `inject` plants one of the allocator's deliberate bugs

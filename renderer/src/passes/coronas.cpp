@@ -45,7 +45,7 @@ Status writeCoronas(alloc::SubListWriter& w, const PassContext& ctx, const Frame
               gcm::setTransformConstants(c, 0, std::span<const float>(identity)) &&
               c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 0) &&
               c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = kParticleVertexStride}, 1) &&
-              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 2, .stride = kParticleVertexStride}, 2);
+              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 2);
     for (uint32_t i = 3; i <= kAttrBaked; ++i)
         ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
     if (Status s = w.result(ok); !s) return s;
@@ -83,7 +83,7 @@ Status writeCoronas(alloc::SubListWriter& w, const PassContext& ctx, const Frame
         const glm::vec3 rgb = l.color * (l.intensity * kCoronaGain * fade / kAccumScale);
         std::vector<uint32_t> data = {kFpCorona, 0, 0, 0};
         auto vertex = [&](float x, float y, const glm::vec3& col, float u, float uv) {
-            for (float f : {x, y, ndc.z, col.x, col.y, col.z, 0.0f, u, uv}) data.push_back(f2u(f));
+            for (float f : {x, y, ndc.z, col.x, col.y, col.z, 0.0f, u, uv, -v.z}) data.push_back(f2u(f));
         };
         const glm::vec3 none(0.0f);
         vertex(nx(x0), ny(y0), none, -1, -1), vertex(nx(x1), ny(y0), none, 1, -1);

@@ -134,25 +134,37 @@ Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
             const glm::vec3 L = radianceAt(x) * (1.0f / kAccumScale);
             // Premultiplied: rgb · coverage, a = coverage. Additive: rgb · brightness.
             const float s = p.alpha;
-            out.insert(out.end(), {x.x, x.y, x.z, L.x * s, L.y * s, L.z * s, emissive ? 0.0f : s, c[0], c[1]});
+            const float depth = -(fv.view * glm::vec4(x, 1.0f)).z;
+            out.insert(out.end(), {x.x, x.y, x.z, L.x * s, L.y * s, L.z * s, emissive ? 0.0f : s, c[0], c[1], depth});
         }
     };
 
     cmdbuf::CommandWriter& c = w.writer();
-    gcm::SurfaceDesc target = gbufferSurface(opt, ctx.res.layout);
+    const Layout& Lo = ctx.res.layout;
+    const bool half = opt.particlesHalfRes;
+    const uint32_t Wh = halfSize(opt.width), Hh = halfSize(opt.height);
+    gcm::SurfaceDesc target = gbufferSurface(opt, Lo);
     target.target = gcm::SurfaceTarget::TARGET_0;
+    if (half)
+        target = {.colorFormat = gcm::SurfaceColorFormat::F_W16Z16Y16X16, .target = gcm::SurfaceTarget::TARGET_0,
+                  .colorOffset = {Lo.particlesHalf}, .colorPitch = {Wh * 8}, .zetaOffset = Lo.zeta, .zetaPitch = Wh * 4,
+                  .width = Wh, .height = Hh};
     std::vector<float> mvp;
     pushRows(mvp, fv.viewProj);
     // Premultiplied (smoke, dust): rgb over what is behind, and a (RT0's luminance / 4) of what is
     // behind scaled by the coverage — the blender has one alpha per fragment and here it is the
     // coverage, so the particle's own (dim, lit) luminance is not added to a; the resolve reads
-    // rgb only. Additive (sparks): both added.
-    const gcm::BlendDesc blend =
-        emissive ? gcm::BlendDesc{.enable = true, .srcRgb = gcm::BlendFactor::ONE, .srcAlpha = gcm::BlendFactor::ONE,
-                                  .dstRgb = gcm::BlendFactor::ONE, .dstAlpha = gcm::BlendFactor::ONE}
-                 : gcm::BlendDesc{.enable = true, .srcRgb = gcm::BlendFactor::ONE, .srcAlpha = gcm::BlendFactor::ZERO,
-                                  .dstRgb = gcm::BlendFactor::ONE_MINUS_SRC_ALPHA, .dstAlpha = gcm::BlendFactor::ONE_MINUS_SRC_ALPHA};
-    bool ok = gcm::setRenderTarget(c, target) && c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = true}) &&
+    // rgb only. Additive (sparks): both added. Half resolution: a accumulates the coverage
+    // (1 − Π(1 − α)) for the composite; additive particles add rgb only.
+    const uint32_t ONE = gcm::BlendFactor::ONE, ZERO = gcm::BlendFactor::ZERO, INV = gcm::BlendFactor::ONE_MINUS_SRC_ALPHA;
+    const gcm::BlendDesc blend = emissive ? gcm::BlendDesc{.enable = true, .srcRgb = ONE, .srcAlpha = half ? ZERO : ONE, .dstRgb = ONE, .dstAlpha = ONE}
+                                          : gcm::BlendDesc{.enable = true, .srcRgb = ONE, .srcAlpha = half ? ONE : ZERO, .dstRgb = INV, .dstAlpha = INV};
+    // Half resolution: no depth buffer of that size; the program tests against the half-size
+    // depth on unit 0.
+    const gcm::TextureDesc halfDepth =
+        textureDesc(GpuTexture{Lo.particlesDepth, Wh, Hh, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE, gcm::TextureFormat::W16_Z16_Y16_X16_FLOAT);
+    bool ok = gcm::setRenderTarget(c, target) && c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = !half}) &&
+              (!half || gcm::bindTexture2D(c, 0, halfDepth)) &&
               c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
               c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
               c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
@@ -161,15 +173,15 @@ Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
               gcm::setTransformConstants(c, 0, std::span<const float>(mvp)) &&
               c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 0) &&
               c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = kParticleVertexStride}, 1) &&
-              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 2, .stride = kParticleVertexStride}, 2);
+              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 2);
     for (uint32_t i = 3; i <= kAttrBaked; ++i)
         ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
     if (Status s = w.result(ok); !s) return s;
 
     // The draws: a program descriptor (no constants) and the batch's vertices, then the commands
     // that read them. A batch is as many quads as one chunk holds beside its commands.
-    const uint32_t program = emissive ? kFpParticleAdditive : kFpParticle;
-    constexpr uint32_t kDescWords = 4;  // id, 0 constants, padding to 16 bytes
+    const uint32_t program = half ? (emissive ? kFpParticleHalfAdditive : kFpParticleHalf) : (emissive ? kFpParticleAdditive : kFpParticle);
+    constexpr uint32_t kDescWords = 8;  // id, its constant count (0 or 1), the constant, padding to 16 bytes
     auto draw = [&](cmdbuf::CommandWriter& cw, uint32_t io, uint32_t quads) {
         const uint32_t v = io + 4 * kDescWords;
         return cw.put(a::NV4097_SET_VERTEX_DATA_ARRAY_OFFSET{.offset = v, .location = gcm::Location::MAIN}, 0) &&
@@ -193,7 +205,7 @@ Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
         const uint32_t n = static_cast<uint32_t>(std::min<size_t>(perBatch, order.size() - first));
         verts.clear();
         for (uint32_t k = 0; k < n; ++k) quad(all[order[first + k].second], verts);
-        data.assign({program, 0, 0, 0});
+        data.assign({program, half ? 1u : 0u, f2u(1.0f / static_cast<float>(Wh)), f2u(1.0f / static_cast<float>(Hh)), 0, 0, 0, 0});
         for (float f : verts) data.push_back(f2u(f));
         cmdbuf::CommandWriter dry(scratch);
         CHECK(draw(dry, 0, n));
@@ -203,6 +215,81 @@ Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
         counts.vertexBytes.fetch_add(uint64_t{4} * verts.size(), std::memory_order_relaxed);
     }
     return {};
+}
+
+namespace {
+
+// The half-size passes' constants 0–1 (programs.h kFpParticleDepth).
+std::vector<uint32_t> depthConstants(const RenderOptions& opt, const Layout& L, const FrameView& fv) {
+    const bool ortho = fv.proj[3][3] > 0.5f;
+    return {f2u(static_cast<float>(L.sx)), f2u(static_cast<float>(L.sy)), f2u(static_cast<float>(opt.width)),
+            f2u(static_cast<float>(opt.height)), f2u(fv.proj[2][2]), f2u(fv.proj[3][2]), f2u(ortho ? 1.0f : 0.0f), 0};
+}
+
+constexpr uint32_t kHalfStateWords = 7 * gcm::kPutWords;
+bool halfState(cmdbuf::CommandWriter& c) {
+    return c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+           c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
+           c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) &&
+           c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
+           c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false});
+}
+
+gcm::SurfaceDesc halfTarget(const RenderOptions& opt, const Layout& L, uint32_t offset) {
+    const uint32_t Wh = halfSize(opt.width), Hh = halfSize(opt.height);
+    return {.colorFormat = gcm::SurfaceColorFormat::F_W16Z16Y16X16, .target = gcm::SurfaceTarget::TARGET_0, .colorOffset = {offset},
+            .colorPitch = {Wh * 8}, .zetaOffset = L.zeta, .zetaPitch = Wh * 4, .width = Wh, .height = Hh};
+}
+
+}  // namespace
+
+Status writeParticleDepth(alloc::SubListWriter& w, const PassContext& ctx, const FrameView& fv) {
+    const RenderOptions& opt = ctx.opt;
+    const Layout& L = ctx.res.layout;
+    std::vector<uint32_t> desc = {kFpParticleDepth, 2};
+    for (uint32_t k : depthConstants(opt, L, fv)) desc.push_back(k);
+    const uint32_t consumer =
+        static_cast<uint32_t>(gcm::kSetRenderTargetWords + kHalfStateWords + gcm::kPutWords + gcm::kBindTexture2DWords + kFullScreenTriangleWords);
+    return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+        return gcm::setRenderTarget(c, halfTarget(opt, L, L.particlesDepth)) && halfState(c) &&
+               c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+               bindTexture(c, 0, GpuTexture{L.zeta, opt.width * L.sx, opt.height * L.sy, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE,
+                           gcm::TextureFormat::DEPTH24_D8) &&
+               fullScreenTriangle(c, ctx.res.fullScreenVb);
+    });
+}
+
+Status writeParticleClear(alloc::SubListWriter& w, const PassContext& ctx) {
+    cmdbuf::CommandWriter& c = w.writer();
+    return w.result(gcm::setRenderTarget(c, halfTarget(ctx.opt, ctx.res.layout, ctx.res.layout.particlesHalf)) &&
+                    c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
+                    c.put(a::NV4097_SET_COLOR_CLEAR_VALUE::unpack(0)) && c.putRaw(cmdbuf::Method::NV4097_CLEAR_SURFACE, 0, 0xF0));
+}
+
+Status writeParticleComposite(alloc::SubListWriter& w, const PassContext& ctx, const FrameView& fv) {
+    const RenderOptions& opt = ctx.opt;
+    const Layout& L = ctx.res.layout;
+    const uint32_t Wh = halfSize(opt.width), Hh = halfSize(opt.height);
+    std::vector<uint32_t> desc = {kFpParticleComposite, 3};
+    for (uint32_t k : depthConstants(opt, L, fv)) desc.push_back(k);
+    for (float f : {static_cast<float>(Wh), static_cast<float>(Hh), 0.0f, 0.0f}) desc.push_back(f2u(f));
+    gcm::SurfaceDesc target = gbufferSurface(opt, L);
+    target.target = gcm::SurfaceTarget::TARGET_0;
+    const GpuTexture depthTex{L.particlesDepth, Wh, Hh, 1}, colourTex{L.particlesHalf, Wh, Hh, 1};
+    constexpr auto F16 = gcm::TextureFormat::W16_Z16_Y16_X16_FLOAT;
+    const uint32_t consumer = static_cast<uint32_t>(gcm::kSetRenderTargetWords + kHalfStateWords + gcm::kSetBlendWords + gcm::kPutWords +
+                                                    3 * gcm::kBindTexture2DWords + kFullScreenTriangleWords);
+    return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
+        // Premultiplied over RT0; a of what is behind scaled by the coverage, as the full-size draws.
+        return gcm::setRenderTarget(c, target) && halfState(c) &&
+               gcm::setBlend(c, {.enable = true, .srcRgb = gcm::BlendFactor::ONE, .srcAlpha = gcm::BlendFactor::ZERO,
+                                 .dstRgb = gcm::BlendFactor::ONE_MINUS_SRC_ALPHA, .dstAlpha = gcm::BlendFactor::ONE_MINUS_SRC_ALPHA}) &&
+               c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io}) &&
+               bindTexture(c, 0, GpuTexture{L.zeta, opt.width * L.sx, opt.height * L.sy, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE,
+                           gcm::TextureFormat::DEPTH24_D8) &&
+               bindTexture(c, 1, depthTex, false, gcm::TextureWrap::CLAMP_TO_EDGE, F16) &&
+               bindTexture(c, 2, colourTex, false, gcm::TextureWrap::CLAMP_TO_EDGE, F16) && fullScreenTriangle(c, ctx.res.fullScreenVb);
+    });
 }
 
 }  // namespace cf::render

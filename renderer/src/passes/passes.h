@@ -140,6 +140,13 @@ struct ParticleCounts {
 // whose vertices are embedded in the chunk of the draw that reads them.
 Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, double t,
                       ParticleCounts& counts);
+// Half resolution (RenderOptions::particlesHalfRes): the half-size view depth from the G-buffer's
+// depth, the half-size target's clear (the particle jobs then draw into it), and the depth-aware
+// upsample of the half-size particles into RT0.
+inline uint32_t halfSize(uint32_t n) { return (n + 1) / 2; }
+Status writeParticleDepth(alloc::SubListWriter& w, const PassContext& ctx, const FrameView& fv);
+Status writeParticleClear(alloc::SubListWriter& w, const PassContext& ctx);
+Status writeParticleComposite(alloc::SubListWriter& w, const PassContext& ctx, const FrameView& fv);
 
 // coronas.cpp: the coronas. Corona j is light `lights[j]` (the lights with Light::corona).
 // Per frame, each corona's visibility fades towards the visible fraction its query measured in
