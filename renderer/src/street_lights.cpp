@@ -106,12 +106,12 @@ void StreetGenerator::emitters() {
         e.extent = glm::vec3(0.2f, 0.1f, 0.2f);
         e.velocity = glm::vec3(0.35f, 0.9f, -0.1f);  // rising, drifting in a light wind
         e.spread = 0.25f;
-        e.rate = 12.0f;
+        e.rate = 24.0f;
         e.lifetime = 4.0f;
-        e.size = 0.25f;
-        e.growth = 0.35f;
-        e.color = glm::vec3(0.09f, 0.085f, 0.08f);  // soot
-        e.opacity = 0.9f;
+        e.size = 0.3f;
+        e.growth = 0.3f;
+        e.color = glm::vec3(0.035f, 0.033f, 0.03f);  // soot
+        e.opacity = 1.0f;
     }
     auto sparks = [&](std::string name, const glm::vec3& p) {
         Emitter& e = add(std::move(name), EmitterKind::kSparks, p);

@@ -108,6 +108,15 @@ TEST(Particles, FrameBitIdenticalForAnySpuCountAndAllocator) {
         EXPECT_EQ(f.stats.particles.simulated, ref.stats.particles.simulated);
         EXPECT_EQ(f.stats.particles.drawn, ref.stats.particles.drawn);
     }
+    // At half resolution too.
+    o.particlesHalfRes = true;
+    o.spus = 1;
+    o.allocator = alloc::StrategyKind::kFencedBlocks;
+    const FrameResult half1 = renderOne(street(), o, cam, 30);
+    o.spus = 6;
+    o.allocator = alloc::StrategyKind::kRing;
+    EXPECT_EQ(renderOne(street(), o, cam, 30).stats.imageHash, half1.stats.imageHash);
+    EXPECT_NE(half1.stats.imageHash, ref.stats.imageHash);
 }
 
 // Where an emitter can draw on screen: the window rectangle of its bounds' corners, grown by 2
@@ -156,6 +165,46 @@ TEST(Particles, OffChangesOnlyThePixelsTheEmittersReach) {
         }
     EXPECT_GT(inside, 0u) << "the particles changed nothing";
     EXPECT_EQ(outside, 0u) << "pixels changed away from every emitter";
+}
+
+// Half resolution against full: the difference lies only where the emitters reach, and it is
+// bounded by the particles' own effect — in sum at most half of what the particles change, per
+// pixel at most the largest change they make.
+TEST(Particles, HalfResolutionDiffersOnlyNearParticlesAndBoundedly) {
+    Scene s = street();
+    std::erase_if(s.emitters, [](const Emitter& e) { return e.kind == EmitterKind::kDust; });
+    const Camera& cam = s.cameras.front();
+    RenderOptions half = small(true, false);
+    half.particlesHalfRes = true;
+    const FrameResult h = renderOne(s, half, cam, 30), f = renderOne(s, small(true, false), cam, 30),
+                      off = renderOne(s, small(false, false), cam, 30);
+    ASSERT_EQ(h.images.hdr.size(), f.images.hdr.size());
+    ASSERT_EQ(off.images.hdr.size(), f.images.hdr.size());
+    EXPECT_EQ(h.stats.particles.drawn, f.stats.particles.drawn);
+    const FrameView fv = FrameView::from(cam, half.width, half.height);
+    std::vector<Rect> rects;
+    for (const Emitter& e : s.emitters)
+        rects.push_back(screenBounds(emitterBounds(e), fv, static_cast<float>(half.width), static_cast<float>(half.height)));
+    double halfErr = 0, effect = 0;
+    float maxHalfErr = 0, maxEffect = 0;
+    uint32_t outside = 0, differing = 0;
+    for (uint32_t y = 0; y < half.height; ++y)
+        for (uint32_t x = 0; x < half.width; ++x) {
+            const size_t i = (size_t{y} * half.width + x) * 4;
+            float e = 0, p = 0;
+            for (int c = 0; c < 3; ++c) e += std::abs(h.images.hdr[i + c] - f.images.hdr[i + c]), p += std::abs(f.images.hdr[i + c] - off.images.hdr[i + c]);
+            halfErr += e, effect += p;
+            maxHalfErr = std::max(maxHalfErr, e), maxEffect = std::max(maxEffect, p);
+            if (e == 0) continue;
+            ++differing;
+            const float px = static_cast<float>(x) + 0.5f, py = static_cast<float>(y) + 0.5f;
+            outside += std::none_of(rects.begin(), rects.end(), [&](const Rect& r) { return px >= r.x0 && px <= r.x1 && py >= r.y0 && py <= r.y1; });
+        }
+    EXPECT_GT(differing, 0u) << "half resolution changed nothing";
+    EXPECT_EQ(outside, 0u);
+    EXPECT_GT(effect, 0.0);
+    EXPECT_LE(halfErr, 0.5 * effect);
+    EXPECT_LE(maxHalfErr, maxEffect);
 }
 
 // A corona test scene: a grey ground, a wall, a street lamp with a corona; camera A sees the lamp
@@ -252,9 +301,17 @@ TEST(Coronas, HiddenLightDrawsNothingAndTheFadeFollowsTheQuery) {
 
 cf::test::Rgba8Image ldrImage(const FrameResult& f) { return {f.images.width, f.images.height, f.images.ldr}; }
 
-// Golden images at 160 × 96: the street with particles only, and with coronas only (faded in).
+// Golden images at 160 × 96: the street with particles only, looking at the first smoke from the
+// middle of the street, and with coronas only (faded in).
 TEST(Particles, GoldenImage) {
-    const FrameResult f = renderOne(street(), small(true, false), street().cameras.front(), 30);
+    const Emitter& smoke = street().emitters.front();
+    ASSERT_EQ(smoke.kind, EmitterKind::kSmoke);
+    Camera cam = street().cameras.front();
+    const glm::vec3 target = smoke.position + glm::vec3(0.0f, 1.2f, 0.0f);
+    const glm::vec3 eye(0.0f, 1.7f, smoke.position.z + 7.0f);
+    cam.world = glm::inverse(glm::lookAt(eye, target, glm::vec3(0, 1, 0)));
+    const FrameResult f = renderOne(street(), small(true, false), cam, 30);
+    EXPECT_GT(f.stats.particles.drawn, 0u);
     ASSERT_FALSE(f.images.ldr.empty());
     EXPECT_EQ(cf::test::checkGolden("particles", ldrImage(f), 2), "");
 }
