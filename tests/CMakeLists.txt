@@ -227,6 +227,8 @@ cellframe_cli_test(render_lightning_needs_a_sequence ARGS "render;--scene;/usr/s
 cellframe_cli_test(render_bad_sun_cascades ARGS "render;--sun-cascades;5;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-cascades")
 cellframe_cli_test(render_bad_sun_msaa ARGS "render;--sun-msaa;half;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-msaa")
 cellframe_cli_test(render_bad_sun_distance ARGS "render;--sun-distance;-3;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-distance")
+cellframe_cli_test(render_particles_half_res ARGS "render;--size;96x64;--detail;0.1;--particles-half-res;--json;--quiet;--out;render_particles_half" EXIT 0 MATCH "\"particles composite\"")
+cellframe_cli_test(render_no_particles_no_coronas ARGS "render;--size;96x64;--detail;0.1;--no-particles;--no-coronas;--json;--quiet;--out;render_no_forward" EXIT 0 MATCH "\"vertex_bytes\": 0")
 cellframe_cli_test(render_bad_blocks ARGS "render;--blocks;1;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--blocks")
 cellframe_cli_test(bench_frame_quick ARGS "bench;frame;--quick;--json" EXIT 0 MATCH "\"passes\"")
 

@@ -117,6 +117,25 @@ TEST(Particles, FrameBitIdenticalForAnySpuCountAndAllocator) {
     o.allocator = alloc::StrategyKind::kRing;
     EXPECT_EQ(renderOne(street(), o, cam, 30).stats.imageHash, half1.stats.imageHash);
     EXPECT_NE(half1.stats.imageHash, ref.stats.imageHash);
+    // Over frames: the coronas' fades (carried from frame to frame) agree too.
+    o.particlesHalfRes = false;
+    const std::vector<const Camera*> cams(4, &cam);
+    o.spus = 1;
+    o.allocator = alloc::StrategyKind::kFencedBlocks;
+    const std::vector<FrameResult> seq1 = renderFrames(street(), o, cams);
+    o.spus = 6;
+    o.allocator = alloc::StrategyKind::kDoubleBuffer;
+    const std::vector<FrameResult> seq6 = renderFrames(street(), o, cams);
+    ASSERT_EQ(seq1.size(), cams.size());
+    ASSERT_EQ(seq6.size(), cams.size());
+    for (size_t i = 0; i < cams.size(); ++i) {
+        EXPECT_EQ(seq1[i].stats.imageHash, seq6[i].stats.imageHash) << "frame " << i;
+        ASSERT_EQ(seq1[i].stats.coronas.size(), seq6[i].stats.coronas.size());
+        for (size_t j = 0; j < seq1[i].stats.coronas.size(); ++j) EXPECT_EQ(seq1[i].stats.coronas[j].fade, seq6[i].stats.coronas[j].fade);
+    }
+    float fade = 0;
+    for (const FrameStats::Corona& c : seq1.back().stats.coronas) fade = std::max(fade, c.fade);
+    EXPECT_GT(fade, 0.5f) << "no corona faded in";
 }
 
 // Where an emitter can draw on screen: the window rectangle of its bounds' corners, grown by 2
