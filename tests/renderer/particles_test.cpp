@@ -24,8 +24,7 @@ namespace {
 
 const Scene& street() { return cf::render::testing::reducedStreet(); }
 
-// The street's first camera at the small frame, only the effect under test on: neither the sun's
-// cascades (time) nor the other forward pass.
+// The small frame with the particles and the coronas each on or off.
 RenderOptions small(bool particles, bool coronas) {
     RenderOptions o = cf::render::testing::smallFrame();
     o.particles = particles;

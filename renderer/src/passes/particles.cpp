@@ -192,13 +192,15 @@ Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
     };
     const uint32_t quadWords = 4 * kParticleVertexFloats;
     const uint32_t chunkWords = w.lastChunk().words;
-    // What a chunk leaves for one batch: the tail, the prologue, the data's JUMP, and the draw's
-    // commands (under 32 words for any batch a chunk can hold).
-    const int64_t room = int64_t{chunkWords} - 1 - 2 * alloc::CommandAllocator::kSyncWords - 1 - kDescWords - 32;
-    if (room < quadWords)
+    // What a chunk leaves for one batch's data and commands: all but the tail, the prologue, the
+    // data's JUMP and the descriptor. A batch is the most quads that fit with their draw's commands.
+    const int64_t room = int64_t{chunkWords} - 1 - 2 * alloc::CommandAllocator::kSyncWords - 1 - kDescWords;
+    auto drawCommandWords = [](uint32_t quads) { return static_cast<int64_t>(4 * gcm::kPutWords + gcm::drawWords(4 * quads)); };
+    uint32_t perBatch = room > 0 ? static_cast<uint32_t>(room / quadWords) : 0;
+    while (perBatch > 0 && int64_t{perBatch} * quadWords + drawCommandWords(perBatch) > room) --perBatch;
+    if (perBatch == 0)
         return Error{"a block is too small", "command memory", "a particle batch does not fit in a block", ExitCode::kUsage};
-    const uint32_t perBatch = static_cast<uint32_t>(room / quadWords);
-    std::vector<uint32_t> scratch(64);
+    std::vector<uint32_t> scratch(static_cast<size_t>(drawCommandWords(perBatch)));
     std::vector<float> verts;
     std::vector<uint32_t> data;
     for (size_t first = 0; first < order.size(); first += perBatch) {
