@@ -237,6 +237,8 @@ cellframe_cli_test(render_lightning_needs_a_sequence ARGS "render;--scene;/usr/s
 cellframe_cli_test(render_bad_sun_cascades ARGS "render;--sun-cascades;5;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-cascades")
 cellframe_cli_test(render_bad_sun_msaa ARGS "render;--sun-msaa;half;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-msaa")
 cellframe_cli_test(render_bad_sun_distance ARGS "render;--sun-distance;-3;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-distance")
+cellframe_cli_test(render_particles_half_res ARGS "render;--size;96x64;--detail;0.1;--particles-half-res;--json;--quiet;--out;render_particles_half" EXIT 0 MATCH "\"particles composite\"")
+cellframe_cli_test(render_no_particles_no_coronas ARGS "render;--size;96x64;--detail;0.1;--no-particles;--no-coronas;--json;--quiet;--out;render_no_forward" EXIT 0 MATCH "\"vertex_bytes\": 0")
 cellframe_cli_test(render_bad_blocks ARGS "render;--blocks;1;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--blocks")
 cellframe_cli_test(bench_frame_quick ARGS "bench;frame;--quick;--json" EXIT 0 MATCH "\"passes\"")
 
@@ -287,6 +289,13 @@ cellframe_test(renderer_sun_test
   DEPS cellframe::renderer
   LABELS "renderer")
 target_include_directories(renderer_sun_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src ${CMAKE_CURRENT_SOURCE_DIR})
+# The forward pass's particles and coronas: determinism, where they change the image, the coronas'
+# conditional rendering and fade, golden images.
+cellframe_test(renderer_particles_test
+  SOURCES renderer/particles_test.cpp
+  DEPS cellframe::renderer cellframe_test_support
+  LABELS "renderer")
+target_include_directories(renderer_particles_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src ${CMAKE_CURRENT_SOURCE_DIR})
 # The frame's state across frames: camera motion in RT2, per-frame probe light of dynamic objects.
 cellframe_test(renderer_frame_history_test
   SOURCES renderer/frame_history_test.cpp

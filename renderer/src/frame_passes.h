@@ -32,6 +32,11 @@ struct FrameWork {
     bool adaptationHistory = false;
     std::array<SunCasterCounts, kMaxSunCascades> sunCasters{};  // each written by its cascade's shadow job
     TransparentCounts transparent;  // written by the transparent pass's job
+    std::vector<uint32_t> emitters;  // the emitters in view, furthest first: one particle job each
+    ParticleCounts particles;
+    // The coronas: set up once per renderer, their fades carried from frame to frame (reset()
+    // keeps them; the renderer moves them on before each frame).
+    CoronaWork coronas;
 
     void reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights);
 };
@@ -50,6 +55,7 @@ struct FrameSurfaces {
     std::vector<SurfaceId> shadowMaps;  // per shadow candidate light, in light order
     std::vector<SurfaceId> sunMaps;     // per shadowed sun cascade, nearest first
     std::optional<SurfaceId> sunShadow;  // RenderOptions::sunShadowLayer
+    std::optional<SurfaceId> particlesHalf, particlesDepth;  // RenderOptions::particlesHalfRes
 };
 
 // Declares the passes — setup, geometry, sky, lights (with the shadow maps between each spot's

@@ -321,7 +321,7 @@ TEST(Vignette, DarkensTheCornersAndLeavesTheCentre) {
 // The post chain reads the G-buffer and the HDR image only: gbuffer.exr and frame.exr are the
 // same with every pass on or off, frame.png is not.
 TEST(PostChain, GBufferAndHdrUnchangedByPost) {
-    const FrameResult off = renderOne(postOff());
+    const FrameResult off = renderOne(testing::withoutPost(smallFrame()));
     const FrameResult on = renderOne(smallFrame());
     EXPECT_EQ(on.stats.gbufferHash, off.stats.gbufferHash);
     EXPECT_EQ(on.images.hdr, off.images.hdr);

@@ -31,6 +31,7 @@ struct RenderCommandOptions {
     // The sun (RenderOptions' sun switches).
     bool lightning = false;
     bool noTransparent = false;
+    bool noParticles = false, noCoronas = false, particlesHalfRes = false;
     bool noSun = false, noStableCsm = false, noSunMask = false, noCascadeDepthBounds = false, noCasterCulling = false;
     uint32_t sunCascades = 4;
     float sunDistance = 60.0f;

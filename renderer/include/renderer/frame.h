@@ -5,9 +5,9 @@
 // The passes, a linear pass graph (renderer/src/frame_graph.h): setup (surfaces, clears) →
 // geometry (the G-buffer, split into several jobs that cull and draw their share of the objects)
 // → sky → lights (stencil volumes, depth bounds, queries, shadow maps) → sun (occlusion mask,
-// stable cascaded shadow maps) → transparent (the forward pass's blended objects, sorted on the
-// SPU) → resolve → the HDR post passes → exposure (log-average luminance, temporal adaptation) →
-// tone map (Reinhard's operator with a white point) → grading (3D LUT) → vignette.
+// stable cascaded shadow maps) → transparent, particles, coronas (the forward pass) → resolve →
+// the HDR post passes → exposure (log-average luminance, temporal adaptation) → tone map
+// (Reinhard's operator with a white point) → grading (3D LUT) → vignette.
 #pragma once
 
 #include <cstdint>
@@ -87,6 +87,13 @@ struct RenderOptions {
     // (Material::blend) sorted back to front on the SPU and blended into RT0, each lit by its
     // uber-lights. Off: they are not drawn at all.
     bool transparent = true;
+    // The forward pass (docs/RENDERER.md "Forward pass: particles and coronas"): the scene's
+    // particle emitters, and the coronas of the lights that have one.
+    bool particles = true;
+    bool coronas = true;
+    // The particles into a half-size target over a half-size depth (the nearest of each 2 × 2
+    // pixels' samples), composited into RT0 with a depth-aware upsample.
+    bool particlesHalfRes = false;
     // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
     // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes
     // render() fail with kCheckFailed. `inject` plants one of the allocator's deliberate bugs
@@ -168,6 +175,21 @@ struct FrameStats {
     // luminance and the adapted value the tone map used, read back after the frame for the stats.
     float sceneLuminance = 0, adaptedLuminance = 0;
     uint64_t sunBakedObjects = 0;  // objects with the sun in their light map (Object::sunBaked)
+    // The particles: emitters in view (their jobs), particles simulated and drawn (in the view
+    // frustum), the bytes of vertices embedded in the frame's command memory.
+    struct Particles {
+        uint64_t emitters = 0, emittersInView = 0, simulated = 0, drawn = 0, vertexBytes = 0;
+    } particles;
+    // Per corona (RenderOptions::coronas): its light, the intensity it was drawn with (its fade),
+    // and what its query measured this frame — the samples of its quad when nothing hides it
+    // (0: not queried, out of view) and the fraction of them that passed (the next frame's fade
+    // moves towards it).
+    struct Corona {
+        uint32_t light = 0;
+        float fade = 0, visible = 0;
+        uint32_t querySamples = 0;
+    };
+    std::vector<Corona> coronas;
     uint64_t imageHash = 0;     // the final LDR image
     uint64_t gbufferHash = 0;   // every G-buffer surface, all samples
 };
