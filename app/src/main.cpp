@@ -115,6 +115,17 @@ int main(int argc, char** argv) {
                           "Write the frame's pass graph (passes, surfaces, their sizes and places) to FILE in Graphviz's dot language");
     renderCmd->add_option("--capture", render.capturePath, "Write the frame's command stream to FILE (not implemented yet)");
     renderCmd->add_option("--export-gltf", render.exportGltf, "Write the (baked) scene as glTF 2.0 to FILE.glb or FILE.gltf");
+    renderCmd->add_flag("--no-motion-blur", render.noMotionBlur, "No motion blur (the post chain's first pass, along RT2's motion)");
+    renderCmd->add_option("--motion-blur-scale", render.motionBlurScale,
+                          "Motion blur's shutter: the fraction of a frame's motion blurred (0 … 4, default 0.5)");
+    renderCmd->add_option("--motion-blur-max", render.motionBlurMax, "Motion blur's longest blur in pixels (0 … 64, default 24)");
+    renderCmd->add_flag("--no-dof", render.noDof, "No depth of field");
+    renderCmd->add_option("--focus-distance", render.focusDistance, "Depth of field: the view depth in focus, metres (default 6)");
+    renderCmd->add_option("--aperture", render.aperture,
+                          "Depth of field: the circle of confusion's radius at infinity, pixels at 720 lines (0 … 32, default 3)");
+    renderCmd->add_flag("--no-bloom", render.noBloom, "No bloom");
+    renderCmd->add_option("--bloom-threshold", render.bloomThreshold, "Bloom: the luminance above which radiance blooms (default 2)");
+    renderCmd->add_option("--bloom-intensity", render.bloomIntensity, "Bloom: the bloom's scale when added back (0 … 16, default 0.15)");
     renderCmd->add_option("--exposure", render.exposure, "Exposure of the provisional tone map");
     renderCmd->add_option("--detail", render.detail, "builtin:street's tessellation and scatter density (1 = full)");
     renderCmd->add_option("--raster-threads", render.rasterThreads, "The RSX's tile threads (0 = one per host core)");

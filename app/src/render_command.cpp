@@ -117,6 +117,15 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.sunCasterCulling = !o.noCasterCulling;
     ro.sunMsaa = o.sunMsaa == "full" ? render::RenderOptions::SunMsaa::kFull
                : o.sunMsaa == "reduced" ? render::RenderOptions::SunMsaa::kReduced : render::RenderOptions::SunMsaa::kPerCascade;
+    ro.motionBlur = !o.noMotionBlur;
+    ro.motionBlurScale = o.motionBlurScale;
+    ro.motionBlurMax = o.motionBlurMax;
+    ro.dof = !o.noDof;
+    ro.focusDistance = o.focusDistance;
+    ro.aperture = o.aperture;
+    ro.bloom = !o.noBloom;
+    ro.bloomThreshold = o.bloomThreshold;
+    ro.bloomIntensity = o.bloomIntensity;
     ro.exposure = o.exposure;
     ro.rasterThreads = o.rasterThreads;
     ro.trace = o.tracePath.empty() ? nullptr : &trace;

@@ -71,6 +71,20 @@ Status FrameRenderer::Impl::init() {
         return Error{"bad cascade count", "--sun-cascades", std::to_string(opt.sunCascades) + " is not 1 … 4", ExitCode::kUsage};
     if (!(opt.sunDistance > 0.0f) || !(opt.sunDistance <= 1e6f) || !(opt.sunLambda >= 0.0f) || !(opt.sunLambda <= 1.0f))
         return Error{"bad sun cascades", "--sun-distance", "the distance must be in (0, 1e6] and the split's λ in [0, 1]", ExitCode::kUsage};
+    // The post chain's parameters (docs/RENDERER.md "Post chain"); NaN fails every range.
+    if (!(opt.motionBlurScale >= 0.0f && opt.motionBlurScale <= 4.0f))
+        return Error{"bad motion blur scale", "--motion-blur-scale", std::to_string(opt.motionBlurScale) + " is not in 0 … 4", ExitCode::kUsage};
+    if (!(opt.motionBlurMax >= 0.0f && opt.motionBlurMax <= 64.0f))
+        return Error{"bad motion blur length", "--motion-blur-max", std::to_string(opt.motionBlurMax) + " is not in 0 … 64 pixels",
+                     ExitCode::kUsage};
+    if (!(opt.focusDistance > 0.0f && opt.focusDistance <= 1e5f))
+        return Error{"bad focus distance", "--focus-distance", std::to_string(opt.focusDistance) + " is not in (0, 1e5] metres", ExitCode::kUsage};
+    if (!(opt.aperture >= 0.0f && opt.aperture <= 32.0f))
+        return Error{"bad aperture", "--aperture", std::to_string(opt.aperture) + " is not in 0 … 32 pixels", ExitCode::kUsage};
+    if (!(opt.bloomThreshold >= 0.0f && opt.bloomThreshold <= 65504.0f))
+        return Error{"bad bloom threshold", "--bloom-threshold", std::to_string(opt.bloomThreshold) + " is not in 0 … 65504", ExitCode::kUsage};
+    if (!(opt.bloomIntensity >= 0.0f && opt.bloomIntensity <= 16.0f))
+        return Error{"bad bloom intensity", "--bloom-intensity", std::to_string(opt.bloomIntensity) + " is not in 0 … 16", ExitCode::kUsage};
     if (opt.inject != alloc::Injection::kNone && opt.allocator != alloc::StrategyKind::kFencedBlocks)
         return Error{"bad option", "--inject", "the injections are bugs of the fenced blocks: use --allocator blocks", ExitCode::kUsage};
     registerPrograms(programs);

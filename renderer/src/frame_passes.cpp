@@ -1,6 +1,7 @@
 #include "frame_passes.h"
 
 #include <algorithm>
+#include <memory>
 #include <string>
 
 #include "common/check.h"
@@ -193,13 +194,20 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
                 [&ctx, &work, i](const FrameGraph&) { return sunCascadeJobs(ctx, work, i); });
         }
     }
+    // The resolve writes the chain's first HDR image; the post passes after it each replace s.hdr.
+    auto resolved = std::make_shared<SurfaceId>(0);
     graph.addPass(
         "resolve",
         [&](PassBuilder& b) {
             b.read(s.rt[0]);
-            s.hdr = b.create({"HDR", opt.width, opt.height, 1, SurfaceFormat::kRGBA16F});
+            *resolved = s.hdr = b.create({"HDR", opt.width, opt.height, 1, SurfaceFormat::kRGBA16F});
         },
-        oneJob("resolve", [&ctx](alloc::SubListWriter& w) { return writeResolve(w, ctx); }));
+        [&ctx, resolved](const FrameGraph& g) {
+            return std::vector<ListJob>{{"resolve", [&ctx, target = g.offset(*resolved)](alloc::SubListWriter& w, int) {
+                                             return writeResolve(w, ctx, target);
+                                         }}};
+        });
+    declareHdrPostPasses(graph, ctx, work, s);
     graph.addPass(
         "tonemap",
         [&](PassBuilder& b) {

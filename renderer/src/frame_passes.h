@@ -49,6 +49,11 @@ struct FrameSurfaces {
 // outlive the graph's records.
 FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, FrameWork& work);
 
+// frame_post.cpp: the HDR post passes after the resolve — motion blur, depth of field, bloom, each
+// when its RenderOptions switch is on — each reading `s.hdr` and replacing it with the image it
+// creates (docs/RENDERER.md "Post chain").
+void declareHdrPostPasses(FrameGraph& graph, const PassContext& ctx, FrameWork& work, FrameSurfaces& s);
+
 // The surface layout the passes address, from the compiled graph.
 Layout layoutFromGraph(const FrameGraph& graph, const FrameSurfaces& surfaces, const RenderOptions& opt);
 

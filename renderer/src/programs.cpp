@@ -573,6 +573,7 @@ void registerPrograms(gpu::ProgramRegistry& r) {
     r.addFragment(kFpSunMask, {"sun-occlusion mask", fpSunMask, 0, true});
     r.addFragment(kFpSun, {"sun cascade", fpSun<false>, 0, false});
     r.addFragment(kFpSunReduced, {"sun cascade (reduced MSAA)", fpSun<true>, 0, false});
+    registerPostPrograms(r);
 }
 
 }  // namespace cf::render

@@ -31,6 +31,24 @@ inline constexpr uint32_t kFpLightSpotShadowed = 23;
 inline constexpr uint32_t kFpSunMask = 24;     // kills pixels whose samples all have sun occlusion 0
 inline constexpr uint32_t kFpSun = 25;         // one sun cascade, every sample lit
 inline constexpr uint32_t kFpSunReduced = 26;  // one lighting equation per pixel (the closest sample)
+// The HDR post chain (post_programs.cpp; docs/RENDERER.md "Post chain"). Every one reads and
+// writes RGBA16F images (W16_Z16_Y16_X16_FLOAT), G-buffer layers at sample 0 of each pixel.
+inline constexpr uint32_t kFpMotionTileMax = 40;       // RT2 → per tile the longest motion
+inline constexpr uint32_t kFpMotionNeighbourMax = 41;  // the longest over the tile's 3 × 3 neighbours
+inline constexpr uint32_t kFpMotionBlur = 42;          // the reconstruction filter's gather
+inline constexpr uint32_t kFpDofDownsample = 43;       // half resolution: colour, circle of confusion
+inline constexpr uint32_t kFpDofBlur = 44;             // half resolution: the disc gather
+inline constexpr uint32_t kFpDofComposite = 45;        // full resolution: sharp or blurred by the CoC
+inline constexpr uint32_t kFpBloomBright = 46;         // half resolution: the bright pass
+inline constexpr uint32_t kFpBloomDown = 47;           // the next level: a 4 × 4 tent (4 bilinear taps)
+inline constexpr uint32_t kFpBloomBlur = 48;           // one axis of the 9-tap binomial (Gaussian, σ = 1.5)
+inline constexpr uint32_t kFpBloomAdd = 49;            // unit 0 · k0.x + unit 1 (bilinear) · k0.y
+inline constexpr uint32_t kMotionTile = 16;            // pixels per motion tile side
+inline constexpr uint32_t kMotionBlurTaps = 10;
+inline constexpr float kMotionBlurMinPx = 0.5f;        // a neighbourhood moving less is left as it is
+inline constexpr float kDofSharpCoc = 0.5f;            // |CoC| below this (pixels): the pixel is left as it is
+inline constexpr uint32_t kDofTaps = 16;
+inline constexpr uint32_t kBloomLevels = 4;            // 1/2, 1/4, 1/8, 1/16
 inline constexpr uint32_t kShadowMapSize = 512;  // D24S8, one per shadow-casting spot / Frankenstein light
 
 // Fragment constants of the light programs (vec4 each). Units 0–3: depth (DEPTH24_D8, raw),
@@ -92,6 +110,7 @@ inline constexpr float kSpecPowerLog2Range = 11.0f;
 
 // Registers every program above.
 void registerPrograms(gpu::ProgramRegistry& registry);
+void registerPostPrograms(gpu::ProgramRegistry& registry);  // the post chain's (called by registerPrograms)
 
 // The encodings, for the host-side readers (G-buffer EXR) and the tests.
 uint16_t floatToHalf(float f);

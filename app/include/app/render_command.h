@@ -34,6 +34,11 @@ struct RenderCommandOptions {
     uint32_t sunCascades = 4;
     float sunDistance = 60.0f;
     std::string sunMsaa = "per-cascade";
+    // The HDR post chain (RenderOptions' post switches and parameters).
+    bool noMotionBlur = false, noDof = false, noBloom = false;
+    float motionBlurScale = 0.5f, motionBlurMax = 24.0f;
+    float focusDistance = 6.0f, aperture = 3.0f;
+    float bloomThreshold = 2.0f, bloomIntensity = 0.15f;
     uint32_t frames = 1;
     std::string cameraMove;      // "DX,DY,DZ": metres per frame along the camera's axes; empty = still
     std::string outDir = "out";

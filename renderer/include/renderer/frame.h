@@ -67,6 +67,24 @@ struct RenderOptions {
     // baked occlusion) to a second target, read back as the G-buffer channel sun.shadow.
     bool sunShadowLayer = false;
     bool lightning = false;            // play the scene's lightning flashes (Sun::flashes) over the frames
+    // The HDR post chain between the resolve and the tone map (docs/RENDERER.md "Post chain"),
+    // each pass its own switch. Motion blur: along RT2's motion (sample 0), the blur `motionBlurScale`
+    // (the shutter's fraction of the frame) of the motion, at most `motionBlurMax` pixels long.
+    bool motionBlur = true;
+    float motionBlurScale = 0.5f;
+    float motionBlurMax = 24.0f;
+    // Depth of field: the circle of confusion (radius, pixels) of a pixel at view depth z is, with
+    // s = aperture · (height / 720), s · (1 − focusDistance / z) behind the focus (→ s at infinity,
+    // the far blur) and s · (z − focusDistance) / focusDistance in front of it (→ −s at the camera,
+    // the near blur).
+    bool dof = true;
+    float focusDistance = 6.0f;        // metres (view depth)
+    float aperture = 3.0f;             // pixels at 720 lines: the far field's circle of confusion
+    // Bloom: the radiance above `bloomThreshold` (luminance) blurred over a chain of 1/2 … 1/16
+    // images and added back, scaled by `bloomIntensity`.
+    bool bloom = true;
+    float bloomThreshold = 2.0f;
+    float bloomIntensity = 0.15f;
     // The reuse checker on the frame's own display lists (docs/ALLOCATOR.md "The checker"): every
     // claim, fetch and back-end read is checked and claimed memory is poisoned; a violation makes
     // render() fail with kCheckFailed. `inject` plants one of the allocator's deliberate bugs

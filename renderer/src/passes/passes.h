@@ -21,6 +21,7 @@
 
 #include "frame_resources.h"
 #include "frame_view.h"
+#include "programs.h"
 #include "sun_cascades.h"
 
 namespace cf::render {
@@ -125,8 +126,43 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
 // The sun.shadow layer (RenderOptions::sunShadowLayer) cleared to 0: no sun where no cascade writes.
 Status writeSunShadowClear(alloc::SubListWriter& w, const PassContext& ctx);
 
-// resolve.cpp, tone_map.cpp: the post chain (provisional).
-Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx);
+// resolve.cpp, tone_map.cpp: the post chain (provisional). The resolve writes the HDR surface at
+// `target` (the frame graph's; the HDR post passes replace it before the tone map reads Layout::hdr).
+Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx, uint32_t target);
 Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx);
+
+// post_fx.cpp: the HDR post chain's draws (docs/RENDERER.md "Post chain"), each a full-screen
+// triangle into one RGBA16F image; the images are the frame graph's, given by place and size.
+struct PostImage {
+    uint32_t offset = 0, width = 0, height = 0;
+};
+// Motion blur: RT2 → tile maxima → their neighbourhood maxima → the gather from `source` into `out`.
+struct MotionBlurImages {
+    PostImage source, tileMax, neighbourMax, out;
+};
+Status writeMotionTileMax(alloc::SubListWriter& w, const PassContext& ctx, const MotionBlurImages& im);
+Status writeMotionNeighbourMax(alloc::SubListWriter& w, const PassContext& ctx, const MotionBlurImages& im);
+Status writeMotionBlur(alloc::SubListWriter& w, const PassContext& ctx, const MotionBlurImages& im, const FrameView& fv);
+// Depth of field: `source` → `half` (colour, CoC) → `blurred` → the composite into `out`.
+struct DofImages {
+    PostImage source, half, blurred, out;
+};
+Status writeDofDownsample(alloc::SubListWriter& w, const PassContext& ctx, const DofImages& im, const FrameView& fv);
+Status writeDofBlur(alloc::SubListWriter& w, const PassContext& ctx, const DofImages& im);
+Status writeDofComposite(alloc::SubListWriter& w, const PassContext& ctx, const DofImages& im, const FrameView& fv);
+// Bloom: the bright pass from `source` into level[0] (1/2), each level the next's source (down to
+// 1/16), each blurred (across into temp[i], down back into level[i]), then summed upwards
+// (temp[i] = level[i] + temp[i + 1] upsampled; the smallest level is its own sum) and added to
+// `source` into `out`.
+struct BloomImages {
+    PostImage source;
+    std::array<PostImage, kBloomLevels> level, temp;
+    PostImage out;
+};
+Status writeBloomBright(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im);
+Status writeBloomDown(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im, uint32_t level);  // level − 1 → level
+Status writeBloomBlur(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im, uint32_t level, bool across);
+Status writeBloomUp(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im, uint32_t level);  // level < kBloomLevels − 1
+Status writeBloomComposite(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im);
 
 }  // namespace cf::render

@@ -10,7 +10,7 @@ namespace cf::render {
 
 namespace a = cmdbuf::args;
 
-Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx) {
+Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx, uint32_t target) {
     const RenderOptions& opt = ctx.opt;
     const FrameResources& res = ctx.res;
     const Layout& L = res.layout;
@@ -31,7 +31,7 @@ Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx) {
         static_cast<uint32_t>(gcm::kSetRenderTargetWords + kStateWords + gcm::kBindTexture2DWords + kFullScreenTriangleWords);
     return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
         return gcm::setRenderTarget(c, {.colorFormat = gcm::SurfaceColorFormat::F_W16Z16Y16X16, .target = gcm::SurfaceTarget::TARGET_0,
-                                        .colorOffset = {L.hdr}, .colorPitch = {W * 8}, .zetaOffset = L.zeta, .zetaPitch = W * 4,
+                                        .colorOffset = {target}, .colorPitch = {W * 8}, .zetaOffset = L.zeta, .zetaPitch = W * 4,
                                         .width = W, .height = H}) &&
                c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
                c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
