@@ -284,6 +284,13 @@ cellframe_test(renderer_frame_history_test
   LABELS "renderer")
 target_include_directories(renderer_frame_history_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
+# The HDR post chain (docs/RENDERER.md "Post chain"): golden images, what each switch changes.
+cellframe_test(renderer_post_fx_test
+  SOURCES renderer/post_fx_test.cpp
+  DEPS cellframe::renderer cellframe_test_support
+  LABELS "renderer")
+target_include_directories(renderer_post_fx_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
 cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp
   DEPS cellframe::renderer

@@ -25,6 +25,8 @@ const Scene& street() { return cf::render::testing::reducedStreet(); }
 RenderOptions small() {
     RenderOptions o = cf::render::testing::smallFrame();
     o.sun = false;  // the lights alone: the reference also replaces the sun's passes (sun_test.cpp)
+    // FrameImages::hdr as the light accumulation resolved: the HDR post chain off (post_fx_test.cpp).
+    o.motionBlur = o.dof = o.bloom = false;
     return o;
 }
 

@@ -26,7 +26,12 @@ using cf::render::testing::meanDiff;
 static_assert(cf::render::testing::kRt0Scale == kAccumScale);
 
 const Scene& street() { return cf::render::testing::reducedStreet(); }
-RenderOptions small() { return cf::render::testing::smallFrame(); }
+RenderOptions small() {
+    RenderOptions o = cf::render::testing::smallFrame();
+    // FrameImages::hdr as the light accumulation resolved: the HDR post chain off (post_fx_test.cpp).
+    o.motionBlur = o.dof = o.bloom = false;
+    return o;
+}
 
 FrameResult renderFrame(const Scene& scene, const RenderOptions& o, const Camera& camera) {
     auto r = FrameRenderer::create(scene, o);
@@ -308,6 +313,8 @@ TEST(Sun, PcfSplitAmongSamplesEqualsFullPcfOffEdges) {
     // The box resolve: each pixel's HDR value is its own samples' average (the quincunx filter
     // would mix in the neighbours', and the comparisons below are per pixel).
     o.quincunx = false;
+    // FrameImages::hdr as the light accumulation resolved: the HDR post chain off (post_fx_test.cpp).
+    o.motionBlur = o.dof = o.bloom = false;
     RenderOptions r = o;
     r.reference = true;
     const FrameResult split = renderFrame(sc, o, cam), all = renderFrame(sc, r, cam);
