@@ -117,7 +117,9 @@ void declareHdrPostPasses(FrameGraph& graph, const PassContext& ctx, FrameWork& 
                 for (uint32_t i = 1; i < kBloomLevels; ++i)
                     jobs.push_back(job("bloom downsample " + std::to_string(i),
                                        [&ctx, im, i](alloc::SubListWriter& w) { return writeBloomDown(w, ctx, im, i); }));
-                for (uint32_t i = 0; i < kBloomLevels; ++i)
+                // The 1/2 level is not blurred: its tent into 1/4 and the bilinear upsample soften
+                // it enough, and at a quarter of the frame's pixels its blur would cost the most.
+                for (uint32_t i = 1; i < kBloomLevels; ++i)
                     for (bool across : {true, false})
                         jobs.push_back(job("bloom blur " + std::to_string(i) + (across ? " across" : " down"),
                                            [&ctx, im, i, across](alloc::SubListWriter& w) { return writeBloomBlur(w, ctx, im, i, across); }));

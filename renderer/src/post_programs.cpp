@@ -121,7 +121,7 @@ inline float softDepthCompare(float a, float b, float extent) { return saturate(
 
 // kFpMotionBlur: McGuire's reconstruction filter. A pixel whose tile neighbourhood moves less
 // than kMotionBlurMinPx is written as it is (a static frame is bit-identical to motion blur off);
-// otherwise kMotionBlurTaps taps along the neighbourhood's longest motion, each weighted by
+// otherwise up to kMotionBlurTaps taps along the neighbourhood's longest motion, each weighted by
 // whether it is in front and blurs over this pixel (its own motion's cone), is behind and this
 // pixel blurs over it, or both blur (the cylinders). Velocities here are half the blur's length.
 // Units: 0 = the HDR image, 1 = RT2, 2 = the neighbourhood maxima, 3 = depth (raw); 1 and 3
@@ -165,13 +165,19 @@ void fpMotionBlur(FragmentQuad& q) {
         weight[p] = 1.0f / vX[p];
         for (int c = 0; c < 3; ++c) sum[p][c] = centre[p][c] * weight[p];
     }
-    for (int i = 0; i < taps; ++i) {
+    // The taps the quad's longest neighbourhood motion needs (one per 3 px of blur, at least 4, at
+    // most `taps`): the neighbourhood maximum is one per tile and a quad never straddles tiles, so
+    // every pixel of a tile takes the same count and no seam shows between quads.
+    float longest = 0.0f;
+    for (int p = 0; p < 4; ++p) longest = std::max(longest, nm[p][2]);
+    const int n = std::clamp(2 * static_cast<int>(std::ceil(longest / 6.0f)), 4, taps);
+    for (int i = 0; i < n; ++i) {
         float yx[4], yy[4], dist[4];
         for (int p = 0; p < 4; ++p) {
             // A checkerboard jitter of a quarter step hides the taps' banding; fixed, so the image
             // is the same every run.
             const float jitter = (static_cast<int>(px[p] + py[p]) & 1) ? 0.25f : -0.25f;
-            const float t = -1.0f + 2.0f * (static_cast<float>(i) + 1.0f + jitter) / static_cast<float>(taps + 1);
+            const float t = -1.0f + 2.0f * (static_cast<float>(i) + 1.0f + jitter) / static_cast<float>(n + 1);
             yx[p] = std::clamp(std::nearbyint(px[p] + 0.5f * nm[p][0] * t), 0.0f, W - 1.0f);
             yy[p] = std::clamp(std::nearbyint(py[p] + 0.5f * nm[p][1] * t), 0.0f, H - 1.0f);
             dist[p] = std::hypot(yx[p] - px[p], yy[p] - py[p]);

@@ -224,8 +224,9 @@ Scene patchScene() {
 
 // Light spreads only from the pixels above the threshold: every pixel further than the chain's
 // reach from all of them is unchanged bit for bit, and the ones next to the patch are brighter.
-// The reach: the 1/16 level's blur (4 texels of 16 px, per axis), plus each level's tent and
-// upsample (at most 1.5 + 1 texels per level: 2.5 · (2 + 4 + 8 + 16) px) — 139 px; 160 is used.
+// The reach, per axis: the 1/16 level's blur (4 texels of 16 px), plus each level's bright pass or
+// tent and upsample (at most 1.5 + 1 texels per level: 2.5 · (2 + 4 + 8 + 16) px) — 139 px at
+// most; 160 is used.
 TEST(PostFx, BloomSpreadsOnlyFromPixelsAboveTheThreshold) {
     const Scene scene = patchScene();
     RenderOptions o = only(Effect::kBloom);
@@ -286,4 +287,21 @@ TEST(PostFx, BadPostOptionsAreErrors) {
     EXPECT_TRUE(bad([](RenderOptions& o) { o.aperture = 100.0f; }));
     EXPECT_TRUE(bad([](RenderOptions& o) { o.bloomThreshold = -0.5f; }));
     EXPECT_TRUE(bad([](RenderOptions& o) { o.bloomIntensity = INFINITY; }));
+}
+
+// The whole chain on, the camera moving (every pass does its full work): the same image for any
+// SPU count and command allocator.
+TEST(PostFx, BitIdenticalForAnySpuCountAndAllocator) {
+    const RenderOptions base = smallFrame();
+    const FrameResult ref = renderFrames(reducedStreet(), base, 1, kCameraMove);
+    ASSERT_FALSE(ref.images.hdr.empty());
+    for (int spus : {1, 6})
+        for (auto kind : {cf::alloc::StrategyKind::kFencedBlocks, cf::alloc::StrategyKind::kRing}) {
+            RenderOptions o = base;
+            o.spus = spus;
+            o.allocator = kind;
+            const FrameResult f = renderFrames(reducedStreet(), o, 1, kCameraMove);
+            EXPECT_EQ(f.images.hdr, ref.images.hdr) << spus << " SPUs";
+            EXPECT_EQ(f.stats.imageHash, ref.stats.imageHash) << spus << " SPUs";
+        }
 }

@@ -151,7 +151,7 @@ Status writeDofDownsample(alloc::SubListWriter& w, const PassContext& ctx, const
 Status writeDofBlur(alloc::SubListWriter& w, const PassContext& ctx, const DofImages& im);
 Status writeDofComposite(alloc::SubListWriter& w, const PassContext& ctx, const DofImages& im, const FrameView& fv);
 // Bloom: the bright pass from `source` into level[0] (1/2), each level the next's source (down to
-// 1/16), each blurred (across into temp[i], down back into level[i]), then summed upwards
+// 1/16), each but the first blurred (across into temp[i], down back into level[i]), then summed upwards
 // (temp[i] = level[i] + temp[i + 1] upsampled; the smallest level is its own sum) and added to
 // `source` into `out`.
 struct BloomImages {
