@@ -5,8 +5,9 @@
 // The passes, a linear pass graph (renderer/src/frame_graph.h): setup (surfaces, clears) →
 // geometry (the G-buffer, split into several jobs that cull and draw their share of the objects)
 // → sky → lights (stencil volumes, depth bounds, queries, shadow maps) → sun (occlusion mask,
-// stable cascaded shadow maps) → resolve (NV3089) → tone map (provisional: exposure and a filmic
-// curve; the forward pass and the post chain are not built yet).
+// stable cascaded shadow maps) → resolve (RGBA16F HDR) → the HDR post chain (motion blur, depth of
+// field, bloom) → tone map (provisional: exposure and a filmic curve; the forward pass and the rest
+// of the post chain are not built yet).
 #pragma once
 
 #include <cstdint>
