@@ -109,6 +109,91 @@ TEST(PostFx, MotionBlurGoldenWithAMovingCamera) {
 
 namespace {
 
+// A still camera before a static wall and a dynamic quad swinging sideways (2 m at 1 Hz: ~9 px a
+// frame on screen): the only motion in RT2 is the quad's.
+Scene moverScene() {
+    Scene s;
+    s.source = "test";
+    Material wall;
+    wall.name = "wall";
+    wall.albedo = glm::vec3(0.5f, 0.4f, 0.3f);
+    Material mover = wall;
+    mover.name = "mover";
+    mover.albedo = glm::vec3(0.2f, 0.6f, 0.2f);
+    mover.emissive = glm::vec3(0.8f, 0.1f, 0.1f);
+    s.materials = {wall, mover};
+    s.meshes = {cf::render::testing::quad(20.0f, 0), cf::render::testing::quad(0.4f, 1)};
+    Object w;
+    w.name = "wall";
+    w.mesh = 0;
+    w.world = glm::translate(glm::mat4(1), glm::vec3(0, 0, -6));
+    w.bakedVertexLight.assign(4, glm::vec4(0.8f, 0.8f, 0.8f, 1.0f));
+    Object m;
+    m.name = "mover";
+    m.mesh = 1;
+    m.dynamic = true;
+    m.world = glm::translate(glm::mat4(1), glm::vec3(0, 0, -4));
+    m.motion.amplitude = glm::vec3(2.0f, 0, 0);
+    m.motion.frequency = 1.0f;
+    m.sh[0] = glm::vec3(0.3f);
+    s.objects = {w, m};
+    Camera c;
+    c.name = "test";
+    c.yfov = 1.0f;
+    c.znear = 0.5f;
+    c.zfar = 50.0f;
+    s.cameras = {c};
+    return s;
+}
+
+}  // namespace
+
+// Object motion: the still camera's frame with a moving quad changes only within the tile
+// neighbourhoods the quad's motion reaches (the tile maxima of RT2's motion, recomputed here from
+// the G-buffer's motion channels, are under half a pixel everywhere else), and does change there.
+TEST(PostFx, MotionBlurChangesOnlyNearTheMovingObject) {
+    const Scene scene = moverScene();
+    RenderOptions o = only(Effect::kMotionBlur);
+    o.width = 192;
+    o.height = 96;
+    o.sun = false;
+    RenderOptions offOptions = o;
+    offOptions.motionBlur = false;
+    const FrameResult on = renderFrames(scene, o, 1);
+    const FrameResult off = renderFrames(scene, offOptions, 1);
+    ASSERT_FALSE(on.images.hdr.empty());
+    const uint32_t W = o.width, H = o.height, T = 16, tw = (W + T - 1) / T, th = (H + T - 1) / T;
+    const std::vector<float>& mx = channel(on, "motion.X");
+    const std::vector<float>& my = channel(on, "motion.Y");
+    std::vector<float> tileMax(size_t{tw} * th, 0.0f);
+    for (uint32_t y = 0; y < H; ++y)
+        for (uint32_t x = 0; x < W; ++x) {
+            const size_t p = size_t{y} * W + x;
+            const float len = std::min(std::hypot(mx[p], my[p]) * o.motionBlurScale, o.motionBlurMax);
+            float& t = tileMax[size_t{y / T} * tw + x / T];
+            t = std::max(t, len);
+        }
+    size_t still = 0, stillChanged = 0, moving = 0, movingChanged = 0;
+    for (uint32_t y = 0; y < H; ++y)
+        for (uint32_t x = 0; x < W; ++x) {
+            float near = 0.0f;
+            for (int j = -1; j <= 1; ++j)
+                for (int i = -1; i <= 1; ++i) {
+                    const int tx = std::clamp(static_cast<int>(x / T) + i, 0, static_cast<int>(tw) - 1);
+                    const int ty = std::clamp(static_cast<int>(y / T) + j, 0, static_cast<int>(th) - 1);
+                    near = std::max(near, tileMax[static_cast<size_t>(ty) * tw + static_cast<size_t>(tx)]);
+                }
+            const size_t p = size_t{y} * W + x;
+            if (near < 0.5f) ++still, stillChanged += !sameHdr(on, off, p);
+            else ++moving, movingChanged += !sameHdr(on, off, p);
+        }
+    EXPECT_GT(still, size_t{W} * H / 3) << "most of the wall is far from the quad";
+    EXPECT_EQ(stillChanged, 0u) << "of " << still << " pixels with no motion near them";
+    EXPECT_GT(movingChanged, 50u) << "of " << moving << " pixels near the moving quad";
+}
+
+namespace {
+
 // The documented circle of confusion (RenderOptions::aperture): pixels, + far, − near.
 float circleOfConfusion(float z, const RenderOptions& o) {
     const float s = o.aperture * static_cast<float>(o.height) / 720.0f;
