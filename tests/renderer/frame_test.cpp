@@ -88,8 +88,12 @@ RenderOptions small() {
 
 TEST(Frame, GBufferHoldsTheKillzoneTerms) {
     const Scene s = testScene();
+    // The passes up to the tone map only (the exposure, grading and vignette passes after the
+    // resolve: exposure_test.cpp; the HDR post chain: post_fx_test.cpp), so the count below is the
+    // G-buffer frame's.
     RenderOptions o = small();
-    o.motionBlur = o.dof = o.bloom = false;  // the passes counted below: the frame without the HDR post chain
+    o.autoExposure = false, o.grading = false, o.vignette = false;
+    o.motionBlur = o.dof = o.bloom = false;
     const Rendered r = render(s, o);
     const FrameStats& st = r.frame.stats;
     EXPECT_EQ(st.objectsVisible, 2u);
@@ -169,6 +173,9 @@ TEST(Frame, BitIdenticalForAnySpuCountJobSplitAndAllocator) {
 TEST(Frame, QuincunxResolveDiffersFromTheBoxOnlyAtEdges) {
     const Scene s = testScene();
     RenderOptions o = small();
+    // A fixed exposure: the automatic one follows the image's log-average, which the filter moves
+    // a little, and would change every pixel of the LDR image, not the edges only.
+    o.autoExposure = false;
     const Rendered q = render(s, o);
     o.quincunx = false;
     const Rendered b = render(s, o);

@@ -31,6 +31,9 @@ RenderOptions only(Effect e) {
     o.motionBlur = e == Effect::kMotionBlur;
     o.dof = e == Effect::kDof;
     o.bloom = e == Effect::kBloom;
+    // The passes after the tone map's input off as well (exposure_test.cpp): the fixed exposure,
+    // no grading or vignette, so the golden images show this effect alone.
+    o.autoExposure = o.grading = o.vignette = false;
     return o;
 }
 
