@@ -330,7 +330,11 @@ TEST(Vignette, DarkensTheCornersAndLeavesTheCentre) {
 // same with every pass on or off, frame.png is not.
 TEST(PostChain, GBufferAndHdrUnchangedByPost) {
     const FrameResult off = renderOne(postOff());
-    const FrameResult on = renderOne(smallFrame());
+    // frame.exr is the HDR post passes' output (post_fx_test.cpp checks them): held off on both
+    // sides, so the HDR image compared is the one the passes after it read.
+    RenderOptions all = smallFrame();
+    all.motionBlur = all.dof = all.bloom = false;
+    const FrameResult on = renderOne(all);
     EXPECT_EQ(on.stats.gbufferHash, off.stats.gbufferHash);
     EXPECT_EQ(on.images.hdr, off.images.hdr);
     EXPECT_NE(on.stats.imageHash, off.stats.imageHash);

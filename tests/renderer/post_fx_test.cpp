@@ -378,11 +378,19 @@ TEST(PostFx, BadPostOptionsAreErrors) {
 }
 
 // The whole chain on, the camera moving (every pass does its full work): the same image for any
-// SPU count and command allocator.
+// SPU count and command allocator; the HDR passes sit between the resolve and the exposure.
 TEST(PostFx, BitIdenticalForAnySpuCountAndAllocator) {
     const RenderOptions base = smallFrame();
     const FrameResult ref = renderFrames(reducedStreet(), base, 1, kCameraMove);
     ASSERT_FALSE(ref.images.hdr.empty());
+    std::vector<std::string> names;
+    for (const PassStats& p : ref.stats.passes) names.push_back(p.name);
+    const auto at = [&](const char* n) { return std::find(names.begin(), names.end(), n) - names.begin(); };
+    ASSERT_LT(at("bloom"), static_cast<long>(names.size()));
+    EXPECT_LT(at("resolve"), at("motion blur"));
+    EXPECT_LT(at("motion blur"), at("depth of field"));
+    EXPECT_LT(at("depth of field"), at("bloom"));
+    EXPECT_LT(at("bloom"), at("exposure"));
     for (int spus : {1, 6})
         for (auto kind : {cf::alloc::StrategyKind::kFencedBlocks, cf::alloc::StrategyKind::kRing}) {
             RenderOptions o = base;
