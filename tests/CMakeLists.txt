@@ -225,6 +225,9 @@ cellframe_cli_test(render_not_a_scene ARGS "render;--scene;scene.obj;--out;rende
 cellframe_cli_test(render_bad_msaa ARGS "render;--msaa;3;--detail;0.1;--out;render_bad" EXIT 2 MATCH "MSAA")
 cellframe_cli_test(render_bad_size ARGS "render;--size;12;--out;render_bad" EXIT 2 MATCH "WIDTHxHEIGHT")
 cellframe_cli_test(render_bad_camera ARGS "render;--camera;nope;--detail;0.1;--out;render_bad" EXIT 2 MATCH "nope")
+cellframe_cli_test(render_bad_aperture ARGS "render;--aperture;100;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--aperture")
+cellframe_cli_test(render_bad_bloom_threshold ARGS "render;--bloom-threshold;-1;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--bloom-threshold")
+cellframe_cli_test(render_bad_motion_blur_scale ARGS "render;--motion-blur-scale;9;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--motion-blur-scale")
 cellframe_cli_test(render_bad_allocator ARGS "render;--allocator;heap;--out;render_bad" EXIT 2 MATCH "heap")
 cellframe_cli_test(render_check_reuse ARGS "render;--size;96x64;--detail;0.1;--check-reuse;--json;--quiet;--out;render_check" EXIT 0 MATCH "\"violations\": 0")
 cellframe_cli_test(render_check_reuse_ring ARGS "render;--size;96x64;--detail;0.1;--allocator;ring;--check-reuse;--json;--quiet;--out;render_check_ring" EXIT 0 MATCH "\"violations\": 0")
@@ -302,6 +305,13 @@ cellframe_test(renderer_frame_history_test
   DEPS cellframe::renderer
   LABELS "renderer")
 target_include_directories(renderer_frame_history_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The HDR post chain (docs/RENDERER.md "Post chain"): golden images, what each switch changes.
+cellframe_test(renderer_post_fx_test
+  SOURCES renderer/post_fx_test.cpp
+  DEPS cellframe::renderer cellframe_test_support
+  LABELS "renderer")
+target_include_directories(renderer_post_fx_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 cellframe_test(renderer_lights_test
   SOURCES renderer/lights_test.cpp

@@ -1,6 +1,7 @@
 #include "frame_passes.h"
 
 #include <algorithm>
+#include <memory>
 #include <string>
 
 #include "common/check.h"
@@ -270,13 +271,20 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
                 b.write(s.rt[0]);
             },
             oneJob("coronas", [&ctx, &work](alloc::SubListWriter& w) { return writeCoronas(w, ctx, work.fv, work.coronas); }));
+    // The resolve writes the chain's first HDR image; the post passes after it each replace s.hdr.
+    auto resolved = std::make_shared<SurfaceId>(0);
     graph.addPass(
         "resolve",
         [&](PassBuilder& b) {
             b.read(s.rt[0]);
-            s.hdr = b.create({"HDR", opt.width, opt.height, 1, SurfaceFormat::kRGBA16F});
+            *resolved = s.hdr = b.create({"HDR", opt.width, opt.height, 1, SurfaceFormat::kRGBA16F});
         },
-        oneJob("resolve", [&ctx](alloc::SubListWriter& w) { return writeResolve(w, ctx); }));
+        [&ctx, resolved](const FrameGraph& g) {
+            return std::vector<ListJob>{{"resolve", [&ctx, target = g.offset(*resolved)](alloc::SubListWriter& w, int) {
+                                             return writeResolve(w, ctx, target);
+                                         }}};
+        });
+    declareHdrPostPasses(graph, ctx, work, s);
     // The exposure and the tone map, then the LDR passes (docs/RENDERER.md "Post chain: exposure,
     // tone map, grading, vignette"). Each output is declared before its pass so the pass's record
     // can capture it; each LDR pass reads the current `s.ldr` and makes its output the next.

@@ -89,9 +89,11 @@ RenderOptions small() {
 TEST(Frame, GBufferHoldsTheKillzoneTerms) {
     const Scene s = testScene();
     // The passes up to the tone map only (the exposure, grading and vignette passes after the
-    // resolve: exposure_test.cpp), so the count below is the G-buffer frame's.
+    // resolve: exposure_test.cpp; the HDR post chain: post_fx_test.cpp), so the count below is the
+    // G-buffer frame's.
     RenderOptions o = small();
     o.autoExposure = false, o.grading = false, o.vignette = false;
+    o.motionBlur = o.dof = o.bloom = false;
     const Rendered r = render(s, o);
     const FrameStats& st = r.frame.stats;
     EXPECT_EQ(st.objectsVisible, 2u);

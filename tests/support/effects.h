@@ -10,6 +10,9 @@ namespace cf::render::testing {
 // The post chain's optional passes off (the resolve and the tone map stay): they never touch the
 // G-buffer or RT0.
 inline RenderOptions withoutPost(RenderOptions o) {
+    o.motionBlur = false;
+    o.dof = false;
+    o.bloom = false;
     o.autoExposure = false;  // the fixed --exposure
     o.grading = false;
     o.vignette = false;

@@ -22,6 +22,7 @@
 
 #include "frame_resources.h"
 #include "frame_view.h"
+#include "programs.h"
 #include "sun_cascades.h"
 
 namespace cf::render {
@@ -185,8 +186,9 @@ struct CoronaWork {
 // RT0 under conditional rendering on that query, at `fade`'s intensity.
 Status writeCoronas(alloc::SubListWriter& w, const PassContext& ctx, const FrameView& fv, CoronaWork& work);
 
-// resolve.cpp: RT0's samples into the HDR surface, where the post chain starts.
-Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx);
+// resolve.cpp: RT0's samples into the HDR surface at `target` (the frame graph's), where the post
+// chain starts.
+Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx, uint32_t target);
 
 // The post chain after the HDR effects (docs/RENDERER.md "Post chain: exposure, tone map, grading,
 // vignette"); each takes the local offsets of the surfaces it reads and writes.
@@ -212,5 +214,39 @@ Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t hd
 // grade.cpp: the LUT (FrameResources::lut), the vignette.
 Status writeGrade(alloc::SubListWriter& w, const PassContext& ctx, uint32_t in, uint32_t out);
 Status writeVignette(alloc::SubListWriter& w, const PassContext& ctx, uint32_t in, uint32_t out);
+
+// post_fx.cpp: the HDR post chain's draws (docs/RENDERER.md "Post chain"), each a full-screen
+// triangle into one RGBA16F image; the images are the frame graph's, given by place and size.
+struct PostImage {
+    uint32_t offset = 0, width = 0, height = 0;
+};
+// Motion blur: RT2 → tile maxima → their neighbourhood maxima → the gather from `source` into `out`.
+struct MotionBlurImages {
+    PostImage source, tileMax, neighbourMax, out;
+};
+Status writeMotionTileMax(alloc::SubListWriter& w, const PassContext& ctx, const MotionBlurImages& im);
+Status writeMotionNeighbourMax(alloc::SubListWriter& w, const PassContext& ctx, const MotionBlurImages& im);
+Status writeMotionBlur(alloc::SubListWriter& w, const PassContext& ctx, const MotionBlurImages& im, const FrameView& fv);
+// Depth of field: `source` → `half` (colour, CoC) → `blurred` → the composite into `out`.
+struct DofImages {
+    PostImage source, half, blurred, out;
+};
+Status writeDofDownsample(alloc::SubListWriter& w, const PassContext& ctx, const DofImages& im, const FrameView& fv);
+Status writeDofBlur(alloc::SubListWriter& w, const PassContext& ctx, const DofImages& im);
+Status writeDofComposite(alloc::SubListWriter& w, const PassContext& ctx, const DofImages& im, const FrameView& fv);
+// Bloom: the bright pass from `source` into level[0] (1/2), each level the next's source (down to
+// 1/16), each but the first blurred (across into temp[i], down back into level[i]), then summed upwards
+// (temp[i] = level[i] + temp[i + 1] upsampled; the smallest level is its own sum) and added to
+// `source` into `out`.
+struct BloomImages {
+    PostImage source;
+    std::array<PostImage, kBloomLevels> level, temp;
+    PostImage out;
+};
+Status writeBloomBright(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im);
+Status writeBloomDown(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im, uint32_t level);  // level − 1 → level
+Status writeBloomBlur(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im, uint32_t level, bool across);
+Status writeBloomUp(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im, uint32_t level);  // level < kBloomLevels − 1
+Status writeBloomComposite(alloc::SubListWriter& w, const PassContext& ctx, const BloomImages& im);
 
 }  // namespace cf::render
