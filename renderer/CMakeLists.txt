@@ -11,7 +11,7 @@ cellframe_module(renderer
           src/frame_graph.cpp
           src/frame_passes.cpp src/sun_cascades.cpp
           src/passes/commands.cpp src/passes/setup.cpp src/passes/geometry.cpp src/passes/sky.cpp
-          src/passes/lights.cpp src/passes/shadow_maps.cpp src/passes/sun.cpp src/passes/resolve.cpp src/passes/tone_map.cpp
+          src/passes/lights.cpp src/passes/shadow_maps.cpp src/passes/sun.cpp src/passes/resolve.cpp src/passes/tone_map.cpp src/passes/grain.cpp
           src/frame_stress.cpp src/programs.cpp src/scene_spec.cpp
   DEPS cellframe::common cellframe::cmdbuf cellframe::allocator cellframe::jobs cellframe::gpu_emu cellframe::display glm::glm
   PRIVATE_DEPS TinyGLTF::TinyGLTF OpenEXR::OpenEXR ${STB_LIBRARY} nlohmann_json::nlohmann_json)

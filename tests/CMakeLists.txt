@@ -173,6 +173,14 @@ cellframe_test(renderer_frame_test
   LABELS "renderer;concurrency;memory")
 target_include_directories(renderer_frame_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
+# Film grain on the RSX and on the SPUs (the RSX <-> SPU handoff): the same bits for any SPU count
+# and allocator, the runner's handoff jobs under one SPU, a stuck or failed handshake as an error.
+cellframe_test(renderer_spu_post_test
+  SOURCES renderer/spu_post_test.cpp
+  DEPS cellframe::renderer cellframe_test_support
+  LABELS "renderer;concurrency")
+target_include_directories(renderer_spu_post_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
 # The product's own frame with the reuse checker on (docs/ALLOCATOR.md): every allocator checked,
 # every injection caught, no deadlock with two blocks or lists longer than the pool.
 cellframe_test(renderer_display_safety_test

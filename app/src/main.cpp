@@ -116,6 +116,12 @@ int main(int argc, char** argv) {
     renderCmd->add_option("--capture", render.capturePath, "Write the frame's command stream to FILE (not implemented yet)");
     renderCmd->add_option("--export-gltf", render.exportGltf, "Write the (baked) scene as glTF 2.0 to FILE.glb or FILE.gltf");
     renderCmd->add_option("--exposure", render.exposure, "Exposure of the provisional tone map");
+    renderCmd->add_flag("--no-grain", render.noGrain, "No film grain (the last LDR pass)");
+    renderCmd->add_option("--grain-seed", render.grainSeed, "Film grain seed (the noise varies with it and the frame)");
+    renderCmd->add_option("--grain-strength", render.grainStrength, "Film grain strength, 0 … 1 (default 0.08)");
+    renderCmd->add_option("--grain-on", render.grainOn,
+                          "Where the film grain runs: spu (RSX copy to main memory, SPU tiles, semaphore handshake; default) or rsx "
+                          "(a fragment program); the same image");
     renderCmd->add_option("--detail", render.detail, "builtin:street's tessellation and scatter density (1 = full)");
     renderCmd->add_option("--raster-threads", render.rasterThreads, "The RSX's tile threads (0 = one per host core)");
     renderCmd->add_option("--blocks", render.blocks, "Fence-guarded blocks, 2..184");

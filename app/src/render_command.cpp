@@ -62,6 +62,10 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     if (o.spus < 1 || o.spus > 6) return fail(Error{"bad SPU count", "--spus", std::to_string(o.spus) + " is not 1 … 6", ExitCode::kUsage});
     if (o.sunMsaa != "full" && o.sunMsaa != "reduced" && o.sunMsaa != "per-cascade")
         return fail(Error{"bad sun MSAA mode", "--sun-msaa", "'" + o.sunMsaa + "' is not per-cascade, full or reduced", ExitCode::kUsage});
+    if (o.grainOn != "rsx" && o.grainOn != "spu")
+        return fail(Error{"bad grain unit", "--grain-on", "'" + o.grainOn + "' is not rsx or spu", ExitCode::kUsage});
+    if (!std::isfinite(o.grainStrength) || o.grainStrength < 0.0f || o.grainStrength > 1.0f)
+        return fail(Error{"bad grain strength", "--grain-strength", std::to_string(o.grainStrength) + " is not in 0 … 1", ExitCode::kUsage});
     if (o.sunCascades < 1 || o.sunCascades > 4)
         return fail(Error{"bad cascade count", "--sun-cascades", std::to_string(o.sunCascades) + " is not 1 … 4", ExitCode::kUsage});
     if (!(o.sunDistance > 0.0f) || !std::isfinite(o.sunDistance) || o.sunDistance > 1e6f)
@@ -118,6 +122,10 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.sunMsaa = o.sunMsaa == "full" ? render::RenderOptions::SunMsaa::kFull
                : o.sunMsaa == "reduced" ? render::RenderOptions::SunMsaa::kReduced : render::RenderOptions::SunMsaa::kPerCascade;
     ro.exposure = o.exposure;
+    ro.grain = !o.noGrain;
+    ro.grainSeed = o.grainSeed;
+    ro.grainStrength = o.grainStrength;
+    ro.grainOn = o.grainOn == "rsx" ? render::RenderOptions::GrainOn::kRsx : render::RenderOptions::GrainOn::kSpu;
     ro.rasterThreads = o.rasterThreads;
     ro.trace = o.tracePath.empty() ? nullptr : &trace;
     auto renderer = render::FrameRenderer::create(*scene, ro);

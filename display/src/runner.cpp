@@ -257,7 +257,7 @@ public:
         (void)m_rsx->waitIdle(std::chrono::milliseconds(m_cfg.watchdogMs));
     }
 
-    Result<FrameListStats> runFrame(const std::vector<ListJob>& jobs);
+    Result<FrameListStats> runFrame(const std::vector<ListJob>& jobs, std::span<const jobs::JobDesc> afterLists);
     ChainedResult runChained(uint64_t frames, double seconds, const FrameSource& source);
 
     uint32_t* host(uint32_t io) { return m_main.get() + io / 4; }
@@ -424,7 +424,7 @@ std::optional<Error> DisplayRunner::Impl::faultError() const {
     return std::nullopt;
 }
 
-Result<FrameListStats> DisplayRunner::Impl::runFrame(const std::vector<ListJob>& jobs) {
+Result<FrameListStats> DisplayRunner::Impl::runFrame(const std::vector<ListJob>& jobs, std::span<const jobs::JobDesc> afterLists) {
     FrameWork work;
     work.frame = m_frames++;
     work.jobs = &jobs;
@@ -448,6 +448,9 @@ Result<FrameListStats> DisplayRunner::Impl::runFrame(const std::vector<ListJob>&
 
     uint64_t waited = 0;
     submitJobs(work, waited);
+    // The frame's other SPU jobs wait (parked, holding no SPU) until every list job finished.
+    jobs::DependencyCounter afterDone;
+    if (!afterLists.empty()) m_pool->submitList(afterLists, {.signal = &afterDone, .waitFor = &work.done});
     // While the jobs run: a violation or a fault stops the frame at once (waiting claims fail, the
     // RSX stops), instead of leaving SPUs and the RSX to wait out their watchdogs on memory that
     // may no longer hold what they expect.
@@ -457,6 +460,19 @@ Result<FrameListStats> DisplayRunner::Impl::runFrame(const std::vector<ListJob>&
             if (!faulted()) m_rsx->raiseHang("stopped: the reuse checker found a violation");
         }
         std::this_thread::sleep_for(50us);
+    }
+    // The handoff jobs: an RSX fault or a violation ends them too (they watch the RSX while they
+    // wait for its label); one that failed stops the RSX, which would wait for it.
+    std::exception_ptr afterError;
+    if (!afterLists.empty()) {
+        while (!afterDone.done()) {
+            if (!m_alloc->aborted() && m_checker && m_checker->violationCount() > 0) {
+                m_alloc->abort();
+                if (!faulted()) m_rsx->raiseHang("stopped: the reuse checker found a violation");
+            }
+            std::this_thread::sleep_for(50us);
+        }
+        afterError = afterDone.waitNoThrow();
     }
     if (std::exception_ptr e = work.done.waitNoThrow()) {
         work.done.reset();
@@ -469,6 +485,18 @@ Result<FrameListStats> DisplayRunner::Impl::runFrame(const std::vector<ListJob>&
         }
         m_rsx->raiseHang("a display-list job failed");
         return Error{"a display-list job failed", "SPU job", why, ExitCode::kGpuFault};
+    }
+    if (afterError) {
+        std::string why = "unknown exception";
+        try {
+            std::rethrow_exception(afterError);
+        } catch (const std::exception& ex) {
+            why = ex.what();
+        } catch (...) {
+        }
+        m_rsx->raiseHang("an SPU job of the frame's handoff failed: " + why);
+        (void)m_rsx->waitIdle(std::chrono::milliseconds(m_cfg.watchdogMs));
+        return Error{"an SPU job of the frame failed", "SPU job", why, ExitCode::kGpuFault};
     }
     const gpu::WaitResult wr = m_rsx->waitIdle(std::chrono::milliseconds(m_cfg.watchdogMs));
     if (wr == gpu::WaitResult::kTimeout) m_rsx->raiseHang("the frame did not finish within the watchdog");
@@ -596,7 +624,9 @@ DisplayRunner::~DisplayRunner() = default;
 gpu::Rsx& DisplayRunner::rsx() { return *m_impl->m_rsx; }
 const alloc::CommandAllocator& DisplayRunner::allocator() const { return *m_impl->m_alloc; }
 const RunnerConfig& DisplayRunner::config() const { return m_impl->m_cfg; }
-Result<FrameListStats> DisplayRunner::runFrame(const std::vector<ListJob>& jobs) { return m_impl->runFrame(jobs); }
+Result<FrameListStats> DisplayRunner::runFrame(const std::vector<ListJob>& jobs, std::span<const jobs::JobDesc> afterLists) {
+    return m_impl->runFrame(jobs, afterLists);
+}
 ChainedResult DisplayRunner::runChained(uint64_t frames, double seconds, const FrameSource& source) {
     return m_impl->runChained(frames, seconds, source);
 }

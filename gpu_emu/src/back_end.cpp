@@ -268,7 +268,16 @@ void Rsx::Impl::executeOp(const BackEndOp& op) {
         case BackEndOp::Kind::kBlit: {
             bump(m_counters.blits);
             if (!m_raster) return;  // the modelled-GPU mode counts blits only
+            const bool tracing = m_trace && m_trace->enabled();
+            const uint64_t t0 = tracing ? m_trace->nowNs() : 0;
             const BlitResult r = executeBlit(*op.blit, m_mem);
+            if (tracing) {  // the copies between local and main memory (a handoff to the SPUs) show as themselves
+                const BlitState& b = *op.blit;
+                auto where = [](Location l) { return l == Location::kLocal ? "local" : "main"; };
+                m_trace->complete(std::string("NV3089 blit ") + where(b.srcLocation) + " -> " + where(b.dstLocation) + " " +
+                                      std::to_string(b.outW) + "x" + std::to_string(b.outH),
+                                  "rsx", t0, m_trace->nowNs() - t0);
+            }
             {  // the destination may be a zeta buffer: its ZCULL memory is stale
                 const BlitState& b = *op.blit;
                 const uint64_t rows = std::max(b.outY + b.outH, b.clipY + b.clipH);

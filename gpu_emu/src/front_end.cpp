@@ -228,7 +228,13 @@ bool Rsx::Impl::spinOnSelfJump(uint32_t address, uint32_t word) {
 bool Rsx::Impl::acquire(size_t at, uint32_t offset, uint32_t value) {
     if (!checkLabelOffset(at, Method::NV406E_SEMAPHORE_OFFSET, offset)) return false;
     std::atomic<uint32_t>& label = m_mem.labelAt(offset);
-    if (label.load(std::memory_order_acquire) == value) return true;
+    if (label.load(std::memory_order_acquire) == value) {
+        // Met at once: still shown, so a handshake's acquire is in the trace whoever came first.
+        if (m_trace && m_trace->enabled())
+            m_trace->complete("SEMAPHORE_ACQUIRE label " + std::to_string(offset / kLabelStride), "rsx.wait", m_trace->nowNs(), 0,
+                              {{"value", value}});
+        return true;
+    }
     if (!flushOps(at)) return false;
     m_get.store(addressOf(at), std::memory_order_release);  // get parked on the acquire
     const uint64_t t0 = nowNs();

@@ -1,7 +1,10 @@
 #include "renderer/frame.h"
 
 #include <atomic>
+#include <cmath>
+#include <cstdlib>
 #include <memory>
+#include <cstring>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,6 +19,7 @@
 #include "frame_stats.h"
 #include "frame_view.h"
 #include "gpu_emu/rsx.h"
+#include "grain.h"
 #include "passes/commands.h"
 #include "programs.h"
 
@@ -38,6 +42,13 @@ public:
     RenderOptions opt;
     gpu::ProgramRegistry programs;
     PassObserver observer;
+    // The film grain's main-memory image (FrameResources::grainHost), mapped into the RSX's IO
+    // space: declared before the runner, so it outlives the RSX that maps it.
+    struct FreeDeleter {
+        void operator()(uint8_t* p) const { std::free(p); }
+    };
+    std::unique_ptr<uint8_t, FreeDeleter> grainImage;
+    uint32_t grainTickets = 0;  // handoffs so far
     std::unique_ptr<display::DisplayRunner> runner;
     FrameResources res;
     const PassContext ctx{scene, opt, res};
@@ -73,6 +84,8 @@ Status FrameRenderer::Impl::init() {
         return Error{"bad sun cascades", "--sun-distance", "the distance must be in (0, 1e6] and the split's λ in [0, 1]", ExitCode::kUsage};
     if (opt.inject != alloc::Injection::kNone && opt.allocator != alloc::StrategyKind::kFencedBlocks)
         return Error{"bad option", "--inject", "the injections are bugs of the fenced blocks: use --allocator blocks", ExitCode::kUsage};
+    if (!std::isfinite(opt.grainStrength) || opt.grainStrength < 0.0f || opt.grainStrength > 1.0f)
+        return Error{"bad grain strength", "--grain-strength", std::to_string(opt.grainStrength) + " is not in 0 … 1", ExitCode::kUsage};
     registerPrograms(programs);
 
     if (scene.lights.size() > kMaxLights)
@@ -114,6 +127,30 @@ Status FrameRenderer::Impl::init() {
     for (uint32_t i = 0, k = 0; i < scene.lights.size(); ++i)
         if (shadowCandidate(scene, opt, i)) res.shadowMaps[i] = graph.offset(surfaces.shadowMaps[k++]);
     for (SurfaceId m : surfaces.sunMaps) res.sunMaps.push_back(graph.offset(m));
+    if (opt.grain && opt.grainOn == RenderOptions::GrainOn::kSpu) {
+        // The SPUs' image: rows of a 128-byte multiple (every row a whole number of quadwords at a
+        // DMA-aligned address), mapped in whole IO pages above the runner's own mappings.
+        const uint32_t pitch = (opt.width * 4 + 127) & ~127u;
+        const size_t bytes = (size_t{pitch} * opt.height + gpu::kIoPageSize - 1) & ~size_t{gpu::kIoPageSize - 1};
+        grainImage.reset(static_cast<uint8_t*>(std::aligned_alloc(4096, bytes)));
+        CHECK(grainImage);
+        std::memset(grainImage.get(), 0, bytes);
+        if (Status s = runner->rsx().memory().mapMainMemory(display::kCallerIo, grainImage.get(), bytes); !s) return s;
+        res.grainHost = grainImage.get();
+        res.grainIo = display::kCallerIo;
+        res.grainPitch = pitch;
+        GrainHandoff& h = work.grain;
+        h.host = res.grainHost;
+        h.pitch = pitch;
+        h.width = opt.width;
+        h.height = opt.height;
+        h.rowsPerTile = grainRowsPerTile(pitch);
+        h.tiles = (opt.height + h.rowsPerTile - 1) / h.rowsPerTile;
+        h.strength = grain::strengthSteps(opt.grainStrength);
+        h.rsx = &runner->rsx();
+        h.watchdogMs = opt.watchdogMs;
+        h.trace = opt.trace;
+    }
     return {};
 }
 
@@ -129,11 +166,18 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     work.reset(fv, t, tPrev, splitGeometry(ctx, fv, t), lightCount);
     work.sun = planSun(ctx, camera, fv, t, sunBounds);
+    work.grainKey = grain::frameKey(opt.grainSeed, frame);
     const std::vector<ListJob> jobs = graph.jobs();
+    std::vector<jobs::JobDesc> grainJobs;
+    if (opt.grain && opt.grainOn == RenderOptions::GrainOn::kSpu) {
+        work.grain.key = work.grainKey;
+        work.grain.ticket = ++grainTickets;
+        grainJobs = grainTileJobs(work.grain);
+    }
 
     observer.begin(graph.passNames());
     const gpu::RsxCounters c0 = runner->rsx().counters();
-    auto r = runner->runFrame(jobs);
+    auto r = runner->runFrame(jobs, grainJobs);
     // A violation comes first: a fault or a wrong list after it is its consequence (poisoned
     // memory faults the RSX when it is executed or read as a program).
     if (const display::ReuseReport rr = runner->reuseReport(); rr.violations > 0)
@@ -164,6 +208,14 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
         st.reuseReadsChecked = rr.readsChecked;
         st.reuseViolations = rr.violations;
         if (!rr.first.empty()) st.firstViolation = rr.first.front().describe();
+    }
+    if (!grainJobs.empty()) {
+        st.grain.spu = true;
+        st.grain.tiles = work.grain.tiles;
+        st.grain.rowsPerTile = work.grain.rowsPerTile;
+        st.grain.spuMs = static_cast<double>(work.grain.spuNs.load()) / 1e6;
+        st.grain.waitMs = static_cast<double>(work.grain.waitNs.load()) / 1e6;
+        st.grain.dmaBytes = work.grain.dmaBytes.load();
     }
     st.objects = work.split.objects;
     st.objectsVisible = work.visible.load();

@@ -1,6 +1,7 @@
 #include "frame_passes.h"
 
 #include <algorithm>
+#include <memory>
 #include <string>
 
 #include "common/check.h"
@@ -200,13 +201,41 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
             s.hdr = b.create({"HDR", opt.width, opt.height, 1, SurfaceFormat::kRGBA16F});
         },
         oneJob("resolve", [&ctx](alloc::SubListWriter& w) { return writeResolve(w, ctx); }));
+    // Each LDR pass writes a surface its setup creates: the record reads the id from a holder the
+    // setup fills (the setup runs inside addPass, the record per frame after compile).
+    auto toneMapped = std::make_shared<SurfaceId>();
     graph.addPass(
         "tonemap",
         [&](PassBuilder& b) {
             b.read(s.hdr);
-            s.ldr = b.create({"LDR", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
+            s.ldr = *toneMapped = b.create({"LDR", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
         },
-        oneJob("tonemap", [&ctx](alloc::SubListWriter& w) { return writeToneMap(w, ctx); }));
+        [&ctx, toneMapped](const FrameGraph& g) {
+            const uint32_t target = g.offset(*toneMapped);
+            return std::vector<ListJob>{{"tonemap", [&ctx, target](alloc::SubListWriter& w, int) { return writeToneMap(w, ctx, target); }}};
+        });
+    // Film grain, the last LDR pass: on the RSX, or on the SPUs behind a semaphore handshake
+    // (passes/grain.cpp).
+    if (opt.grain) {
+        const SurfaceId source = s.ldr;
+        auto grained = std::make_shared<SurfaceId>();
+        graph.addPass(
+            "grain",
+            [&](PassBuilder& b) {
+                b.read(source);
+                s.ldr = *grained = b.create({"LDR grain", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
+            },
+            [&ctx, &work, source, grained](const FrameGraph& g) {
+                const uint32_t from = g.offset(source), to = g.offset(*grained);
+                if (ctx.opt.grainOn == RenderOptions::GrainOn::kRsx)
+                    return std::vector<ListJob>{{"grain", [&ctx, &work, from, to](alloc::SubListWriter& w, int) {
+                                                     return writeGrainRsx(w, ctx, from, to, work.grainKey);
+                                                 }}};
+                return std::vector<ListJob>{{"grain", [&ctx, &work, from, to](alloc::SubListWriter& w, int) {
+                                                 return writeGrainSpu(w, ctx, from, to, work.grain.ticket);
+                                             }}};
+            });
+    }
     // The host reads the image, the resolved HDR image and every G-buffer layer after the frame.
     for (SurfaceId rt : s.rt) graph.exportSurface(rt);
     graph.exportSurface(s.depth);

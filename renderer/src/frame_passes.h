@@ -27,6 +27,10 @@ struct FrameWork {
     std::vector<uint8_t> shadowed;  // per light
     SunPlan sun;
     std::array<SunCasterCounts, kMaxSunCascades> sunCasters{};  // each written by its cascade's shadow job
+    // The film grain's frame key (grain::frameKey) and, on the SPUs, its handoff: the ticket the
+    // labels carry (1, 2, … per renderer, so a label left by an earlier frame never matches).
+    uint32_t grainKey = 0;
+    GrainHandoff grain;
 
     void reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights);
 };

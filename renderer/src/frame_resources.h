@@ -40,6 +40,11 @@ struct FrameResources {
     uint32_t sphereVb = 0, sphereIb = 0, sphereIndices = 0, coneVb = 0, coneIb = 0, coneIndices = 0;
     std::vector<uint32_t> sunMaps;     // per shadowed sun cascade: local offset of its map (the frame graph's)
     std::vector<uint32_t> shadowMaps;  // per light: local offset of its shadow map (0 = none; placed by the frame graph)
+    // The film grain's main-memory image (RenderOptions::grainOn = kSpu; host null otherwise): W × H
+    // A8R8G8B8 rows of `grainPitch` bytes at IO offset `grainIo`, the RSX's copy and the SPUs' input
+    // and output. The renderer owns the memory.
+    uint8_t* grainHost = nullptr;
+    uint32_t grainIo = 0, grainPitch = 0;
 };
 
 // Light `index` gets a shadow map: a shadow-casting spot or Frankenstein light, shadows on.

@@ -85,6 +85,12 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
         j["sun"] = {{"cascades", cascades}, {"intensity", s.sunIntensity}, {"baked_objects", s.sunBakedObjects}, {"lightning", o.lightning}, {"split_lambda", o.sunLambda}, {"distance", o.sunDistance}, {"stable", o.sunStable},
                     {"mask", o.sunMask}, {"depth_bounds", o.sunDepthBounds}, {"caster_culling", o.sunCasterCulling}};
     }
+    if (o.grain) {
+        j["grain"] = {{"on", o.grainOn == RenderOptions::GrainOn::kSpu ? "spu" : "rsx"}, {"seed", o.grainSeed}, {"strength", o.grainStrength}};
+        if (s.grain.spu)
+            j["grain"]["spu"] = {{"tiles", s.grain.tiles}, {"rows_per_tile", s.grain.rowsPerTile}, {"spu_ms", s.grain.spuMs},
+                                 {"wait_ms", s.grain.waitMs}, {"dma_bytes", s.grain.dmaBytes}};
+    }
     if (s.reuseChecked)
         j["reuse_check"] = {{"blocks_checked", s.reuseClaimsChecked}, {"reads_checked", s.reuseReadsChecked},
                             {"violations", s.reuseViolations},

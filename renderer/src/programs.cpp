@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "common/half.h"
+#include "grain.h"
 
 namespace cf::render {
 
@@ -213,6 +214,27 @@ void fpToneMap(FragmentQuad& q) {
             q.color[0][i][p] = mapped <= 0.0031308f ? mapped * 12.92f : 1.055f * std::pow(mapped, 1.0f / 2.4f) - 0.055f;
         }
         q.color[0][3][p] = 1.0f;
+    }
+}
+
+// Film grain (kFpGrain): grain::apply on the texel's bytes, the SPU jobs' maths. A8R8G8B8 texels
+// arrive as byte / 255 and the ROP stores trunc(f · 255 + 0.5), so the bytes pass through exactly.
+void fpGrain(FragmentQuad& q) {
+    const float* k = q.constants;
+    const uint32_t key = static_cast<uint32_t>(k[0]) | static_cast<uint32_t>(k[1]) << 16;
+    const uint32_t strength = static_cast<uint32_t>(k[2]);
+    float u[4], v[4], texel[4][4];
+    for (int p = 0; p < 4; ++p) u[p] = q.x[p] * k[4], v[p] = q.y[p] * k[5];
+    gpu::quadSample(q, 0, u, v, texel);
+    auto byte = [](float f) { return static_cast<uint32_t>(saturate(f) * 255.0f + 0.5f); };
+    for (int p = 0; p < 4; ++p) {
+        const uint32_t argb = byte(texel[p][3]) << 24 | byte(texel[p][0]) << 16 | byte(texel[p][1]) << 8 | byte(texel[p][2]);
+        const uint32_t out = grain::apply(argb, key, strength, static_cast<uint32_t>(q.x[p]), static_cast<uint32_t>(q.y[p]));
+        constexpr float kInv = 1.0f / 255.0f;
+        q.color[0][0][p] = static_cast<float>((out >> 16) & 0xFFu) * kInv;
+        q.color[0][1][p] = static_cast<float>((out >> 8) & 0xFFu) * kInv;
+        q.color[0][2][p] = static_cast<float>(out & 0xFFu) * kInv;
+        q.color[0][3][p] = static_cast<float>(out >> 24) * kInv;
     }
 }
 
@@ -564,6 +586,7 @@ void registerPrograms(gpu::ProgramRegistry& r) {
     r.addFragment(kFpSky, {"sky", fpSky, 0, false});
     r.addFragment(kFpResolve, {"resolve", fpResolve, 1, false});
     r.addFragment(kFpToneMap, {"tone map", fpToneMap, 1, false});
+    r.addFragment(kFpGrain, {"film grain", fpGrain, 0, false});
     r.addVertex(kVpLightVolume, {"light volume", vpLightVolume, 0});
     r.addFragment(kFpLightPoint, {"point light", fpLight<kFpLightPoint, false>, 0, false});
     r.addFragment(kFpLightSpot, {"spot light", fpLight<kFpLightSpot, false>, 0, false});

@@ -24,6 +24,9 @@ inline constexpr uint32_t kFpToneMap = 10;
 // width, 1 / texture height; 1: 1 = unit 0 is set up for the quincunx convolution (one fetch), else
 // every sample is fetched (nearest) and averaged. Writes linear radiance (RT0 · kAccumScale).
 inline constexpr uint32_t kFpResolve = 11;
+// Film grain (renderer/src/grain.h; unit 0 = the LDR image, A8R8G8B8, nearest): constants 0: the
+// frame's key (low 16 bits, high 16 bits), strength steps (0 … 256), 0; 1: 1 / width, 1 / height.
+inline constexpr uint32_t kFpGrain = 60;
 inline constexpr uint32_t kFpLightPoint = 20;
 inline constexpr uint32_t kFpLightSpot = 21;
 inline constexpr uint32_t kFpLightFrankenstein = 22;  // its point part (outside the cone); the cone is a spot

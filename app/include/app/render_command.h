@@ -43,6 +43,11 @@ struct RenderCommandOptions {
     std::string capturePath;
     std::string exportGltf;      // write the scene (after the bake) as glTF here
     float exposure = 1.0f;
+    // Film grain (RenderOptions::grain…).
+    bool noGrain = false;
+    uint32_t grainSeed = 1;
+    float grainStrength = 0.08f;
+    std::string grainOn = "spu";
     float detail = 1.0f;         // builtin:street only
     uint32_t rasterThreads = 0;
     bool json = false;           // stats JSON on stdout instead of the table

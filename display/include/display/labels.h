@@ -19,6 +19,13 @@ inline constexpr uint32_t kSlotsConsumed = 65;
 inline constexpr uint32_t kPassEnd = 66;
 // The frame's last back-end work is done (back-end label, frame + 1).
 inline constexpr uint32_t kFrameDone = 67;
+// The RSX ↔ SPU handoff of the film grain (docs/RENDERER.md "Post chain: film grain on the SPUs"),
+// both holding the frame's handoff ticket (1, 2, … per renderer): the RSX's copy of the LDR image
+// into main memory is done (back-end label, the SPU tile jobs wait for it), and the SPUs' last tile
+// is back in main memory (written by the last tile job to finish; the RSX's SEMAPHORE_ACQUIRE
+// waits for it before it reads the image back).
+inline constexpr uint32_t kGrainCopied = 68;
+inline constexpr uint32_t kGrainDone = 69;
 // The ring's and the double buffer's frame fence (back-end label, frame + 1).
 inline constexpr uint32_t kFrameFence = 70;
 // Fenced blocks: block i's fence is label kFirstBlock + i.
@@ -28,8 +35,14 @@ inline constexpr uint32_t kMaxBlocks = alloc::kLabelCount - kFirstBlock;  // 184
 struct Range {
     uint32_t first, count;
 };
-inline constexpr std::array<Range, 6> kRanges{{
-    {kFrameStart, 1}, {kSlotsConsumed, 1}, {kPassEnd, 1}, {kFrameDone, 1}, {kFrameFence, 1}, {kFirstBlock, kMaxBlocks}}};
+inline constexpr std::array<Range, 8> kRanges{{{kFrameStart, 1},
+                                               {kSlotsConsumed, 1},
+                                               {kPassEnd, 1},
+                                               {kFrameDone, 1},
+                                               {kGrainCopied, 1},
+                                               {kGrainDone, 1},
+                                               {kFrameFence, 1},
+                                               {kFirstBlock, kMaxBlocks}}};
 
 constexpr bool rangesAreDisjointUserLabels() {
     for (size_t i = 0; i < kRanges.size(); ++i) {

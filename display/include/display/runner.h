@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -34,8 +35,14 @@
 #include "common/error.h"
 #include "common/trace.h"
 #include "gpu_emu/rsx.h"
+#include "jobs/job.h"
 
 namespace cf::display {
+
+// IO offsets from here up are the caller's to map (gpu::RsxMemory::mapMainMemory, before the first
+// frame): the runner's main lists take the first MiB and its allocator's region follows (at most
+// 184 MiB of fenced blocks), main-memory reports sit at gpu::kMainReportIoBase (224 MiB).
+inline constexpr uint32_t kCallerIo = 0x10000000;
 
 // A display-list job: writes one sub-list. Runs on an SPU thread; `spu` is its index.
 struct ListJob {
@@ -124,7 +131,15 @@ public:
     // Per-frame kick: runs one frame (one slot per job, in this order) and returns once the RSX is
     // idle. An RSX fault is an Error with ExitCode::kGpuFault; a job's error keeps its code
     // (kCheckFailed when a list got no memory).
-    Result<FrameListStats> runFrame(const std::vector<ListJob>& jobs);
+    //
+    // `afterLists`: SPU jobs of the frame that write no display list (the SPU half of an RSX ↔ SPU
+    // handoff, docs/RENDERER.md "Post chain: film grain on the SPUs"). They start only once every
+    // display-list job of the frame has finished — every list written, linked and closed — so
+    // they may wait for a label the RSX writes later in the frame, and the RSX may wait (a
+    // SEMAPHORE_ACQUIRE) for a label they write: the RSX then needs no SPU to reach its part,
+    // and no list job ever waits for them, whatever the SPU count. A failed one stops the RSX
+    // (its acquire would otherwise wait out the watchdog) and is the frame's error (kGpuFault).
+    Result<FrameListStats> runFrame(const std::vector<ListJob>& jobs, std::span<const jobs::JobDesc> afterLists = {});
 
     // Chained frames until `frames` frames (0: until `seconds` passed): frame f's jobs come from
     // source(f). Failures are counted in the result, not returned (stress reports them).

@@ -36,6 +36,14 @@ struct RenderOptions {
     uint32_t geometryJobs = 12;        // the G-buffer pass split into this many jobs
     uint32_t rasterThreads = 0;        // the RSX's tile threads; 0 = one per host core
     float exposure = 1.0f;
+    // Film grain, the last LDR pass (docs/RENDERER.md "Post chain: film grain on the SPUs"):
+    // seeded noise from (seed, frame, pixel), luminance-dependent, `grainStrength` 0 … 1. Where it
+    // runs: a fragment program on the RSX, or strict-mode SPU jobs on a main-memory copy of the
+    // image behind a semaphore handshake. Both give the same bits.
+    bool grain = true;
+    uint32_t grainSeed = 1;
+    float grainStrength = 0.08f;
+    enum class GrainOn : uint8_t { kRsx, kSpu } grainOn = GrainOn::kSpu;
     bool quincunx = true;              // 2× MSAA: the tone map resolves with the quincunx filter (else box)
     double frameSeconds = 1.0 / 30.0;  // scene time between frames (motion vectors)
     // The light passes (docs/RENDERER.md "Lights"). `reference`: every light as a brute-force
@@ -138,6 +146,16 @@ struct FrameStats {
     std::vector<SunCascade> sunCascades;
     float sunIntensity = 0;  // this frame's, lightning included
     uint64_t sunBakedObjects = 0;  // objects with the sun in their light map (Object::sunBaked)
+    // The film grain's SPU half (RenderOptions::grainOn = kSpu): its tile jobs, their SPU time
+    // (DMA and processing, summed over the jobs), their summed wait for the RSX's copy (the jobs
+    // start once the lists are written, so most of it is the RSX rendering the frame), the bytes
+    // they moved by DMA.
+    struct Grain {
+        bool spu = false;
+        uint32_t tiles = 0, rowsPerTile = 0;
+        double spuMs = 0, waitMs = 0;
+        uint64_t dmaBytes = 0;
+    } grain;
     uint64_t imageHash = 0;     // the final LDR image
     uint64_t gbufferHash = 0;   // every G-buffer surface, all samples
 };

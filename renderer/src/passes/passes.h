@@ -16,6 +16,7 @@
 #include "common/error.h"
 #include "display/labels.h"
 #include "gpu_emu/rsx.h"
+#include "jobs/job.h"
 #include "renderer/frame.h"
 #include "renderer/scene.h"
 
@@ -125,8 +126,36 @@ Status writeSunCascade(alloc::SubListWriter& w, const PassContext& ctx, const Su
 // The sun.shadow layer (RenderOptions::sunShadowLayer) cleared to 0: no sun where no cascade writes.
 Status writeSunShadowClear(alloc::SubListWriter& w, const PassContext& ctx);
 
-// resolve.cpp, tone_map.cpp: the post chain (provisional).
+// resolve.cpp, tone_map.cpp: the post chain (provisional). The tone map writes the LDR surface at
+// `target`.
 Status writeResolve(alloc::SubListWriter& w, const PassContext& ctx);
-Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx);
+Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t target);
+
+// grain.cpp: film grain, the last LDR pass (docs/RENDERER.md "Post chain: film grain on the
+// SPUs"); the maths is grain.h's. The LDR image at local offset `source` with its grain into
+// `target` (both W × H A8R8G8B8, pitch W · 4), for the frame whose key is grain::frameKey(seed,
+// frame).
+//   On the RSX: kFpGrain on a full-screen triangle.
+Status writeGrainRsx(alloc::SubListWriter& w, const PassContext& ctx, uint32_t source, uint32_t target, uint32_t key);
+//   On the SPUs, the RSX's half: NV3089 copy of `source` into the main-memory image
+//   (FrameResources::grainHost), back-end label kGrainCopied = ticket, SEMAPHORE_ACQUIRE on
+//   kGrainDone = ticket, NV3089 copy of the main-memory image into `target`.
+Status writeGrainSpu(alloc::SubListWriter& w, const PassContext& ctx, uint32_t source, uint32_t target, uint32_t ticket);
+//   The SPUs' half: one frame's handoff, shared by its tile jobs (they outlive no frame).
+struct GrainHandoff {
+    uint8_t* host = nullptr;  // the main-memory image
+    uint32_t pitch = 0, width = 0, height = 0, rowsPerTile = 0, tiles = 0;
+    uint32_t key = 0, strength = 0, ticket = 0;
+    gpu::Rsx* rsx = nullptr;  // its labels; a fault ends the wait
+    uint32_t watchdogMs = 20000;
+    TraceRecorder* trace = nullptr;
+    std::atomic<uint32_t> remaining{0};
+    std::atomic<uint64_t> spuNs{0}, waitNs{0}, dmaBytes{0};
+};
+// Rows per tile job for a row of `pitch` bytes: a power of two, at most 32, whose rows fit in
+// 128 KiB of local store.
+uint32_t grainRowsPerTile(uint32_t pitch);
+// Sets `h` up for this frame (remaining = tiles) and returns its tile jobs (strict mode).
+std::vector<jobs::JobDesc> grainTileJobs(GrainHandoff& h);
 
 }  // namespace cf::render

@@ -8,7 +8,7 @@ namespace cf::render {
 namespace a = cmdbuf::args;
 using cmdbuf::Method;
 
-Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx) {
+Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx, uint32_t target) {
     const RenderOptions& opt = ctx.opt;
     const FrameResources& res = ctx.res;
     const Layout& L = res.layout;
@@ -22,7 +22,7 @@ Status writeToneMap(alloc::SubListWriter& w, const PassContext& ctx) {
     const uint32_t consumer =
         static_cast<uint32_t>(gcm::kSetRenderTargetWords + kStateWords + gcm::kBindTexture2DWords + kFullScreenTriangleWords);
     return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
-        return gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::TARGET_0, .colorOffset = {L.ldr}, .colorPitch = {W * 4},
+        return gcm::setRenderTarget(c, {.target = gcm::SurfaceTarget::TARGET_0, .colorOffset = {target}, .colorPitch = {W * 4},
                                         .zetaOffset = L.zeta, .zetaPitch = W * 4, .width = W, .height = H}) &&
                c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
                c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
