@@ -235,6 +235,9 @@ cellframe_cli_test(render_lightning_needs_a_sequence ARGS "render;--scene;/usr/s
 cellframe_cli_test(render_bad_sun_cascades ARGS "render;--sun-cascades;5;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-cascades")
 cellframe_cli_test(render_bad_sun_msaa ARGS "render;--sun-msaa;half;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-msaa")
 cellframe_cli_test(render_bad_sun_distance ARGS "render;--sun-distance;-3;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-distance")
+cellframe_cli_test(render_bad_grain_on ARGS "render;--grain-on;gpu;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--grain-on: bad grain unit: 'gpu' is not rsx or spu")
+cellframe_cli_test(render_bad_grain_strength ARGS "render;--grain-strength;2;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--grain-strength")
+cellframe_cli_test(render_grain_on_spus_one_spu ARGS "render;--size;96x64;--detail;0.1;--spus;1;--grain-on;spu;--json;--quiet;--out;render_grain_spu" EXIT 0 MATCH "\"tiles\": 2")
 cellframe_cli_test(render_bad_blocks ARGS "render;--blocks;1;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--blocks")
 cellframe_cli_test(bench_frame_quick ARGS "bench;frame;--quick;--json" EXIT 0 MATCH "\"passes\"")
 

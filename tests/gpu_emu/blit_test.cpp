@@ -287,3 +287,41 @@ TEST_F(BlitTest, X8SourceIsOpaqueAndMainMemoryWorks) {
     std::memcpy(&out, aligned + 64, 4);
     EXPECT_EQ(out, 0xFF123456u);
 }
+
+// The SPU post-processing handoff's two copies (docs/RENDERER.md "Post chain: film grain on the
+// SPUs"): a 1:1 ZOH blit from local memory into pitched main memory (MEMORY_HOST_BUFFER) and back
+// moves every byte exactly and writes nothing past each row's pixels.
+TEST_F(BlitTest, OneToOneCopyToMainMemoryAndBackIsExact) {
+    constexpr uint32_t W = 37, H = 5, kPitch = 256, kIo = 0x300000;
+    std::vector<uint32_t> host(kMemBytes / 4 + 4, 0xDEADBEEFu);
+    auto* aligned = reinterpret_cast<uint8_t*>((reinterpret_cast<uintptr_t>(host.data()) + 15) & ~uintptr_t{15});
+    ASSERT_TRUE(mem.mapMainMemory(kIo, aligned, kMemBytes).ok());
+    std::mt19937 rng(5);
+    for (uint32_t i = 0; i < W * H; ++i) put(kSrc + i * 4, static_cast<uint32_t>(rng()));
+    program(W, H, W, H, false, kPitch);
+    set(Method::NV3062_SET_CONTEXT_DMA_IMAGE_DESTIN, gcm::ContextDma::MEMORY_HOST_BUFFER);
+    set(Method::NV3062_SET_OFFSET_DESTIN, kIo);
+    BlitResult r = run();
+    ASSERT_TRUE(r.ok) << r.error;
+    EXPECT_EQ(r.pixels, uint64_t{W} * H);
+    for (uint32_t y = 0; y < H; ++y) {
+        for (uint32_t x = 0; x < W; ++x) {
+            uint32_t v;
+            std::memcpy(&v, aligned + y * kPitch + x * 4, 4);
+            ASSERT_EQ(v, get(kSrc + (y * W + x) * 4)) << x << ", " << y;
+        }
+        uint32_t pad;
+        std::memcpy(&pad, aligned + y * kPitch + W * 4, 4);
+        EXPECT_EQ(pad, 0xDEADBEEFu) << "row " << y << ": the pitch's padding is not the image's";
+    }
+    // And back: main memory (pitch 256) into local memory at kDst (pitch W · 4).
+    program(W, H, W, H, false, W * 4);
+    set(Method::NV3089_SET_CONTEXT_DMA_IMAGE, gcm::ContextDma::MEMORY_HOST_BUFFER);
+    set(Method::NV3089_IMAGE_IN_OFFSET, kIo);
+    set(Method::NV3089_IMAGE_IN_FORMAT, args::NV3089_IMAGE_IN_FORMAT{.pitch = kPitch, .origin = gcm::TransferOrigin::CORNER,
+                                                                     .interpolator = gcm::TransferInterpolator::ZOH}
+                                            .pack());
+    r = run();
+    ASSERT_TRUE(r.ok) << r.error;
+    for (uint32_t i = 0; i < W * H; ++i) ASSERT_EQ(get(kDst + i * 4), get(kSrc + i * 4)) << "pixel " << i;
+}

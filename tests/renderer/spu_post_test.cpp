@@ -146,7 +146,7 @@ TEST(FilmGrain, TraceShowsTheHandoff) {
     const std::string json = trace.toJson();
     for (const std::string& span :
          {"NV3089 blit local -> main " + std::to_string(o.width) + "x" + std::to_string(o.height),
-          "grain tile 0: wait for label " + std::to_string(display::labels::kGrainCopied), std::string("\"grain tile 0\""),
+          "grain: wait for label " + std::to_string(display::labels::kGrainCopied), std::string("\"grain tile 0\""),
           "grain: SPUs release label " + std::to_string(display::labels::kGrainDone),
           "SEMAPHORE_ACQUIRE label " + std::to_string(display::labels::kGrainDone),
           "NV3089 blit main -> local " + std::to_string(o.width) + "x" + std::to_string(o.height)})

@@ -147,9 +147,9 @@ struct FrameStats {
     float sunIntensity = 0;  // this frame's, lightning included
     uint64_t sunBakedObjects = 0;  // objects with the sun in their light map (Object::sunBaked)
     // The film grain's SPU half (RenderOptions::grainOn = kSpu): its tile jobs, their SPU time
-    // (DMA and processing, summed over the jobs), their summed wait for the RSX's copy (the jobs
-    // start once the lists are written, so most of it is the RSX rendering the frame), the bytes
-    // they moved by DMA.
+    // (DMA and processing, summed over the jobs), the gate job's wait for the RSX's copy (it
+    // starts once the lists are written, so most of it is the RSX rendering the frame), the bytes
+    // the tiles moved by DMA.
     struct Grain {
         bool spu = false;
         uint32_t tiles = 0, rowsPerTile = 0;

@@ -4,28 +4,32 @@
 //   RSX   NV3089 copy: the LDR surface (local) → the main-memory image (IO-mapped, MEMORY_HOST_BUFFER)
 //         back-end label kGrainCopied = ticket          (after the copy has landed)
 //         SEMAPHORE_ACQUIRE kGrainDone == ticket         (the front end stalls here)
-//   SPUs  per tile job: wait for kGrainCopied == ticket, DMA the tile's rows into local store,
-//         grain::apply, DMA them back; the last to finish writes kGrainDone = ticket
+//   SPUs  a gate job waits for kGrainCopied == ticket, then runs the tile jobs as a job list; per
+//         tile: DMA its rows into local store, grain::apply, DMA them back; the last tile to
+//         finish writes kGrainDone = ticket
 //   RSX   NV3089 copy: the main-memory image → the next LDR surface (local)
 //
-// Why it cannot deadlock, for any SPU count (1 included), allocator and timing: the tile jobs are
-// the runner's `afterLists` jobs (display/runner.h), parked until every display-list job of the
+// Why it cannot deadlock, for any SPU count (1 included), allocator and timing: the gate job is
+// the runner's `afterLists` job (display/runner.h), parked until every display-list job of the
 // frame has finished. From then on every list the RSX executes up to the acquire is in memory,
-// linked and closed: the RSX reaches the copy and its label without any SPU, so a tile job that
-// waits for the label waits for something that needs nothing it holds. The tile jobs need only
-// that label and their own DMA, and the last writes kGrainDone, which is all the acquire waits
-// for. Jobs started in slot order and slots executed in order still hold for the lists, and no
-// list job waits for a tile job. Had the tile jobs been queued with the lists instead, one could
-// take the only SPU while a list before the grain's slot was still unwritten: the RSX would stop
+// linked and closed: the RSX reaches the copy and its label without any SPU, so the gate, waiting
+// for the label, waits for something that needs nothing it holds. The tiles, queued only after
+// the copy, need only their own DMA (the gate runs them itself if it is the only SPU), and the
+// last writes kGrainDone, which is all the acquire waits for. Jobs started in slot order and slots executed in order still hold for the lists, and no
+// list job waits for a handoff job. Had the jobs waiting for the copy been queued with the lists
+// instead, one could take the only SPU while a list before the grain's slot was still unwritten: the RSX would stop
 // at that slot, the tile job would wait for a copy the RSX never reaches — the deadlock this order
 // rules out. A handshake that does not complete (a tile job failing a DMA rule, the RSX faulting)
-// ends with an error: the tile jobs give up when the RSX faults or the watchdog passes, and the
-// runner stops the RSX when a tile job failed.
+// ends with an error: the gate gives up when the RSX faults or the watchdog passes, a tile's error
+// fails the gate, and the runner stops the RSX when the gate failed.
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
 
+#include "jobs/counter.h"
+#include "jobs/spu_pool.h"
 #include "passes/commands.h"
 
 #include "grain.h"
@@ -61,24 +65,50 @@ bool copyImage(cmdbuf::CommandWriter& c, uint32_t srcDma, uint32_t srcOffset, ui
            c.put(a::NV3089_IMAGE_IN_OFFSET{.offset = srcOffset}) && c.put(a::NV3089_IMAGE_IN{.x = 0, .y = 0});
 }
 
+// The gate job: waits for the RSX's copy — its back-end label, written once the copy has landed
+// in main memory — then hands the tiles to the SPUs and helps run them. The jobs start once the
+// lists are written, usually long before the RSX gets there: one SPU waits, not six, and its poll
+// backs off to 1 ms sleeps, so the wait takes no host time from the RSX's rasterizer (at most 1 ms
+// of latency on a pass the RSX waits for anyway). Gives up when the RSX faults or the watchdog
+// passes.
+void grainGate(jobs::JobContext& ctx, GrainHandoff& h) {
+    const uint64_t t0 = nowNs();
+    gpu::RsxMemory& mem = h.rsx->memory();
+    constexpr uint32_t kCopied = display::labels::kGrainCopied;
+    auto sleep = std::chrono::microseconds(20);
+    for (uint32_t n = 0; mem.readLabel(kCopied) != h.ticket; ++n) {
+        if (h.rsx->fault())
+            throw std::runtime_error("grain: the RSX faulted before its copy (label " + std::to_string(kCopied) + ") reached ticket " +
+                                     std::to_string(h.ticket));
+        if (nowNs() - t0 > uint64_t{h.watchdogMs} * 1'000'000)
+            throw std::runtime_error("grain: label " + std::to_string(kCopied) + " (the RSX's copy to main memory) never reached ticket " +
+                                     std::to_string(h.ticket) + " (it holds " + std::to_string(mem.readLabel(kCopied)) + ") within " +
+                                     std::to_string(h.watchdogMs) + " ms");
+        if (n < 64) {
+            std::this_thread::yield();
+        } else {
+            std::this_thread::sleep_for(sleep);
+            sleep = std::min(sleep * 2, std::chrono::microseconds(1000));
+        }
+    }
+    const uint64_t t1 = nowNs();
+    h.waitNs.store(t1 - t0, std::memory_order_relaxed);
+    if (h.trace && h.trace->enabled()) {
+        const uint64_t origin = nowNs() - h.trace->nowNs();
+        h.trace->complete("grain: wait for label " + std::to_string(kCopied), "spu", t0 - origin, t1 - t0,
+                          {{"ticket", static_cast<int64_t>(h.ticket)}});
+    }
+    // The tiles as one job list; waiting on their counter runs them on this SPU too, and rethrows
+    // the first tile's error (a DMA rule), which fails this job and so the frame.
+    jobs::DependencyCounter tiles;
+    ctx.pool().submitList(h.tileJobs, {.signal = &tiles});
+    tiles.wait();
+}
+
 // One tile job: rows [tile · rowsPerTile, …) of the main-memory image, in strict mode.
 void grainTile(jobs::JobContext& ctx, GrainHandoff& h, uint32_t tile) {
     const uint64_t t0 = nowNs();
     gpu::RsxMemory& mem = h.rsx->memory();
-    // The RSX's copy: its back-end label, written once the copy has landed in main memory.
-    for (uint32_t n = 0; mem.readLabel(display::labels::kGrainCopied) != h.ticket; ++n) {
-        if (h.rsx->fault())
-            throw std::runtime_error("grain tile " + std::to_string(tile) + ": the RSX faulted before its copy (label " +
-                                     std::to_string(display::labels::kGrainCopied) + ") reached ticket " + std::to_string(h.ticket));
-        if (nowNs() - t0 > uint64_t{h.watchdogMs} * 1'000'000)
-            throw std::runtime_error("grain tile " + std::to_string(tile) + ": label " + std::to_string(display::labels::kGrainCopied) +
-                                     " (the RSX's copy to main memory) never reached ticket " + std::to_string(h.ticket) + " (it holds " +
-                                     std::to_string(mem.readLabel(display::labels::kGrainCopied)) + ") within " +
-                                     std::to_string(h.watchdogMs) + " ms");
-        if (n < 64) std::this_thread::yield();
-        else std::this_thread::sleep_for(std::chrono::microseconds(20));
-    }
-    const uint64_t t1 = nowNs();
     const uint32_t y0 = tile * h.rowsPerTile;
     const uint32_t rows = std::min(h.rowsPerTile, h.height - y0);
     const uint32_t rowBytes = (h.width * 4 + 15) & ~15u;  // whole quadwords; the pitch holds them
@@ -97,15 +127,8 @@ void grainTile(jobs::JobContext& ctx, GrainHandoff& h, uint32_t tile) {
         }
     }
     for (uint32_t r = 0; r < rows; ++r) ctx.dmaPut(h.host + size_t{y0 + r} * h.pitch, ls.data() + size_t{r} * rowBytes, rowBytes);
-    const uint64_t t2 = nowNs();
-    h.spuNs.fetch_add(t2 - t1, std::memory_order_relaxed);
-    h.waitNs.fetch_add(t1 - t0, std::memory_order_relaxed);
+    h.spuNs.fetch_add(nowNs() - t0, std::memory_order_relaxed);
     h.dmaBytes.fetch_add(ctx.dmaBytes(), std::memory_order_relaxed);
-    if (h.trace && h.trace->enabled()) {
-        const uint64_t origin = nowNs() - h.trace->nowNs();
-        h.trace->complete("grain tile " + std::to_string(tile) + ": wait for label " + std::to_string(display::labels::kGrainCopied),
-                          "spu", t0 - origin, t1 - t0, {{"ticket", static_cast<int64_t>(h.ticket)}});
-    }
     // The last tile releases the RSX: every put before it is complete (the DMA is synchronous
     // here; an SPU would fence its puts), and the release store publishes them with the label.
     if (h.remaining.fetch_sub(1, std::memory_order_acq_rel) == 1) {
@@ -171,16 +194,16 @@ std::vector<jobs::JobDesc> grainTileJobs(GrainHandoff& h) {
     h.waitNs.store(0, std::memory_order_relaxed);
     h.dmaBytes.store(0, std::memory_order_relaxed);
     const uint32_t rowBytes = (h.width * 4 + 15) & ~15u;
-    std::vector<jobs::JobDesc> out;
-    out.reserve(h.tiles);
-    for (uint32_t t = 0; t < h.tiles; ++t) {
-        GrainHandoff* hp = &h;
-        out.push_back({.name = "grain tile " + std::to_string(t),
-                       .entry = [hp, t](jobs::JobContext& c) { grainTile(c, *hp, t); },
-                       .localStore = {.scratch = h.rowsPerTile * rowBytes},
-                       .mode = jobs::ExecMode::kStrict});
+    GrainHandoff* hp = &h;
+    if (h.tileJobs.size() != h.tiles) {  // the same every frame: built once
+        h.tileJobs.clear();
+        for (uint32_t t = 0; t < h.tiles; ++t)
+            h.tileJobs.push_back({.name = "grain tile " + std::to_string(t),
+                                  .entry = [hp, t](jobs::JobContext& c) { grainTile(c, *hp, t); },
+                                  .localStore = {.scratch = h.rowsPerTile * rowBytes},
+                                  .mode = jobs::ExecMode::kStrict});
     }
-    return out;
+    return {{.name = "grain: wait for the RSX's copy", .entry = [hp](jobs::JobContext& c) { grainGate(c, *hp); }, .mode = jobs::ExecMode::kStrict}};
 }
 
 }  // namespace cf::render

@@ -149,13 +149,16 @@ struct GrainHandoff {
     gpu::Rsx* rsx = nullptr;  // its labels; a fault ends the wait
     uint32_t watchdogMs = 20000;
     TraceRecorder* trace = nullptr;
+    std::vector<jobs::JobDesc> tileJobs;  // the tiles, started by the gate job once the copy is there
     std::atomic<uint32_t> remaining{0};
     std::atomic<uint64_t> spuNs{0}, waitNs{0}, dmaBytes{0};
 };
 // Rows per tile job for a row of `pitch` bytes: a power of two, at most 32, whose rows fit in
 // 128 KiB of local store.
 uint32_t grainRowsPerTile(uint32_t pitch);
-// Sets `h` up for this frame (remaining = tiles) and returns its tile jobs (strict mode).
+// Sets `h` up for this frame (remaining = tiles) and returns the handoff's SPU jobs for the runner's
+// `afterLists`: one gate job that waits for the RSX's copy, then runs the tile jobs (strict mode)
+// as a job list on every SPU, helping with them itself.
 std::vector<jobs::JobDesc> grainTileJobs(GrainHandoff& h);
 
 }  // namespace cf::render
