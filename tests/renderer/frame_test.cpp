@@ -88,7 +88,9 @@ RenderOptions small() {
 
 TEST(Frame, GBufferHoldsTheKillzoneTerms) {
     const Scene s = testScene();
-    const Rendered r = render(s, small());
+    RenderOptions o = small();
+    o.grain = false;  // the six passes up to the tone map; the post chain's are counted in their own tests
+    const Rendered r = render(s, o);
     const FrameStats& st = r.frame.stats;
     EXPECT_EQ(st.objectsVisible, 2u);
     ASSERT_EQ(st.passes.size(), 6u);
