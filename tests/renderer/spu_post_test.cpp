@@ -68,6 +68,19 @@ TEST(FilmGrain, RsxAndSpuGiveTheSameBitsForAnySpuCountAndAllocator) {
             }
 }
 
+TEST(FilmGrain, RsxAndSpuAgreeAtAnOddSizeAndEveryMsaaMode) {
+    // 97 pixels: rows of 388 bytes, not a whole number of quadwords (the DMA moves 400 of the 512-byte pitch).
+    for (uint32_t msaa : {1u, 4u}) {
+        RenderOptions o = grainOn(RenderOptions::GrainOn::kRsx);
+        o.width = 97, o.height = 61, o.msaa = msaa, o.grainStrength = 0.5f;
+        const FrameResult rsx = renderFrame(o);
+        o.grainOn = RenderOptions::GrainOn::kSpu;
+        const FrameResult spu = renderFrame(o);
+        ASSERT_FALSE(rsx.images.ldr.empty());
+        EXPECT_TRUE(spu.images.ldr == rsx.images.ldr) << msaa << "x MSAA";
+    }
+}
+
 TEST(FilmGrain, OffOrStrengthZeroLeavesTheToneMappedImageAndGrainChangesOnlyWhatItShould) {
     RenderOptions off = cf::render::testing::smallFrame();
     off.grain = false;

@@ -6,7 +6,8 @@
 // geometry (the G-buffer, split into several jobs that cull and draw their share of the objects)
 // → sky → lights (stencil volumes, depth bounds, queries, shadow maps) → sun (occlusion mask,
 // stable cascaded shadow maps) → resolve (NV3089) → tone map (provisional: exposure and a filmic
-// curve; the forward pass and the post chain are not built yet).
+// curve) → film grain (on the RSX, or on the SPUs behind a semaphore handshake; the forward pass
+// and the rest of the post chain are not built yet).
 #pragma once
 
 #include <cstdint>
