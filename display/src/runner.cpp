@@ -496,6 +496,11 @@ Result<FrameListStats> DisplayRunner::Impl::runFrame(const std::vector<ListJob>&
         }
         m_rsx->raiseHang("an SPU job of the frame's handoff failed: " + why);
         (void)m_rsx->waitIdle(std::chrono::milliseconds(m_cfg.watchdogMs));
+        if (work.firstError) {  // a failed list left the handoff nothing to wait for: the list is the cause
+            Error e = *work.firstError;
+            if (e.code == ExitCode::kOk || e.code == ExitCode::kBadInput) e.code = ExitCode::kCheckFailed;
+            return e;
+        }
         return Error{"an SPU job of the frame failed", "SPU job", why, ExitCode::kGpuFault};
     }
     const gpu::WaitResult wr = m_rsx->waitIdle(std::chrono::milliseconds(m_cfg.watchdogMs));

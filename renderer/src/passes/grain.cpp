@@ -80,6 +80,11 @@ void grainGate(jobs::JobContext& ctx, GrainHandoff& h) {
         if (h.rsx->fault())
             throw std::runtime_error("grain: the RSX faulted before its copy (label " + std::to_string(kCopied) + ") reached ticket " +
                                      std::to_string(h.ticket));
+        // Idle with every list written: it ended the frame without the copy (the grain's list
+        // failed), and the label will not come. (The label lands before the RSX can go idle.)
+        if (h.rsx->idle() && mem.readLabel(kCopied) != h.ticket)
+            throw std::runtime_error("grain: the RSX finished the frame without its copy (label " + std::to_string(kCopied) +
+                                     " never reached ticket " + std::to_string(h.ticket) + ")");
         if (nowNs() - t0 > uint64_t{h.watchdogMs} * 1'000'000)
             throw std::runtime_error("grain: label " + std::to_string(kCopied) + " (the RSX's copy to main memory) never reached ticket " +
                                      std::to_string(h.ticket) + " (it holds " + std::to_string(mem.readLabel(kCopied)) + ") within " +
