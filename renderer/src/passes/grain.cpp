@@ -15,13 +15,15 @@
 // linked and closed: the RSX reaches the copy and its label without any SPU, so the gate, waiting
 // for the label, waits for something that needs nothing it holds. The tiles, queued only after
 // the copy, need only their own DMA (the gate runs them itself if it is the only SPU), and the
-// last writes kGrainDone, which is all the acquire waits for. Jobs started in slot order and slots executed in order still hold for the lists, and no
-// list job waits for a handoff job. Had the jobs waiting for the copy been queued with the lists
-// instead, one could take the only SPU while a list before the grain's slot was still unwritten: the RSX would stop
-// at that slot, the tile job would wait for a copy the RSX never reaches — the deadlock this order
-// rules out. A handshake that does not complete (a tile job failing a DMA rule, the RSX faulting)
-// ends with an error: the gate gives up when the RSX faults or the watchdog passes, a tile's error
-// fails the gate, and the runner stops the RSX when the gate failed.
+// last writes kGrainDone, which is all the acquire waits for. Lists still start in slot order
+// and the RSX still executes slots in order, and no list job waits for a handoff job. Had the job
+// waiting for the copy been queued with the lists instead, it could take the only SPU while a list
+// before the grain's slot was still unwritten: the RSX would stop at that slot and the job would
+// wait for a copy the RSX never reaches — the deadlock this order rules out. A handshake that does
+// not complete (a tile job failing a DMA rule, the RSX faulting or ending the frame without the
+// copy) ends with an error: the gate gives up when the RSX faults, goes idle without the copy or
+// the watchdog passes, a tile's error fails the gate, and the runner stops the RSX when the gate
+// failed.
 #include <algorithm>
 #include <chrono>
 #include <cstring>
