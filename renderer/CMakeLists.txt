@@ -11,7 +11,7 @@ cellframe_module(renderer
           src/frame_graph.cpp
           src/frame_passes.cpp src/frame_post.cpp src/sun_cascades.cpp
           src/passes/commands.cpp src/passes/setup.cpp src/passes/geometry.cpp src/passes/sky.cpp
-          src/passes/lights.cpp src/passes/shadow_maps.cpp src/passes/sun.cpp src/passes/resolve.cpp src/passes/tone_map.cpp
+          src/passes/lights.cpp src/passes/shadow_maps.cpp src/passes/sun.cpp src/passes/resolve.cpp src/passes/tone_map.cpp src/passes/grain.cpp
           src/passes/exposure.cpp src/passes/grade.cpp src/color_lut.cpp src/passes/post_fx.cpp
           src/passes/transparent.cpp
           src/passes/particles.cpp src/passes/coronas.cpp src/particles.cpp

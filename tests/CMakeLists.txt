@@ -173,6 +173,14 @@ cellframe_test(renderer_frame_test
   LABELS "renderer;concurrency;memory")
 target_include_directories(renderer_frame_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
+# Film grain on the RSX and on the SPUs (the RSX <-> SPU handoff): the same bits for any SPU count
+# and allocator, the runner's handoff jobs under one SPU, a stuck or failed handshake as an error.
+cellframe_test(renderer_spu_post_test
+  SOURCES renderer/spu_post_test.cpp
+  DEPS cellframe::renderer cellframe_test_support
+  LABELS "renderer;concurrency")
+target_include_directories(renderer_spu_post_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
 # The product's own frame with the reuse checker on (docs/ALLOCATOR.md): every allocator checked,
 # every injection caught, no deadlock with two blocks or lists longer than the pool.
 cellframe_test(renderer_display_safety_test
@@ -242,6 +250,9 @@ cellframe_cli_test(render_bad_sun_msaa ARGS "render;--sun-msaa;half;--detail;0.1
 cellframe_cli_test(render_bad_sun_distance ARGS "render;--sun-distance;-3;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--sun-distance")
 cellframe_cli_test(render_particles_half_res ARGS "render;--size;96x64;--detail;0.1;--particles-half-res;--json;--quiet;--out;render_particles_half" EXIT 0 MATCH "\"particles composite\"")
 cellframe_cli_test(render_no_particles_no_coronas ARGS "render;--size;96x64;--detail;0.1;--no-particles;--no-coronas;--json;--quiet;--out;render_no_forward" EXIT 0 MATCH "\"vertex_bytes\": 0")
+cellframe_cli_test(render_bad_grain_on ARGS "render;--grain-on;gpu;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--grain-on: bad grain unit: 'gpu' is not rsx or spu")
+cellframe_cli_test(render_bad_grain_strength ARGS "render;--grain-strength;2;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--grain-strength")
+cellframe_cli_test(render_grain_on_spus_one_spu ARGS "render;--size;96x64;--detail;0.1;--spus;1;--grain-on;spu;--json;--quiet;--out;render_grain_spu" EXIT 0 MATCH "\"tiles\": 2")
 cellframe_cli_test(render_bad_blocks ARGS "render;--blocks;1;--detail;0.1;--out;render_bad" EXIT 2 MATCH "--blocks")
 cellframe_cli_test(bench_frame_quick ARGS "bench;frame;--quick;--json" EXIT 0 MATCH "\"passes\"")
 

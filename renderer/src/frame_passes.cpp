@@ -349,6 +349,28 @@ FrameSurfaces declareFramePasses(FrameGraph& graph, const PassContext& ctx, Fram
     };
     if (opt.grading) ldrPass("grade", "LDR graded", writeGrade);
     if (opt.vignette) ldrPass("vignette", "LDR vignette", writeVignette);
+    // Film grain, the last LDR pass: on the RSX, or on the SPUs behind a semaphore handshake
+    // (passes/grain.cpp).
+    if (opt.grain) {
+        const SurfaceId source = s.ldr;
+        auto grained = std::make_shared<SurfaceId>();
+        graph.addPass(
+            "grain",
+            [&](PassBuilder& b) {
+                b.read(source);
+                s.ldr = *grained = b.create({"LDR grain", opt.width, opt.height, 1, SurfaceFormat::kA8R8G8B8});
+            },
+            [&ctx, &work, source, grained](const FrameGraph& g) {
+                const uint32_t from = g.offset(source), to = g.offset(*grained);
+                if (ctx.opt.grainOn == RenderOptions::GrainOn::kRsx)
+                    return std::vector<ListJob>{{"grain", [&ctx, &work, from, to](alloc::SubListWriter& w, int) {
+                                                     return writeGrainRsx(w, ctx, from, to, work.grainKey);
+                                                 }}};
+                return std::vector<ListJob>{{"grain", [&ctx, &work, from, to](alloc::SubListWriter& w, int) {
+                                                 return writeGrainSpu(w, ctx, from, to, work.grain.ticket);
+                                             }}};
+            });
+    }
     // The host reads the image, the resolved HDR image and every G-buffer layer after the frame.
     for (SurfaceId rt : s.rt) graph.exportSurface(rt);
     graph.exportSurface(s.depth);

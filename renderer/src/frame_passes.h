@@ -37,6 +37,10 @@ struct FrameWork {
     // The coronas: set up once per renderer, their fades carried from frame to frame (reset()
     // keeps them; the renderer moves them on before each frame).
     CoronaWork coronas;
+    // The film grain's frame key (grain::frameKey) and, on the SPUs, its handoff: the ticket the
+    // labels carry (1, 2, … per renderer, so a label left by an earlier frame never matches).
+    uint32_t grainKey = 0;
+    GrainHandoff grain;
 
     void reset(const FrameView& view, double time, double timePrev, GeometrySplit geometry, size_t lights);
 };

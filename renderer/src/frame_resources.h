@@ -51,6 +51,11 @@ struct FrameResources {
     GpuLut lut;                        // RenderOptions::grading (uploaded once, after the scene)
     uint32_t uploadEnd = 0;            // the first byte after the scene's uploads
     std::vector<uint32_t> shadowMaps;  // per light: local offset of its shadow map (0 = none; placed by the frame graph)
+    // The film grain's main-memory image (RenderOptions::grainOn = kSpu; host null otherwise): W × H
+    // A8R8G8B8 rows of `grainPitch` bytes at IO offset `grainIo`, the RSX's copy and the SPUs' input
+    // and output. The renderer owns the memory.
+    uint8_t* grainHost = nullptr;
+    uint32_t grainIo = 0, grainPitch = 0;
 };
 
 // Light `index` gets a shadow map: a shadow-casting spot or Frankenstein light, shadows on.

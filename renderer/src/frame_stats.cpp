@@ -108,6 +108,12 @@ std::string frameStatsJson(const FrameStats& s, const Scene& scene, const Render
                           {"simulated", s.particles.simulated}, {"drawn", s.particles.drawn}, {"vertex_bytes", s.particles.vertexBytes}};
         j["coronas"] = {{"enabled", o.coronas}, {"count", s.coronas.size()}, {"queried", queried}, {"drawn", drawn}, {"lights", coronas}};
     }
+    if (o.grain) {
+        j["grain"] = {{"on", o.grainOn == RenderOptions::GrainOn::kSpu ? "spu" : "rsx"}, {"seed", o.grainSeed}, {"strength", o.grainStrength}};
+        if (s.grain.spu)
+            j["grain"]["spu"] = {{"tiles", s.grain.tiles}, {"rows_per_tile", s.grain.rowsPerTile}, {"spu_ms", s.grain.spuMs},
+                                 {"wait_ms", s.grain.waitMs}, {"dma_bytes", s.grain.dmaBytes}};
+    }
     if (s.reuseChecked)
         j["reuse_check"] = {{"blocks_checked", s.reuseClaimsChecked}, {"reads_checked", s.reuseReadsChecked},
                             {"violations", s.reuseViolations},

@@ -65,6 +65,9 @@ inline constexpr uint32_t kFpVignette = 55;
 inline constexpr float kLumR = 0.27f, kLumG = 0.67f, kLumB = 0.06f;
 inline constexpr float kLogLumDelta = 1e-4f;
 inline constexpr float kVignetteInner = 0.35f;
+// Film grain (renderer/src/grain.h; unit 0 = the LDR image, A8R8G8B8, nearest): constants 0: the
+// frame's key (low 16 bits, high 16 bits), strength steps (0 … 256), 0; 1: 1 / width, 1 / height.
+inline constexpr uint32_t kFpGrain = 60;
 inline constexpr uint32_t kFpLightPoint = 20;
 inline constexpr uint32_t kFpLightSpot = 21;
 inline constexpr uint32_t kFpLightFrankenstein = 22;  // its point part (outside the cone); the cone is a spot

@@ -94,6 +94,7 @@ TEST(Frame, GBufferHoldsTheKillzoneTerms) {
     RenderOptions o = small();
     o.autoExposure = false, o.grading = false, o.vignette = false;
     o.motionBlur = o.dof = o.bloom = false;
+    o.grain = false;
     const Rendered r = render(s, o);
     const FrameStats& st = r.frame.stats;
     EXPECT_EQ(st.objectsVisible, 2u);

@@ -16,6 +16,7 @@
 #include "passes/passes.h"
 #include "programs.h"
 #include "renderer/frame.h"
+#include "support/effects.h"
 #include "support/png.h"
 #include "support/reduced_street.h"
 
@@ -25,8 +26,10 @@ namespace {
 const Scene& street() { return cf::render::testing::reducedStreet(); }
 
 // The small frame with the particles and the coronas each on or off.
+// The small frame with the other effects off (tests/support/effects.h): the post chain would
+// spread the particles' and coronas' light (bloom, blur) and carry it over frames (adaptation).
 RenderOptions small(bool particles, bool coronas) {
-    RenderOptions o = cf::render::testing::smallFrame();
+    RenderOptions o = cf::render::testing::withoutEffects(cf::render::testing::smallFrame());
     o.particles = particles;
     o.coronas = coronas;
     return o;
@@ -279,10 +282,11 @@ CoronaScene coronaScene() {
     return cs;
 }
 
-// In view and unhidden the query passes all its samples and the fade climbs towards 1 as
-// documented: 1 − (1 − kCoronaFade)^n after n frames, within 5 % after kCoronaFadeFrames and not
-// before. Then hidden behind the wall: the flare, still at its faded-in intensity, is not drawn —
-// the image is the one without coronas — and the fade falls back within the same number of frames.
+// The first frame has no history: the fade is 1, and in view and unhidden the query passes all
+// its samples, so it stays 1. Then hidden behind the wall: the flare, still at its full
+// intensity in the first hidden frame, is not drawn — the image is the one without coronas —
+// and the fade falls as documented: (1 − kCoronaFade)^k after k hidden frames, within 5 % of 0
+// after kCoronaFadeFrames and not before.
 TEST(Coronas, HiddenLightDrawsNothingAndTheFadeFollowsTheQuery) {
     const CoronaScene cs = coronaScene();
     const RenderOptions on = small(false, true), off = small(false, false);
@@ -298,23 +302,21 @@ TEST(Coronas, HiddenLightDrawsNothingAndTheFadeFollowsTheQuery) {
         const FrameStats::Corona& c = f[i].stats.coronas[0];
         EXPECT_GT(c.querySamples, 0u) << "frame " << i;
         EXPECT_FLOAT_EQ(c.visible, 1.0f) << "frame " << i;
-        EXPECT_NEAR(c.fade, 1.0f - std::pow(1.0f - kCoronaFade, static_cast<float>(i)), 1e-5f) << "frame " << i;
-        if (i > 0) {
-            EXPECT_NE(f[i].stats.imageHash, ref[i].stats.imageHash) << "frame " << i << ": the corona drew nothing";
-        }
+        EXPECT_FLOAT_EQ(c.fade, 1.0f) << "frame " << i;
+        EXPECT_NE(f[i].stats.imageHash, ref[i].stats.imageHash) << "frame " << i << ": the corona drew nothing";
     }
-    EXPECT_GT(1.0f - f[n - 1].stats.coronas[0].fade, 0.05f) << "within 5 % before kCoronaFadeFrames";
-    EXPECT_LT(1.0f - f[n].stats.coronas[0].fade, 0.05f) << "not within 5 % after kCoronaFadeFrames";
     for (uint32_t i = n + 1; i < f.size(); ++i) {
         const FrameStats::Corona& c = f[i].stats.coronas[0];
         EXPECT_GT(c.querySamples, 0u) << "frame " << i << ": in view, queried";
         EXPECT_EQ(c.visible, 0.0f) << "frame " << i;
+        EXPECT_NEAR(c.fade, std::pow(1.0f - kCoronaFade, static_cast<float>(i - n - 1)), 1e-5f) << "frame " << i;
         // Hidden: nothing drawn even while the fade is still high.
         EXPECT_EQ(f[i].stats.imageHash, ref[i].stats.imageHash) << "frame " << i;
         EXPECT_EQ(f[i].images.hdr, ref[i].images.hdr) << "frame " << i;
     }
-    EXPECT_GT(f[n + 1].stats.coronas[0].fade, 0.9f) << "the first hidden frame still has the fade of the frames before";
-    EXPECT_LT(f.back().stats.coronas[0].fade, 0.05f);
+    EXPECT_FLOAT_EQ(f[n + 1].stats.coronas[0].fade, 1.0f) << "the first hidden frame has the fade of the frames before";
+    EXPECT_GT(f[f.size() - 2].stats.coronas[0].fade, 0.05f) << "within 5 % before kCoronaFadeFrames";
+    EXPECT_LT(f.back().stats.coronas[0].fade, 0.05f) << "not within 5 % after kCoronaFadeFrames";
 }
 
 cf::test::Rgba8Image ldrImage(const FrameResult& f) { return {f.images.width, f.images.height, f.images.ldr}; }

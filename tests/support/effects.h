@@ -16,6 +16,7 @@ inline RenderOptions withoutPost(RenderOptions o) {
     o.autoExposure = false;  // the fixed --exposure
     o.grading = false;
     o.vignette = false;
+    o.grain = false;
     return o;
 }
 

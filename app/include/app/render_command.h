@@ -59,6 +59,11 @@ struct RenderCommandOptions {
     std::string lutPath;
     bool noVignette = false;
     float vignetteStrength = 0.35f;
+    // Film grain (RenderOptions::grain…).
+    bool noGrain = false;
+    uint32_t grainSeed = 1;
+    float grainStrength = 0.08f;
+    std::string grainOn = "spu";
     float detail = 1.0f;         // builtin:street only
     uint32_t rasterThreads = 0;
     bool json = false;           // stats JSON on stdout instead of the table

@@ -8,7 +8,7 @@
 // stable cascaded shadow maps) → transparent, particles, coronas (the forward pass) → resolve
 // (RGBA16F HDR) → the HDR post passes (motion blur, depth of field, bloom) → exposure (log-average
 // luminance, temporal adaptation) → tone map (Reinhard's operator with a white point) → grading
-// (3D LUT) → vignette.
+// (3D LUT) → vignette → film grain (on the RSX, or on the SPUs behind a semaphore handshake).
 #pragma once
 
 #include <cstdint>
@@ -53,6 +53,14 @@ struct RenderOptions {
     std::string lutPath;
     bool vignette = true;
     float vignetteStrength = 0.35f;
+    // Film grain, the last LDR pass (docs/RENDERER.md "Post chain: film grain on the SPUs"):
+    // seeded noise from (seed, frame, pixel), luminance-dependent, `grainStrength` 0 … 1. Where it
+    // runs: a fragment program on the RSX, or strict-mode SPU jobs on a main-memory copy of the
+    // image behind a semaphore handshake. Both give the same bits.
+    bool grain = true;
+    uint32_t grainSeed = 1;
+    float grainStrength = 0.08f;
+    enum class GrainOn : uint8_t { kRsx, kSpu } grainOn = GrainOn::kSpu;
     bool quincunx = true;              // 2× MSAA: the tone map resolves with the quincunx filter (else box)
     double frameSeconds = 1.0 / 30.0;  // scene time between frames (motion vectors)
     // The light passes (docs/RENDERER.md "Lights"). `reference`: every light as a brute-force
@@ -209,6 +217,16 @@ struct FrameStats {
         uint32_t querySamples = 0;
     };
     std::vector<Corona> coronas;
+    // The film grain's SPU half (RenderOptions::grainOn = kSpu): its tile jobs, their SPU time
+    // (DMA and processing, summed over the jobs), the gate job's wait for the RSX's copy (it
+    // starts once the lists are written, so most of it is the RSX rendering the frame), the bytes
+    // the tiles moved by DMA.
+    struct Grain {
+        bool spu = false;
+        uint32_t tiles = 0, rowsPerTile = 0;
+        double spuMs = 0, waitMs = 0;
+        uint64_t dmaBytes = 0;
+    } grain;
     uint64_t imageHash = 0;     // the final LDR image
     uint64_t gbufferHash = 0;   // every G-buffer surface, all samples
 };
