@@ -35,19 +35,10 @@ Status writeCoronas(alloc::SubListWriter& w, const PassContext& ctx, const Frame
     // Every corner is placed in clip space on the SPU (w = 1): the identity transform.
     std::vector<float> identity;
     pushRows(identity, glm::mat4(1.0f));
-    bool ok = gcm::setRenderTarget(c, target) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
-              c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
-              c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-              c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) &&
-              gcm::setBlend(c, {.enable = true, .srcRgb = gcm::BlendFactor::ONE, .srcAlpha = gcm::BlendFactor::ONE,
-                                .dstRgb = gcm::BlendFactor::ONE, .dstAlpha = gcm::BlendFactor::ONE}) &&
-              c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpParticle}) &&
-              gcm::setTransformConstants(c, 0, std::span<const float>(identity)) &&
-              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 0) &&
-              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = kParticleVertexStride}, 1) &&
-              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 2);
-    for (uint32_t i = 3; i <= kAttrBaked; ++i)
-        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+    bool ok = gcm::setRenderTarget(c, target) &&
+              forwardQuadState(c, {.enable = true, .srcRgb = gcm::BlendFactor::ONE, .srcAlpha = gcm::BlendFactor::ONE,
+                                   .dstRgb = gcm::BlendFactor::ONE, .dstAlpha = gcm::BlendFactor::ONE},
+                               identity);
     if (Status s = w.result(ok); !s) return s;
 
     constexpr uint32_t kDescWords = 4;  // the flare's descriptor: id, 0 constants, padding

@@ -77,6 +77,20 @@ std::vector<uint32_t> particleEmitterOrder(const PassContext& ctx, const FrameVi
     return out;
 }
 
+bool forwardQuadState(cmdbuf::CommandWriter& c, const gcm::BlendDesc& blend, std::span<const float> clipRows) {
+    bool ok = c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
+              c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
+              c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
+              c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) && gcm::setBlend(c, blend) &&
+              c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpParticle}) && gcm::setTransformConstants(c, 0, clipRows) &&
+              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 0) &&
+              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = kParticleVertexStride}, 1) &&
+              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 2);
+    for (uint32_t i = 3; i <= kAttrBaked; ++i)
+        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+    return ok;
+}
+
 Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t index, const FrameView& fv, double t,
                       ParticleCounts& counts) {
     const Scene& scene = ctx.scene;
@@ -165,17 +179,7 @@ Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
         textureDesc(GpuTexture{Lo.particlesDepth, Wh, Hh, 1}, false, gcm::TextureWrap::CLAMP_TO_EDGE, gcm::TextureFormat::W16_Z16_Y16_X16_FLOAT);
     bool ok = gcm::setRenderTarget(c, target) && c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = !half}) &&
               (!half || gcm::bindTexture2D(c, 0, halfDepth)) &&
-              c.put(a::NV4097_SET_DEPTH_FUNC{.func = gcm::CompareFunc::LEQUAL}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
-              c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
-              c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) &&
-              c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) && gcm::setBlend(c, blend) &&
-              c.put(a::NV4097_SET_TRANSFORM_PROGRAM_START{kVpParticle}) &&
-              gcm::setTransformConstants(c, 0, std::span<const float>(mvp)) &&
-              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 0) &&
-              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 4, .stride = kParticleVertexStride}, 1) &&
-              c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 3, .stride = kParticleVertexStride}, 2);
-    for (uint32_t i = 3; i <= kAttrBaked; ++i)
-        ok = ok && c.put(a::NV4097_SET_VERTEX_DATA_ARRAY_FORMAT{.type = gcm::VertexType::F, .size = 0, .stride = 0}, i);
+              forwardQuadState(c, blend, mvp);
     if (Status s = w.result(ok); !s) return s;
 
     // The draws: a program descriptor (no constants) and the batch's vertices, then the commands

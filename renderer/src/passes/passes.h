@@ -14,6 +14,7 @@
 #include <glm/glm.hpp>
 
 #include "allocator/allocator.h"
+#include "cmdbuf/gcm.h"
 #include "common/error.h"
 #include "display/labels.h"
 #include "gpu_emu/rsx.h"
@@ -165,6 +166,10 @@ Status writeParticles(alloc::SubListWriter& w, const PassContext& ctx, uint32_t 
 // depth, the half-size target's clear (the particle jobs then draw into it), and the depth-aware
 // upsample of the half-size particles into RT0.
 inline uint32_t halfSize(uint32_t n) { return (n + 1) / 2; }
+// The state the forward pass's camera-facing quads (particles, coronas) are drawn with: depth
+// LEQUAL without writes, no stencil, depth bounds or culling, every channel, `blend`, the quad
+// vertex program (kVpParticle) with `clipRows` (4 rows to clip space) and its vertex arrays.
+bool forwardQuadState(cmdbuf::CommandWriter& c, const cmdbuf::gcm::BlendDesc& blend, std::span<const float> clipRows);
 Status writeParticleDepth(alloc::SubListWriter& w, const PassContext& ctx, const FrameView& fv);
 Status writeParticleClear(alloc::SubListWriter& w, const PassContext& ctx);
 Status writeParticleComposite(alloc::SubListWriter& w, const PassContext& ctx, const FrameView& fv);
