@@ -336,6 +336,13 @@ cellframe_test(renderer_exposure_test
   DEPS cellframe::renderer cellframe_test_support
   LABELS "renderer")
 target_include_directories(renderer_exposure_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The .cube parser: untrusted input, so under AddressSanitizer too.
+cellframe_test(renderer_color_lut_test
+  SOURCES renderer/color_lut_test.cpp
+  DEPS cellframe::renderer
+  LABELS "renderer;memory")
+target_include_directories(renderer_color_lut_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+cellframe_cli_test(render_lut_is_a_directory ARGS "render;--lut;.;--size;64x48;--detail;0.1;--out;render_bad" EXIT 3 MATCH "not a regular file")
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/short.cube "TITLE \"short\"\nLUT_3D_SIZE 2\n0 0 0\n1 0 0\n")
 cellframe_cli_test(render_bad_lut ARGS "render;--lut;short.cube;--size;64x48;--detail;0.1;--out;render_bad" EXIT 3
                    MATCH "short.cube:4: bad .cube LUT: 2 data lines where LUT_3D_SIZE 2 needs 8")

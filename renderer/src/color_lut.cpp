@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -128,6 +129,16 @@ Result<ColorLut> parseCubeLut(std::string_view text, const std::string& name) {
 }
 
 Result<ColorLut> loadCubeLut(const std::string& path) {
+    // The type and size before a byte is read: a FIFO would block the open, a device or a
+    // directory has no size to trust.
+    std::error_code ec;
+    const std::filesystem::file_status st = std::filesystem::status(path, ec);
+    if (ec || !std::filesystem::exists(st)) return Error{"cannot read the LUT", path, "no such file"};
+    if (!std::filesystem::is_regular_file(st)) return Error{"cannot read the LUT", path, "not a regular file"};
+    const uintmax_t size = std::filesystem::file_size(path, ec);
+    if (ec) return Error{"cannot read the LUT", path, "cannot determine its size"};
+    if (size > kMaxLutFileBytes)
+        return Error{"bad .cube LUT", path, std::to_string(size) + " bytes (at most " + std::to_string(kMaxLutFileBytes) + ")"};
     std::ifstream in(path, std::ios::binary);
     if (!in) return Error{"cannot read the LUT", path, "cannot open the file"};
     in.seekg(0, std::ios::end);

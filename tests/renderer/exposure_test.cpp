@@ -15,6 +15,7 @@
 #include "renderer/color_lut.h"
 #include "renderer/frame.h"
 #include "renderer/scene_spec.h"
+#include "support/cube_text.h"
 #include "support/effects.h"
 #include "support/png.h"
 #include "support/reduced_street.h"
@@ -22,6 +23,7 @@
 namespace cf::render {
 namespace {
 
+using testing::cubeText;
 using testing::reducedStreet;
 using testing::smallFrame;
 
@@ -60,23 +62,6 @@ std::string writeFile(const std::string& name, const std::string& text) {
     return path;
 }
 
-// A .cube text of size n whose entry (r, g, b) is f(r, g, b) (each in [0, 1]).
-template <typename F>
-std::string cubeText(uint32_t n, F f) {
-    std::string s = "TITLE \"test\"\n# a comment\nLUT_3D_SIZE " + std::to_string(n) + "\n\n";
-    char line[96];
-    for (uint32_t b = 0; b < n; ++b)
-        for (uint32_t g = 0; g < n; ++g)
-            for (uint32_t r = 0; r < n; ++r) {
-                const float x = static_cast<float>(r) / static_cast<float>(n - 1), y = static_cast<float>(g) / static_cast<float>(n - 1),
-                            z = static_cast<float>(b) / static_cast<float>(n - 1);
-                float o[3];
-                f(x, y, z, o);
-                std::snprintf(line, sizeof line, "%.6f %.6f %.6f\n", o[0], o[1], o[2]);
-                s += line;
-            }
-    return s;
-}
 
 // ---- the log-average ---------------------------------------------------------------------------
 
@@ -202,58 +187,9 @@ TEST(Exposure, WhitePointLuminanceMapsToWhite) {
 
 // ---- the .cube parser ----------------------------------------------------------------------------
 
-TEST(CubeLut, ParsesTheFormat) {
-    auto lut = parseCubeLut("TITLE \"warm\"\r\nDOMAIN_MIN 0 0 0\nDOMAIN_MAX 1 1 1\nLUT_3D_SIZE 2\n"
-                            "0 0 0\n1 0 0\n0 1 0\n1 1 0\n0 0 1\n1 0 1\n0 1 1\n1 1 1\n",
-                            "t.cube");
-    ASSERT_TRUE(lut) << lut.error().message();
-    EXPECT_EQ(lut->title, "warm");
-    EXPECT_EQ(lut->size, 2u);
-    EXPECT_EQ(lut->at(1, 0, 0)[0], 1.0f);
-    EXPECT_EQ(lut->at(0, 1, 1)[2], 1.0f);
-    EXPECT_EQ(lut->at(0, 1, 1)[0], 0.0f);
-    auto ranged = parseCubeLut("LUT_3D_INPUT_RANGE -1 2\n" + cubeText(2, [](float r, float g, float b, float* o) { o[0] = r, o[1] = g, o[2] = b; }),
-                               "r.cube");
-    ASSERT_TRUE(ranged) << ranged.error().message();
-    EXPECT_EQ(ranged->domainMin[1], -1.0f);
-    EXPECT_EQ(ranged->domainMax[2], 2.0f);
-}
-
-TEST(CubeLut, RejectsBadFilesNamingTheLine) {
-    const std::string good = cubeText(3, [](float r, float g, float b, float* o) { o[0] = r, o[1] = g, o[2] = b; });
-    struct Case {
-        std::string text, expect;
-    } cases[] = {
-        {good.substr(0, good.rfind('\n', good.size() - 2) + 1), "26 data lines where LUT_3D_SIZE 3 needs 27"},  // truncated
-        {good + "0 0 0\n", "more than 27 data lines"},                                     // one too many
-        {"LUT_3D_SIZE 2\n0 0 0\n0 abc 0\n", "'abc' is not a finite number"},
-        {"LUT_3D_SIZE 2\n0 0 0\n0 nan 0\n", "'nan' is not a finite number"},
-        {"LUT_3D_SIZE 2\n0 0 0\n0 1e999 0\n", "'1e999' is not a finite number"},
-        {"LUT_3D_SIZE 2\n0 0\n", "three numbers"},
-        {"LUT_3D_SIZE 1\n0 0 0\n", "outside 2"},
-        {"LUT_3D_SIZE 65\n", "outside 2"},
-        {"LUT_3D_SIZE 2.5\n", "whole number"},
-        {"0 0 0\n", "before LUT_3D_SIZE"},
-        {"LUT_1D_SIZE 16\n", "1D tables"},
-        {"FROB 1\n", "unknown keyword"},
-        {"TITLE \"x\"\n", "no LUT_3D_SIZE"},
-        {"DOMAIN_MIN 1 0 0\nDOMAIN_MAX 0 1 1\n" + good, "DOMAIN_MIN must be below DOMAIN_MAX"},
-    };
-    for (const Case& c : cases) {
-        auto lut = parseCubeLut(c.text, "bad.cube");
-        ASSERT_FALSE(lut) << c.text.substr(0, 60);
-        EXPECT_EQ(lut.error().code, ExitCode::kBadInput);
-        EXPECT_NE(lut.error().message().find("bad.cube"), std::string::npos) << lut.error().message();
-        EXPECT_NE(lut.error().message().find(c.expect), std::string::npos) << lut.error().message();
-    }
-    // The line number of the bad one.
-    auto lut = parseCubeLut("LUT_3D_SIZE 2\n\n0 0 0\n0 x 0\n", "bad.cube");
-    ASSERT_FALSE(lut);
-    EXPECT_NE(lut.error().message().find("bad.cube:4"), std::string::npos) << lut.error().message();
-    auto missing = loadCubeLut("/nonexistent/none.cube");
-    ASSERT_FALSE(missing);
-    EXPECT_EQ(missing.error().code, ExitCode::kBadInput);
-    // The renderer refuses a bad LUT file when it is created.
+// The parser's own tests: color_lut_test.cpp. The renderer refuses a bad LUT file when it is
+// created.
+TEST(CubeLut, TheRendererRefusesABadFile) {
     RenderOptions o = postOff();
     o.grading = true;
     o.lutPath = writeFile("bad.cube", "LUT_3D_SIZE 2\n0 0 0\n");
