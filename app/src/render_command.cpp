@@ -70,6 +70,8 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
         return fail(Error{"bad cascade count", "--sun-cascades", std::to_string(o.sunCascades) + " is not 1 … 4", ExitCode::kUsage});
     if (!(o.sunDistance > 0.0f) || !std::isfinite(o.sunDistance) || o.sunDistance > 1e6f)
         return fail(Error{"bad sun distance", "--sun-distance", "must be a positive number of world units (at most 1e6)", ExitCode::kUsage});
+    if (!o.lutPath.empty() && o.noGrade)
+        return fail(Error{"conflicting options", "--lut", "a LUT with --no-grade: the LUT would not be used", ExitCode::kUsage});
     const auto cameraMove = parseCameraMove(o.cameraMove);
     if (!cameraMove) return fail(cameraMove.error());
     if (!o.capturePath.empty())
@@ -143,8 +145,6 @@ int runRender(const RenderCommandOptions& o, std::ostream& out, std::ostream& er
     ro.lutPath = o.lutPath;
     ro.vignette = !o.noVignette;
     ro.vignetteStrength = o.vignetteStrength;
-    if (!o.lutPath.empty() && o.noGrade)
-        return fail(Error{"conflicting options", "--lut", "a LUT with --no-grade: the LUT would not be used", ExitCode::kUsage});
     ro.grain = !o.noGrain;
     ro.grainSeed = o.grainSeed;
     ro.grainStrength = o.grainStrength;

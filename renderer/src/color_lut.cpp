@@ -113,8 +113,13 @@ Result<ColorLut> parseCubeLut(std::string_view text, const std::string& name) {
             return bad("more than " + std::to_string(expected) + " data lines (LUT_3D_SIZE " + std::to_string(lut.size) + ")");
         float v[3];
         if (w.size() != 3) return bad("a data line needs three numbers, not " + std::to_string(w.size()));
-        for (int i = 0; i < 3; ++i)
-            if (!number(w[static_cast<size_t>(i)], v[i])) return bad("'" + std::string(w[static_cast<size_t>(i)]) + "' is not a finite number");
+        for (int i = 0; i < 3; ++i) {
+            const std::string word(w[static_cast<size_t>(i)]);
+            if (!number(word, v[i])) return bad("'" + word + "' is not a finite number");
+            // The table is uploaded as FP16 (its largest finite value 65504): a larger entry would
+            // become infinite and grade its pixels to NaN.
+            if (std::fabs(v[i]) > 65504.0f) return bad("'" + word + "' is outside FP16's range (±65504)");
+        }
         lut.rgb.insert(lut.rgb.end(), v, v + 3);
     }
     if (lut.size == 0) return Error{"bad .cube LUT", name, "no LUT_3D_SIZE line"};
@@ -123,8 +128,9 @@ Result<ColorLut> parseCubeLut(std::string_view text, const std::string& name) {
                      std::to_string(lut.rgb.size() / 3) + " data lines where LUT_3D_SIZE " + std::to_string(lut.size) + " needs " +
                          std::to_string(expected) + " (truncated?)"};
     for (int i = 0; i < 3; ++i)
-        if (!(lut.domainMin[static_cast<size_t>(i)] < lut.domainMax[static_cast<size_t>(i)]))
-            return Error{"bad .cube LUT", name, "DOMAIN_MIN must be below DOMAIN_MAX in every channel"};
+        if (!(lut.domainMin[static_cast<size_t>(i)] < lut.domainMax[static_cast<size_t>(i)]) ||
+            !std::isfinite(1.0f / (lut.domainMax[static_cast<size_t>(i)] - lut.domainMin[static_cast<size_t>(i)])))
+            return Error{"bad .cube LUT", name, "DOMAIN_MIN must be below DOMAIN_MAX in every channel (by more than 1e-38)"};
     return lut;
 }
 

@@ -276,12 +276,24 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     observer.begin(graph.passNames());
     const gpu::RsxCounters c0 = runner->rsx().counters();
     auto r = runner->runFrame(jobs, grainJobs);
+    // A failed frame leaves no history: the adapted luminance, the coronas' queries and the view
+    // it would have handed on were not (all) written, so the next frame starts afresh.
+    auto forgetHistory = [&] {
+        lastView.reset();
+        exposureFrame.reset();
+        coronaFrame.reset();
+    };
     // A violation comes first: a fault or a wrong list after it is its consequence (poisoned
     // memory faults the RSX when it is executed or read as a program).
-    if (const display::ReuseReport rr = runner->reuseReport(); rr.violations > 0)
+    if (const display::ReuseReport rr = runner->reuseReport(); rr.violations > 0) {
+        forgetHistory();
         return Error{"the reuse checker found " + std::to_string(rr.violations) + " violation(s)", "frame " + std::to_string(frame),
                      rr.first.front().describe(), ExitCode::kCheckFailed};
-    if (!r) return r.error();
+    }
+    if (!r) {
+        forgetHistory();
+        return r.error();
+    }
     const gpu::RsxCounters rsxDelta = runner->rsx().counters() - c0;
     st.passes = observer.passes();
     st.hostMs = r->seconds * 1e3;

@@ -53,6 +53,8 @@ TEST(CubeLut, RejectsBadFilesNamingTheLine) {
         {"FROB 1\n", "unknown keyword"},
         {"TITLE \"x\"\n", "no LUT_3D_SIZE"},
         {"DOMAIN_MIN 1 0 0\nDOMAIN_MAX 0 1 1\n" + good, "DOMAIN_MIN must be below DOMAIN_MAX"},
+        {"DOMAIN_MIN 0 0 0\nDOMAIN_MAX 1e-40 1e-40 1e-40\n" + good, "DOMAIN_MIN must be below DOMAIN_MAX"},  // 1 / range: infinite
+        {"LUT_3D_SIZE 2\n0 0 0\n100000 0 0\n", "outside FP16's range"},
     };
     for (const Case& c : cases) {
         auto lut = parseCubeLut(c.text, "bad.cube");
