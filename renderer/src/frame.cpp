@@ -61,6 +61,7 @@ public:
     std::optional<FrameView> lastView;  // the previous render()'s view: RT2's camera motion
     std::optional<uint64_t> exposureFrame;  // the frame the adapted luminance was last written in
     std::optional<uint64_t> coronaFrame;    // the frame the coronas' fades were last moved for
+    std::string lastCamera;                 // the previous render()'s camera (a cut: another one)
 };
 
 Status FrameRenderer::Impl::init() {
@@ -233,8 +234,12 @@ Result<FrameResult> FrameRenderer::Impl::render(uint64_t frame, const Camera& ca
     st.frame = frame;
     const double t = static_cast<double>(frame) * opt.frameSeconds;
     const double tPrev = t - opt.frameSeconds;
-    const FrameView fv = FrameView::from(camera, opt.width, opt.height, frame, lastView ? &*lastView : nullptr);
+    // A cut (another camera than the last frame's, by name) has no camera history: its motion
+    // vectors would be the jump between the two views, and motion blur would smear the cut.
+    const bool cut = lastCamera != camera.name;
+    const FrameView fv = FrameView::from(camera, opt.width, opt.height, frame, lastView && !cut ? &*lastView : nullptr);
     lastView = fv;
+    lastCamera = camera.name;
 
     const size_t lightCount = opt.lights ? scene.lights.size() : 0;
     work.reset(fv, t, tPrev, splitGeometry(ctx, fv, t), lightCount);

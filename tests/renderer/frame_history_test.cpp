@@ -162,6 +162,11 @@ TEST(FrameHistory, StillCameraAndNoHistoryGiveNoMotion) {
         EXPECT_TRUE(zeroMotion(renderWith(*r, 1, c0)));
         EXPECT_TRUE(zeroMotion(renderWith(*r, 2, c0)));
         EXPECT_FALSE(zeroMotion(renderWith(*r, 3, c1)));  // the control: the camera moved
+        // A cut to another camera (another name) has no camera history, however far it is.
+        Camera other = c0;
+        other.name = c0.name + " (the other camera)";
+        other.world = glm::translate(c0.world, glm::vec3(-2.0f, 0.5f, 1.0f));
+        EXPECT_TRUE(zeroMotion(renderWith(*r, 4, other)));
     }
     {
         auto r = renderer(s);
