@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "passes/commands.h"
+#include "passes/post_draw.h"
 
 #include "programs.h"
 
@@ -43,28 +44,12 @@ void pushDepthRows(std::vector<uint32_t>& d, const FrameView& fv) {
     d[1] += 2;
 }
 
-// One full-screen triangle of `desc` into `target`: no depth, stencil, blend or culling, every
-// channel written, `units` bound from unit 0.
+// One full-screen triangle of `desc` into the RGBA16F `target` (post_draw.h): no depth, stencil,
+// blend or culling, every channel written, `units` bound from unit 0.
 Status drawInto(alloc::SubListWriter& w, const PassContext& ctx, const PostImage& target, const std::vector<uint32_t>& desc,
                 std::initializer_list<gcm::TextureDesc> units) {
-    const Layout& L = ctx.res.layout;
-    constexpr uint32_t kStateWords = 8 * gcm::kPutWords;
-    const uint32_t consumer = static_cast<uint32_t>(gcm::kSetRenderTargetWords + kStateWords + units.size() * gcm::kBindTexture2DWords +
-                                                    kFullScreenTriangleWords);
-    return w.embed(desc, consumer, [&](cmdbuf::CommandWriter& c, uint32_t io) {
-        bool ok = gcm::setRenderTarget(c, {.colorFormat = gcm::SurfaceColorFormat::F_W16Z16Y16X16, .target = gcm::SurfaceTarget::TARGET_0,
-                                           .colorOffset = {target.offset}, .colorPitch = {target.width * 8}, .zetaOffset = L.zeta,
-                                           .zetaPitch = L.zetaPitch, .width = target.width, .height = target.height}) &&
-                  c.put(a::NV4097_SET_DEPTH_TEST_ENABLE{.enable = false}) && c.put(a::NV4097_SET_DEPTH_MASK{.enable = false}) &&
-                  c.put(a::NV4097_SET_CULL_FACE_ENABLE{.enable = false}) && c.put(a::NV4097_SET_BLEND_ENABLE{.enable = false}) &&
-                  c.put(a::NV4097_SET_STENCIL_TEST_ENABLE{.enable = false}) &&
-                  c.put(a::NV4097_SET_DEPTH_BOUNDS_TEST_ENABLE{.enable = false}) &&
-                  c.put(a::NV4097_SET_COLOR_MASK{.b = true, .g = true, .r = true, .a = true}) &&
-                  c.put(a::NV4097_SET_SHADER_PROGRAM{.location = gcm::LocationPlus1::MAIN, .offset = io});
-        uint32_t unit = 0;
-        for (const gcm::TextureDesc& t : units) ok = ok && gcm::bindTexture2D(c, unit++, t);
-        return ok && fullScreenTriangle(c, ctx.res.fullScreenVb);
-    });
+    return writePostDraw(w, ctx, desc, PostTarget{target.offset, target.width, target.height, true},
+                         std::span<const gcm::TextureDesc>(units.begin(), units.size()));
 }
 
 float f(uint32_t v) { return static_cast<float>(v); }
