@@ -193,8 +193,15 @@ struct FrameWork {
     uint64_t firstSequence = 0;
     std::atomic<uint64_t> words{0}, dataWords{0}, chunks{0}, failures{0};
     std::mutex errorMutex;
-    std::optional<Error> firstError;
+    std::optional<Error> firstError;  // under errorMutex: written by the SPU jobs, read by the PPU
     jobs::DependencyCounter done;
+
+    // The first list error, read under the lock (the PPU may read while an SPU job, or a job
+    // whose completion the PPU has not yet observed through `done`, writes it).
+    std::optional<Error> error() {
+        std::lock_guard lk(errorMutex);
+        return firstError;
+    }
 };
 
 }  // namespace
@@ -496,8 +503,8 @@ Result<FrameListStats> DisplayRunner::Impl::runFrame(const std::vector<ListJob>&
         }
         m_rsx->raiseHang("an SPU job of the frame's handoff failed: " + why);
         (void)m_rsx->waitIdle(std::chrono::milliseconds(m_cfg.watchdogMs));
-        if (work.firstError) {  // a failed list left the handoff nothing to wait for: the list is the cause
-            Error e = *work.firstError;
+        if (const std::optional<Error> listError = work.error()) {  // a failed list left the handoff nothing to wait for: the list is the cause
+            Error e = *listError;
             if (e.code == ExitCode::kOk || e.code == ExitCode::kBadInput) e.code = ExitCode::kCheckFailed;
             return e;
         }
@@ -506,8 +513,8 @@ Result<FrameListStats> DisplayRunner::Impl::runFrame(const std::vector<ListJob>&
     const gpu::WaitResult wr = m_rsx->waitIdle(std::chrono::milliseconds(m_cfg.watchdogMs));
     if (wr == gpu::WaitResult::kTimeout) m_rsx->raiseHang("the frame did not finish within the watchdog");
     if (auto e = faultError()) return *e;
-    if (work.firstError) {
-        Error e = *work.firstError;
+    if (const std::optional<Error> listError = work.error()) {
+        Error e = *listError;
         if (e.code == ExitCode::kOk || e.code == ExitCode::kBadInput) e.code = ExitCode::kCheckFailed;
         return e;
     }
@@ -539,7 +546,8 @@ ChainedResult DisplayRunner::Impl::runChained(uint64_t frames, double seconds, c
     auto collect = [&](FrameWork& w) {
         w.done.wait();
         r.listFailures += w.failures.load();
-        if (w.firstError && r.firstListFailure.empty()) r.firstListFailure = w.firstError->message();
+        if (const std::optional<Error> listError = w.error(); listError && r.firstListFailure.empty())
+            r.firstListFailure = listError->message();
     };
     const uint64_t firstFrame = m_frames;
     for (;; ++frame) {
